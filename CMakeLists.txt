@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.22)
+project(locoman VERSION 0.1.0 DESCRIPTION "Multi-mode teleoperation of humanoid robots for loco-manipulation"
+        LANGUAGES CXX)
+
+# C++20: Eigen 3.4, DART 6.12, Ceres 2.1 and Ipopt 3.11 headers compile cleanly with it (checked on Debian 12).
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(LOCOMAN_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (on in CI)" OFF)
+option(LOCOMAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LOCOMAN_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(LOCOMAN_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(LocomanModule)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(DART 6.12 REQUIRED COMPONENTS utils-urdf CONFIG)
+find_package(yaml-cpp REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
+
+if(LOCOMAN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(src)
+
+if(LOCOMAN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(LOCOMAN_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+# ---- Package export: find_package(locoman) gives locoman::core, locoman::model, locoman::io ----
+install(DIRECTORY include/locoman DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT locomanTargets NAMESPACE locoman:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/locoman)
+configure_package_config_file(cmake/locomanConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/locomanConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/locoman)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/locomanConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/locomanConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/locomanConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/locoman)
+install(DIRECTORY models problems DESTINATION ${CMAKE_INSTALL_DATADIR}/locoman
+        PATTERN "*.py" EXCLUDE)

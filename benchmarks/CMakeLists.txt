@@ -1,0 +1,6 @@
+find_package(benchmark REQUIRED)
+add_executable(model_kinematics_bench model_kinematics_bench.cpp)
+target_include_directories(model_kinematics_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(model_kinematics_bench PRIVATE locoman::io locoman::model dart dart-utils-urdf benchmark::benchmark)
+target_compile_definitions(model_kinematics_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+locoman_set_warnings(model_kinematics_bench)

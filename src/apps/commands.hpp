@@ -1,0 +1,18 @@
+#pragma once
+// The `locoman` command line: each module registers its subcommands here. Exit codes: 0 success, 1 the job
+// failed, 2 bad input (flags, files, configuration).
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace locoman::apps {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailed = 1;
+inline constexpr int kExitBadInput = 2;
+
+/// A registered subcommand sets `run` to the job to execute when it is selected.
+using Job = std::function<int()>;
+
+void addModelCommands(CLI::App& app, Job& job);
+
+}  // namespace locoman::apps

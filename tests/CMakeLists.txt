@@ -1,0 +1,41 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Shared test helpers (malloc counting, data paths).
+add_library(locoman_testing STATIC support/alloc_counter.cpp)
+target_include_directories(locoman_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(locoman_testing PUBLIC GTest::gtest)
+target_compile_definitions(locoman_testing PUBLIC LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                  LOCOMAN_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+# locoman_add_test(NAME LABEL SOURCES... LIBS ...)
+function(locoman_add_test name label)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${name} PRIVATE locoman_testing GTest::gtest_main ${ARG_LIBS})
+  locoman_set_warnings(${name})
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+locoman_add_test(core_test unit SOURCES unit/core/error_test.cpp LIBS locoman::core)
+locoman_add_test(model_test unit
+  SOURCES unit/model/robot_model_test.cpp unit/model/jacobian_test.cpp unit/model/dynamics_test.cpp
+          unit/model/bad_urdf_test.cpp unit/model/home_posture_test.cpp
+  LIBS locoman::model locoman::io dart dart-utils-urdf)
+locoman_add_test(io_test unit SOURCES unit/io/robot_config_test.cpp LIBS locoman::io)
+locoman_add_test(rt_test rt SOURCES rt/kinematics_alloc_test.cpp LIBS locoman::io locoman::model)
+
+# The command line, end to end.
+add_test(NAME cli.end_to_end COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman>
+         -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli_work
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.cmake)
+set_tests_properties(cli.end_to_end PROPERTIES LABELS integration)
+
+# Packaging: install to a temporary prefix, then configure, build and run an outside consumer project.
+add_test(NAME packaging.consumer COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+         -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/packaging
+         -DGENERATOR=${CMAKE_GENERATOR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/packaging/consumer_test.cmake)
+set_tests_properties(packaging.consumer PROPERTIES LABELS integration TIMEOUT 600)

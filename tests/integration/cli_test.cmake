@@ -1,0 +1,73 @@
+# End-to-end checks of the `locoman` command line: help, exit codes, the main job's output, bad input.
+# Run by ctest as: cmake -DLOCOMAN=... -DSOURCE_DIR=... -DWORK_DIR=... -P cli_test.cmake
+file(MAKE_DIRECTORY ${WORK_DIR})
+
+function(run expected_code)
+  execute_process(COMMAND ${LOCOMAN} ${ARGN} WORKING_DIRECTORY ${SOURCE_DIR}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL expected_code)
+    message(FATAL_ERROR "locoman ${ARGN}: exit ${rc}, expected ${expected_code}\nstdout:\n${out}\nstderr:\n${err}")
+  endif()
+  set(OUT "${out}${err}" PARENT_SCOPE)
+endfunction()
+
+function(expect_contains text)
+  string(FIND "${OUT}" "${text}" pos)
+  if(pos EQUAL -1)
+    message(FATAL_ERROR "expected output to contain '${text}', got:\n${OUT}")
+  endif()
+endfunction()
+
+run(0 --help)
+expect_contains("model")
+expect_contains("Exit codes")
+run(0 model --help)
+expect_contains("info")
+expect_contains("home")
+run(0 model info --help)
+expect_contains("--robot")
+
+run(0 model info --robot problems/icub/robot.yaml)
+expect_contains("32 actuated")
+expect_contains("mass             33.0617 kg")
+expect_contains("CoM height above the soles   0.5427 m")
+expect_contains("CoM height above the soles   0.5300 m")
+expect_contains("l_sole")
+expect_contains("l_hip_pitch")
+
+# Bad input: exit 2 with a message that says what and where.
+run(2 model info --robot /nonexistent.yaml)
+expect_contains("/nonexistent.yaml")
+run(2 model info --no-such-flag)
+run(2 bogus)
+file(READ ${SOURCE_DIR}/problems/icub/robot.yaml yaml)
+string(REPLACE "urdf: ../../models/icub/model.urdf" "urdf: ${SOURCE_DIR}/models/icub/model.urdf" yaml "${yaml}")
+string(REPLACE "  width: 0.095" "  widht: 0.095" yaml "${yaml}")
+file(WRITE ${WORK_DIR}/typo.yaml "${yaml}")
+run(2 model info --robot ${WORK_DIR}/typo.yaml)
+expect_contains("typo.yaml:")
+expect_contains("sole.widht: unknown key")
+
+# The home posture solver writes a file that the robot specification can read back.
+run(0 model home --robot problems/icub/robot.yaml --out ${WORK_DIR}/home.yaml)
+expect_contains("home posture: solved")
+file(READ ${WORK_DIR}/home.yaml home)
+string(FIND "${home}" "l_knee:" pos)
+if(pos EQUAL -1)
+  message(FATAL_ERROR "home.yaml lacks joints:\n${home}")
+endif()
+
+# The README's two commands: .ci/run runs the second verbatim; the first ends with the main job.
+file(READ ${SOURCE_DIR}/README.md readme)
+file(READ ${SOURCE_DIR}/.ci/run ci_run)
+string(REGEX MATCHALL "\n\\./scripts/install_deps\\.sh[^\n]*" commands "${readme}")
+list(LENGTH commands n)
+if(NOT n EQUAL 2)
+  message(FATAL_ERROR "README.md should start with exactly two ./scripts/install_deps.sh commands, found ${n}")
+endif()
+list(GET commands 1 test_command)
+string(STRIP "${test_command}" test_command)
+string(FIND "${ci_run}" "${test_command}" pos)
+if(pos EQUAL -1)
+  message(FATAL_ERROR ".ci/run does not run the README's test command:\n${test_command}")
+endif()
