@@ -31,8 +31,14 @@ find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 
+set(LOCOMAN_SANITIZER_FLAGS "")
 if(LOCOMAN_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # Eigen switches to its own aligned malloc under ASan (its glibc test excludes __SANITIZE_ADDRESS__), while
+  # DART, built without ASan, uses plain malloc: matrices returned by DART would be freed with the wrong function.
+  # glibc's malloc is 16-byte aligned on 64-bit Linux, which is all Eigen needs without AVX.
+  set(LOCOMAN_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                              -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
+  add_compile_options(${LOCOMAN_SANITIZER_FLAGS})
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -4,3 +4,8 @@ target_include_directories(model_kinematics_bench PRIVATE ${PROJECT_SOURCE_DIR}/
 target_link_libraries(model_kinematics_bench PRIVATE locoman::io locoman::model dart dart-utils-urdf benchmark::benchmark)
 target_compile_definitions(model_kinematics_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(model_kinematics_bench)
+
+add_executable(qp_bench qp_bench.cpp)
+target_include_directories(qp_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(qp_bench PRIVATE locoman::qp benchmark::benchmark)
+locoman_set_warnings(qp_bench)

@@ -10,4 +10,20 @@ locoman_add_module(io
   PUBLIC_DEPS locoman::model
   PRIVATE_DEPS yaml-cpp)
 
+# Ipopt 3.11 (Debian): pkg-config only; its headers need HAVE_CSTDDEF defined before inclusion.
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt)
+find_library(LOCOMAN_LDL_LIBRARY ldl REQUIRED)
+find_library(LOCOMAN_AMD_LIBRARY amd REQUIRED)
+find_library(LOCOMAN_SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+find_path(LOCOMAN_SUITESPARSE_INCLUDE_DIR ldl.h PATH_SUFFIXES suitesparse REQUIRED)
+
+locoman_add_module(qp
+  SOURCES qp/problem.cpp qp/builder.cpp qp/ipm_solver.cpp qp/qps_reader.cpp qp/ipopt_solver.cpp qp/nlopt_solver.cpp
+          qp/active_set_solver.cpp qp/solver_registry.cpp
+  PUBLIC_DEPS locoman::core Eigen3::Eigen
+  PRIVATE_DEPS ${LOCOMAN_LDL_LIBRARY} ${LOCOMAN_AMD_LIBRARY} ${LOCOMAN_SUITESPARSECONFIG_LIBRARY}
+               PkgConfig::IPOPT NLopt::nlopt)
+target_include_directories(locoman_qp PRIVATE ${LOCOMAN_SUITESPARSE_INCLUDE_DIR})
+target_compile_definitions(locoman_qp PRIVATE HAVE_CSTDDEF)
+
 add_subdirectory(apps)

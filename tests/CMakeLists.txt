@@ -33,9 +33,18 @@ add_test(NAME cli.end_to_end COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:lo
          -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_test.cmake)
 set_tests_properties(cli.end_to_end PROPERTIES LABELS integration)
 
+string(JOIN " " consumer_flags ${LOCOMAN_SANITIZER_FLAGS})
 # Packaging: install to a temporary prefix, then configure, build and run an outside consumer project.
 add_test(NAME packaging.consumer COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR}
          -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/packaging
-         -DGENERATOR=${CMAKE_GENERATOR}
+         -DGENERATOR=${CMAKE_GENERATOR} "-DCONSUMER_FLAGS=${consumer_flags}"
          -P ${CMAKE_CURRENT_SOURCE_DIR}/packaging/consumer_test.cmake)
 set_tests_properties(packaging.consumer PROPERTIES LABELS integration TIMEOUT 600)
+
+# ---- qp module ----
+locoman_add_test(qp_ipm_test unit SOURCES unit/qp/ipm_test.cpp LIBS locoman::qp)
+locoman_add_test(qp_builder_test unit SOURCES unit/qp/builder_test.cpp LIBS locoman::qp)
+locoman_add_test(qp_agreement_test unit SOURCES unit/qp/solvers_agreement_test.cpp LIBS locoman::qp)
+locoman_add_test(qp_reference_test unit SOURCES unit/qp/reference_solvers_test.cpp LIBS locoman::qp)
+locoman_add_test(qp_qps_test unit SOURCES unit/qp/qps_reader_test.cpp LIBS locoman::qp)
+locoman_add_test(qp_active_set_test unit SOURCES unit/qp/active_set_test.cpp LIBS locoman::qp)

@@ -14,5 +14,6 @@ inline constexpr int kExitBadInput = 2;
 using Job = std::function<int()>;
 
 void addModelCommands(CLI::App& app, Job& job);
+void addQpCommands(CLI::App& app, Job& job);
 
 }  // namespace locoman::apps

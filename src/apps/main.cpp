@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "locoman 0.1.0");
   Job job;
   addModelCommands(app, job);
+  addQpCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -37,6 +38,12 @@ int main(int argc, char** argv) {
     std::cerr << "locoman: model error: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const locoman::UnknownNameError& e) {
+    std::cerr << "locoman: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const locoman::ParseError& e) {
+    std::cerr << "locoman: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
     std::cerr << "locoman: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const locoman::Error& e) {

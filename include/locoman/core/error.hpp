@@ -35,6 +35,21 @@ class ConfigError : public Error {
   std::string message_;
 };
 
+/// \brief A data file (QPS, CSV, recording) is malformed. `what()` is `"<file>:<line>: <message>"`.
+class ParseError : public Error {
+ public:
+  ParseError(std::string file, int line, const std::string& message)
+      : Error(file + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + message),
+        file_(std::move(file)),
+        line_(line) {}
+  [[nodiscard]] const std::string& file() const noexcept { return file_; }
+  [[nodiscard]] int line() const noexcept { return line_; }
+
+ private:
+  std::string file_;
+  int line_;
+};
+
 /// \brief A robot model file (URDF) cannot be read or is inconsistent.
 class ModelError : public Error {
  public:

@@ -1,0 +1,944 @@
+// The `active_set` back-end: a dense dual active-set QP solver of the Goldfarb-Idnani / DAQP
+// family for the small online QPs of the controllers (a whole-body QP of a few tens of variables,
+// the IS-MPC gait QP of a few hundred).
+//
+// Algorithm (DAQP's primal active-set method applied to the dual, with GI's stable factorisation):
+// * P = U'U (dense Cholesky in place; restricted to the column envelope of P's pattern, so a
+//   diagonal or banded P costs O(n) or O(n b^2)). In the scaled variables v = U x the objective is
+//   1/2 ||v - v0||^2, v0 = -U^-T q, and a constraint g'x <= b reads n~'v <= b with the scaled
+//   normal n~ = U^-T g.
+// * Every active side is written as g_k'x <= b_k with a multiplier lambda_k >= 0 (g = +a, b = u for
+//   an upper side, g = -a, b = -l for a lower side; equality rows are free in sign and never
+//   dropped). The dual QP is
+//       min 1/2 lambda' M lambda + d' lambda,  lambda >= 0,  M = N~'N~,  d_k = b_k - g_k'x0,
+//   and x(lambda) = x0 - P^-1 G lambda. The working set W keeps a thin QR N~_W = Q1 R (classical
+//   Gram-Schmidt with the DGKS re-orthogonalisation when adding, Givens rotations when dropping),
+//   so M_WW = R'R is never formed.
+// * Iteration: lambda* = -(R'R)^-1 d_W. If an inequality multiplier of lambda* is negative, step
+//   from lambda towards lambda* until the first one reaches zero and drop it. Otherwise
+//   lambda = lambda*, x = x(lambda); stop if every constraint holds within eps_abs, else add the
+//   most violated side (violation / ||a_i||). A side whose scaled normal is in span(N~_W)
+//   (n~_k = N~_W c) gives a ray of the dual along which the dual objective falls at the rate
+//   delta = sum_j c_j b_j - b_k: with delta <= eps_abs the side is implied by W and is set aside
+//   until W changes; otherwise move along the ray and drop the first blocking multiplier, and
+//   with none the dual is unbounded: the QP is primal infeasible. Each add and each drop is one
+//   iteration.
+// * Warm start: the working set of the previous solve is kept. When P and A are bit-identical to
+//   the previous solve, the factorisation Q1, R of that working set is re-used as is (only d
+//   depends on q, l, u); otherwise the equality rows and then the previous inequality sides are
+//   re-added (not counted as iterations). The dual iterations start from lambda = 0, which is dual
+//   feasible for any working set, so warm and cold solves reach the same optimum.
+// * A semidefinite or ill-conditioned P is handled with proximal-point outer iterations (DAQP's
+//   eps_prox): each solves min 1/2 x'(P + rho I)x + (q - rho x_k)'x warm-started from the previous
+//   working set, until the stationarity residual of the original problem,
+//   rho ||x_{k+1} - x_k||_inf, is below eps_abs. One step of iterative refinement on the active
+//   constraints removes the cancellation in x0 = -(P + rho I)^-1 q.
+// * Everything is allocated in setup(); solve() only reads values into preallocated storage.
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <vector>
+
+#include "qp/solvers.hpp"
+
+namespace locoman::qp {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using ConstMap = Eigen::Map<const Eigen::VectorXd>;
+using Map = Eigen::Map<Eigen::VectorXd>;
+
+/// A Cholesky pivot below kPivotTol * P_jj: P is (numerically) only semidefinite, use the proximal
+/// scheme.
+constexpr double kPivotTol = 1e-10;
+/// Proximal weight rho = kProxRho * max(1, ||P||_inf) (DAQP's eps_prox is of this order).
+constexpr double kProxRho = 1e-6;
+/// A scaled normal whose part orthogonal to span(N~_W) is below kDependenceTol * ||n~|| is
+/// dependent on the working set.
+constexpr double kDependenceTol = 1e-10;
+/// DGKS criterion: a second Gram-Schmidt pass when the orthogonal part is below 1/sqrt(2) of the
+/// norm.
+constexpr double kReorthogonalise = 0.70710678118654752;
+/// A multiplier of lambda* above -kDualTol counts as having the right sign (DAQP's dual_tol).
+constexpr double kDualTol = 1e-12;
+/// Coefficients of a dual ray below kZeroTol do not block it (DAQP's zero_tol).
+constexpr double kZeroTol = 1e-11;
+/// ||x||_inf beyond this during proximal iterations: the objective is unbounded below.
+constexpr double kDivergence = 1e10;
+/// state_ of a constraint implied by the working set (within eps_abs), skipped until W changes.
+constexpr std::int8_t kSetAside = 2;
+
+double infNorm(const double* v, int n) noexcept {
+  double r = 0.0;
+  for (int i = 0; i < n; ++i) r = std::max(r, std::abs(v[i]));
+  return r;
+}
+
+bool allFinite(const double* v, Eigen::Index n) noexcept {
+  return n == 0 || ConstMap(v, n).allFinite();
+}
+
+bool sameBits(const double* a, const double* b, Eigen::Index n) noexcept {
+  return n == 0 || std::memcmp(a, b, static_cast<std::size_t>(n) * sizeof(double)) == 0;
+}
+
+double dot(const double* a, const double* b, int n) noexcept {
+  if (n <= 0) return 0.0;
+  return ConstMap(a, n).dot(ConstMap(b, n));
+}
+
+class ActiveSetSolver final : public Solver {
+ public:
+  [[nodiscard]] std::string_view name() const noexcept override { return "active_set"; }
+  [[nodiscard]] Status setup(const Problem& problem, const Settings& settings) override;
+  [[nodiscard]] Status solve(const Problem& problem) noexcept override;
+  [[nodiscard]] const Eigen::VectorXd& x() const noexcept override { return x_; }
+  [[nodiscard]] const Eigen::VectorXd& y() const noexcept override { return y_; }
+  [[nodiscard]] const Eigen::VectorXd& w() const noexcept override { return w_; }
+  [[nodiscard]] const Info& info() const noexcept override { return info_; }
+
+ private:
+  /// Outcome of an inner step that may also let the iterations continue.
+  enum class Step { kContinue, kDone };
+
+  // ---- data ------------------------------------------------------------------------------------
+  bool samePattern(const Problem& p) const noexcept;
+  bool readValues(const Problem& p) noexcept;
+  bool factorise(const Problem& p, double shift) noexcept;
+  // ---- dense kernels ----------------------------------------------------------------------------
+  // U' y = g in place, g zero before `first`.
+  void forwardSolve(double* y, int first) const noexcept;
+  // U y = g in place.
+  void backSolve(double* y) const noexcept;
+  // a_k'x (general row) or x_j (box).
+  double rowDot(int k, const double* x) const noexcept;
+  // out = P x from the upper triangle with values pv.
+  void symmetricProduct(const double* pv, const double* x, double* out) const noexcept;
+  [[nodiscard]] double sideBound(int k, int side) const noexcept {
+    return side > 0 ? hi_[k] : -lo_[k];
+  }
+  [[nodiscard]] bool isEquality(int k) const noexcept { return lo_[k] == hi_[k]; }
+  // ---- working set ------------------------------------------------------------------------------
+  bool tryAppend(int k, int side, double lambda) noexcept;  // false: dependent, h_ = Q1'n~
+  void remove(int j) noexcept;
+  void clearWorkingSet() noexcept;
+  void clearAside() noexcept;
+  void rebuildWorkingSet(bool keep_inequalities) noexcept;
+  void refreshWorkingSet() noexcept;
+  void addEqualities() noexcept;
+  // ---- iterations -------------------------------------------------------------------------------
+  Status runDual(const double* q) noexcept;
+  Status addViolated(int k, int side, Step& step) noexcept;
+  void computeLambdaStar() noexcept;
+  void computeX() noexcept;
+  void refine() noexcept;
+  int mostViolated(int& side) noexcept;
+  bool isUnboundedDirection(const Problem& p, double step) noexcept;
+  void finish(const Problem& p, Status status) noexcept;
+
+  Settings settings_;
+  bool ready_ = false;
+  int n_ = 0;
+  int m_ = 0;
+  int nc_ = 0;  // m + n: constraint k < m is row k, k >= m the box of variable k - m
+  bool has_box_ = false;
+  double setup_time_ = 0.0;
+  Clock::time_point start_;
+
+  // Pattern copies (to reject a changed pattern) and value caches (to re-use factorisations).
+  std::vector<int> p_outer_, p_inner_, a_outer_, a_inner_;
+  Eigen::VectorXd p_values_, a_values_;
+  bool values_cached_ = false;
+  // A by rows (CSR) with the current values.
+  std::vector<int> csr_ptr_, csr_col_, csr_from_csc_;
+  Eigen::VectorXd csr_val_;
+  // Combined bounds of rows and box, (m + n); infinite for the box when the problem has none.
+  Eigen::VectorXd lo_, hi_, norm_;
+  // Cholesky factor of P (+ rho I): upper triangular, column envelope first_[j] <= i <= j.
+  Eigen::MatrixXd U_;
+  Eigen::VectorXd inv_diag_;  // 1 / U_jj
+  Eigen::VectorXd diag_;      // P_jj (+ rho)
+  std::vector<int> first_;
+  bool dense_ = false;  // envelope >= half the triangle: Eigen's blocked LLT
+  bool prox_ = false;
+  double rho_ = 0.0;
+  // Working set: order of the columns of Q1 and R.
+  Eigen::MatrixXd Q_, R_;
+  std::vector<int> ws_k_, ws_side_, prev_k_, prev_side_;
+  // (m + n): 0 inactive, +1 / -1 upper / lower side active, or kSetAside.
+  std::vector<std::int8_t> state_;
+  std::vector<int> aside_;  // the constraints set aside
+  int naside_ = 0;
+  int nact_ = 0;
+  int nprev_ = 0;
+  bool ws_valid_ = false;      // the working set is the optimal one of the last solve
+  bool factor_valid_ = false;  // Q_, R_ match the working set for the current U_ and A
+  Eigen::VectorXd lam_, lam_star_, d_;
+  // Vectors.
+  Eigen::VectorXd x0_, x_, xk_, qeff_, y_, w_, ax_, nt_, z_, h_, h2_, tmp_, work_;
+  bool ax_valid_ = false;  // ax_ = A x_ for the current values
+  int iterations_ = 0;
+  Info info_;
+};
+
+// -------------------------------------------------------------------------------------------------
+Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
+  const auto t0 = Clock::now();
+  ready_ = false;
+  info_ = Info{};
+  info_.status = Status::kInvalidInput;
+  try {
+    settings.validate();
+  } catch (const std::exception&) {
+    return info_.status;
+  }
+  if (!p.check().empty()) return info_.status;
+  settings_ = settings;
+  n_ = p.n;
+  m_ = p.m;
+  nc_ = n_ + m_;
+  has_box_ = p.hasBox();
+
+  p_outer_.assign(p.P.outerIndexPtr(), p.P.outerIndexPtr() + n_ + 1);
+  p_inner_.assign(p.P.innerIndexPtr(), p.P.innerIndexPtr() + p.P.nonZeros());
+  a_outer_.assign(p.A.outerIndexPtr(), p.A.outerIndexPtr() + n_ + 1);
+  a_inner_.assign(p.A.innerIndexPtr(), p.A.innerIndexPtr() + p.A.nonZeros());
+  p_values_.resize(p.P.nonZeros());
+  a_values_.resize(p.A.nonZeros());
+  values_cached_ = false;
+
+  // CSR copy of A's pattern: csr_from_csc_[slot] is the CSC value index of CSR slot.
+  const int nnz_a = static_cast<int>(p.A.nonZeros());
+  csr_ptr_.assign(m_ + 1, 0);
+  for (int t = 0; t < nnz_a; ++t) ++csr_ptr_[a_inner_[t] + 1];
+  for (int i = 0; i < m_; ++i) csr_ptr_[i + 1] += csr_ptr_[i];
+  csr_col_.assign(nnz_a, 0);
+  csr_from_csc_.assign(nnz_a, 0);
+  std::vector<int> fill(csr_ptr_.begin(), csr_ptr_.end() - 1);
+  for (int j = 0; j < n_; ++j) {
+    for (int t = a_outer_[j]; t < a_outer_[j + 1]; ++t) {
+      const int slot = fill[a_inner_[t]]++;
+      csr_col_[slot] = j;
+      csr_from_csc_[slot] = t;
+    }
+  }
+  csr_val_.setZero(nnz_a);
+
+  // Envelope of P's upper triangle: the Cholesky factor has no entry above the first stored row of
+  // a column.
+  first_.assign(n_, 0);
+  for (int j = 0; j < n_; ++j) {
+    int f = j;
+    for (int t = p_outer_[j]; t < p_outer_[j + 1]; ++t) f = std::min(f, p_inner_[t]);
+    first_[j] = f;
+  }
+  double envelope = 0.0;
+  for (int j = 0; j < n_; ++j) envelope += j - first_[j] + 1;
+  dense_ = envelope >= 0.25 * n_ * (n_ + 1.0);
+
+  lo_.setConstant(nc_, -kInf);
+  hi_.setConstant(nc_, kInf);
+  norm_.setOnes(nc_);
+  U_.setZero(n_, n_);
+  inv_diag_.setZero(n_);
+  diag_.setZero(n_);
+  Q_.setZero(n_, n_);
+  R_.setZero(n_, n_);
+  ws_k_.assign(n_, 0);
+  ws_side_.assign(n_, 0);
+  prev_k_.assign(n_, 0);
+  prev_side_.assign(n_, 0);
+  state_.assign(nc_, 0);
+  aside_.assign(nc_, 0);
+  naside_ = 0;
+  nact_ = 0;
+  nprev_ = 0;
+  ws_valid_ = false;
+  factor_valid_ = false;
+  prox_ = false;
+  rho_ = 0.0;
+  for (Eigen::VectorXd* v :
+       {&lam_, &lam_star_, &d_, &x0_, &x_, &xk_, &qeff_, &nt_, &z_, &h_, &h2_, &tmp_, &work_}) {
+    v->setZero(n_);
+  }
+  y_.setZero(m_);
+  ax_.setZero(m_);
+  w_.setZero(has_box_ ? n_ : 0);
+  ready_ = true;
+  setup_time_ = std::chrono::duration<double>(Clock::now() - t0).count();
+  info_.setup_time = setup_time_;
+  info_.status = Status::kSolved;
+  return info_.status;
+}
+
+bool ActiveSetSolver::samePattern(const Problem& p) const noexcept {
+  if (p.n != n_ || p.m != m_ || p.hasBox() != has_box_) return false;
+  if (p.P.rows() != n_ || p.P.cols() != n_ || p.A.rows() != m_ || p.A.cols() != n_) return false;
+  if (p.q.size() != n_ || p.l.size() != m_ || p.u.size() != m_) return false;
+  if (has_box_ && (p.xl.size() != n_ || p.xu.size() != n_)) return false;
+  if (!p.P.isCompressed() || !p.A.isCompressed()) return false;
+  if (p.P.nonZeros() != static_cast<Eigen::Index>(p_inner_.size()) ||
+      p.A.nonZeros() != static_cast<Eigen::Index>(a_inner_.size())) {
+    return false;
+  }
+  return std::equal(p_outer_.begin(), p_outer_.end(), p.P.outerIndexPtr()) &&
+         std::equal(p_inner_.begin(), p_inner_.end(), p.P.innerIndexPtr()) &&
+         std::equal(a_outer_.begin(), a_outer_.end(), p.A.outerIndexPtr()) &&
+         std::equal(a_inner_.begin(), a_inner_.end(), p.A.innerIndexPtr());
+}
+
+// Copies the bounds and validates them and q; false for NaN / infinite data or crossed bounds.
+bool ActiveSetSolver::readValues(const Problem& p) noexcept {
+  if (!allFinite(p.q.data(), n_) || !std::isfinite(p.c)) return false;
+  auto bad = [](double lo, double hi) {
+    return std::isnan(lo) || std::isnan(hi) || lo > hi || lo == kInf || hi == -kInf;
+  };
+  for (int i = 0; i < m_; ++i) {
+    if (bad(p.l[i], p.u[i])) return false;
+    lo_[i] = p.l[i];
+    hi_[i] = p.u[i];
+  }
+  if (has_box_) {
+    for (int j = 0; j < n_; ++j) {
+      if (bad(p.xl[j], p.xu[j])) return false;
+      lo_[m_ + j] = p.xl[j];
+      hi_[m_ + j] = p.xu[j];
+    }
+  }
+  return true;
+}
+
+// U'U = P + shift I restricted to the envelope; false when a pivot is not safely positive.
+bool ActiveSetSolver::factorise(const Problem& p, double shift) noexcept {
+  double* U = U_.data();
+  const double* pv = p.P.valuePtr();
+  for (int j = 0; j < n_; ++j) {
+    double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
+    std::fill(uj + first_[j], uj + j + 1, 0.0);
+    for (int t = p_outer_[j]; t < p_outer_[j + 1]; ++t) uj[p_inner_[t]] = pv[t];
+    uj[j] += shift;
+    diag_[j] = uj[j];
+  }
+  if (dense_) {
+    // Eigen's blocked in-place Cholesky (its kernels use stack buffers here: no heap allocation).
+    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Upper> llt(U_);
+    if (llt.info() != Eigen::Success) return false;
+    for (int j = 0; j < n_; ++j) {
+      const double ujj = U_(j, j);
+      if (!(ujj * ujj > kPivotTol * diag_[j]) || !std::isfinite(ujj)) return false;
+      inv_diag_[j] = 1.0 / ujj;
+    }
+    return true;
+  }
+  for (int j = 0; j < n_; ++j) {
+    double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
+    const int fj = first_[j];
+    for (int i = fj; i < j; ++i) {
+      const double* ui = U + static_cast<std::ptrdiff_t>(i) * n_;
+      const int lo = std::max(first_[i], fj);
+      uj[i] = (uj[i] - dot(ui + lo, uj + lo, i - lo)) * inv_diag_[i];
+    }
+    // Relative to P_jj: the pivot measures how far column j is from the span of the previous ones,
+    // and a diagonal scaling of P (harmless in the scaled variables) does not change it.
+    const double pivot = uj[j] - dot(uj + fj, uj + fj, j - fj);
+    if (!(pivot > kPivotTol * uj[j]) || !std::isfinite(pivot)) return false;
+    uj[j] = std::sqrt(pivot);
+    inv_diag_[j] = 1.0 / uj[j];
+  }
+  return true;
+}
+
+void ActiveSetSolver::forwardSolve(double* y, int first) const noexcept {
+  const double* U = U_.data();
+  for (int i = first; i < n_; ++i) {
+    const double* ui = U + static_cast<std::ptrdiff_t>(i) * n_;
+    const int lo = std::max(first_[i], first);
+    y[i] = (y[i] - dot(ui + lo, y + lo, i - lo)) * inv_diag_[i];
+  }
+}
+
+void ActiveSetSolver::backSolve(double* y) const noexcept {
+  const double* U = U_.data();
+  for (int j = n_ - 1; j >= 0; --j) {
+    const double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
+    const double xj = y[j] * inv_diag_[j];
+    y[j] = xj;
+    const int lo = first_[j];
+    if (j > lo) Map(y + lo, j - lo) -= xj * ConstMap(uj + lo, j - lo);
+  }
+}
+
+double ActiveSetSolver::rowDot(int k, const double* x) const noexcept {
+  if (k >= m_) return x[k - m_];
+  // Four partial sums: the additions of one long sum would form a latency-bound chain.
+  const double* val = csr_val_.data();
+  const int* col = csr_col_.data();
+  const int end = csr_ptr_[k + 1];
+  int t = csr_ptr_[k];
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  for (; t + 3 < end; t += 4) {
+    s0 += val[t] * x[col[t]];
+    s1 += val[t + 1] * x[col[t + 1]];
+    s2 += val[t + 2] * x[col[t + 2]];
+    s3 += val[t + 3] * x[col[t + 3]];
+  }
+  for (; t < end; ++t) s0 += val[t] * x[col[t]];
+  return (s0 + s1) + (s2 + s3);
+}
+
+// out = P x from the upper triangle (values pv in the pattern of setup).
+void ActiveSetSolver::symmetricProduct(const double* pv, const double* x,
+                                       double* out) const noexcept {
+  std::fill(out, out + n_, 0.0);
+  for (int j = 0; j < n_; ++j) {
+    const double xj = x[j];
+    double sj = 0.0;
+    for (int t = p_outer_[j]; t < p_outer_[j + 1]; ++t) {
+      const int i = p_inner_[t];
+      if (i == j) {
+        sj += pv[t] * xj;
+      } else {
+        out[i] += pv[t] * xj;
+        sj += pv[t] * x[i];
+      }
+    }
+    out[j] += sj;
+  }
+}
+
+// ---- working set -------------------------------------------------------------------------------
+
+// Appends side `side` of constraint k with multiplier `lambda` unless its scaled normal is
+// (numerically) in the span of the working set's; then h_ holds Q1'n~ and nothing changes.
+bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
+  double* nt = nt_.data();
+  std::fill(nt, nt + n_, 0.0);
+  int first = n_;
+  if (k < m_) {
+    const double s = static_cast<double>(side);
+    for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) nt[csr_col_[t]] = s * csr_val_[t];
+    if (csr_ptr_[k] < csr_ptr_[k + 1]) first = csr_col_[csr_ptr_[k]];
+  } else {
+    first = k - m_;
+    nt[first] = static_cast<double>(side);
+  }
+  forwardSolve(nt, first);
+  const double norm = nt_.norm();
+  const int q = nact_;
+  z_ = nt_;
+  double rho = norm;
+  if (q > 0) {
+    h_.head(q).noalias() = Q_.leftCols(q).transpose() * nt_;
+    z_.noalias() -= Q_.leftCols(q) * h_.head(q);
+    rho = z_.norm();
+    if (rho < kReorthogonalise * norm) {
+      h2_.head(q).noalias() = Q_.leftCols(q).transpose() * z_;
+      z_.noalias() -= Q_.leftCols(q) * h2_.head(q);
+      h_.head(q) += h2_.head(q);
+      rho = z_.norm();
+    }
+  }
+  if (q >= n_ || !(rho > kDependenceTol * norm) || norm == 0.0) return false;
+  Q_.col(q) = z_ / rho;
+  R_.col(q).head(q) = h_.head(q);
+  R_(q, q) = rho;
+  ws_k_[q] = k;
+  ws_side_[q] = side;
+  lam_[q] = lambda;
+  d_[q] = sideBound(k, side) - static_cast<double>(side) * rowDot(k, x0_.data());
+  state_[k] = static_cast<std::int8_t>(side);
+  ++nact_;
+  clearAside();
+  return true;
+}
+
+// Drops entry j of the working set: delete column j of R, restore the triangle with Givens
+// rotations on the rows, applied to the columns of Q1.
+void ActiveSetSolver::remove(int j) noexcept {
+  const int q = nact_;
+  state_[ws_k_[j]] = 0;
+  clearAside();
+  for (int c = j; c + 1 < q; ++c) {
+    R_.col(c).head(c + 2) = R_.col(c + 1).head(c + 2);
+    ws_k_[c] = ws_k_[c + 1];
+    ws_side_[c] = ws_side_[c + 1];
+    lam_[c] = lam_[c + 1];
+    d_[c] = d_[c + 1];
+  }
+  for (int c = j; c + 1 < q; ++c) {
+    const double a = R_(c, c);
+    const double b = R_(c + 1, c);
+    const double r = std::hypot(a, b);
+    if (r == 0.0) continue;
+    const double cs = a / r;
+    const double sn = b / r;
+    R_(c, c) = r;
+    R_(c + 1, c) = 0.0;
+    for (int col = c + 1; col + 1 < q; ++col) {
+      const double r1 = R_(c, col);
+      const double r2 = R_(c + 1, col);
+      R_(c, col) = cs * r1 + sn * r2;
+      R_(c + 1, col) = -sn * r1 + cs * r2;
+    }
+    double* q1 = Q_.col(c).data();
+    double* q2 = Q_.col(c + 1).data();
+    for (int i = 0; i < n_; ++i) {
+      const double v1 = q1[i];
+      const double v2 = q2[i];
+      q1[i] = cs * v1 + sn * v2;
+      q2[i] = -sn * v1 + cs * v2;
+    }
+  }
+  --nact_;
+}
+
+void ActiveSetSolver::clearWorkingSet() noexcept {
+  for (int i = 0; i < nact_; ++i) state_[ws_k_[i]] = 0;
+  nact_ = 0;
+  clearAside();
+}
+
+void ActiveSetSolver::clearAside() noexcept {
+  for (int i = 0; i < naside_; ++i) state_[aside_[i]] = 0;
+  naside_ = 0;
+}
+
+void ActiveSetSolver::addEqualities() noexcept {
+  for (int k = 0; k < nc_; ++k) {
+    if (state_[k] == 0 && isEquality(k) && nact_ < n_) (void)tryAppend(k, 1, 0.0);
+  }
+}
+
+// A new factorisation of (equalities, then the previous inequality sides when keep_inequalities).
+void ActiveSetSolver::rebuildWorkingSet(bool keep_inequalities) noexcept {
+  nprev_ = 0;
+  if (keep_inequalities) {
+    for (int i = 0; i < nact_; ++i) {
+      const int k = ws_k_[i];
+      if (!isEquality(k) && std::isfinite(sideBound(k, ws_side_[i]))) {
+        prev_k_[nprev_] = k;
+        prev_side_[nprev_] = ws_side_[i];
+        ++nprev_;
+      }
+    }
+  }
+  clearWorkingSet();
+  addEqualities();
+  for (int i = 0; i < nprev_ && nact_ < n_; ++i) {
+    if (state_[prev_k_[i]] == 0) (void)tryAppend(prev_k_[i], prev_side_[i], 0.0);
+  }
+  factor_valid_ = true;
+}
+
+// Same P and A: keep the factorisation, drop the sides whose bound became infinite, add the new
+// equality rows.
+void ActiveSetSolver::refreshWorkingSet() noexcept {
+  for (int i = nact_ - 1; i >= 0; --i) {
+    if (!std::isfinite(sideBound(ws_k_[i], ws_side_[i]))) remove(i);
+  }
+  addEqualities();
+}
+
+// ---- iterations --------------------------------------------------------------------------------
+
+// lambda* = -(R'R)^-1 d_W.
+void ActiveSetSolver::computeLambdaStar() noexcept {
+  const int q = nact_;
+  double* t = lam_star_.data();
+  for (int i = 0; i < q; ++i) {
+    const double* ri = R_.col(i).data();
+    t[i] = (-d_[i] - dot(ri, t, i)) / ri[i];
+  }
+  for (int j = q - 1; j >= 0; --j) {
+    const double* rj = R_.col(j).data();
+    const double v = t[j] / rj[j];
+    t[j] = v;
+    if (j > 0) Map(t, j) -= v * ConstMap(rj, j);
+  }
+}
+
+// x = x0 - U^-1 Q1 R lambda.
+void ActiveSetSolver::computeX() noexcept {
+  const int q = nact_;
+  tmp_.head(q).setZero();
+  for (int j = 0; j < q; ++j) tmp_.head(j + 1) += lam_[j] * R_.col(j).head(j + 1);
+  if (q > 0) {
+    work_.noalias() = Q_.leftCols(q) * tmp_.head(q);
+  } else {
+    work_.setZero();
+  }
+  backSolve(work_.data());
+  x_ = x0_ - work_;
+  ax_valid_ = false;
+}
+
+// One step of iterative refinement on the active constraints. x = x0 - P^-1 G_W lambda cancels
+// when x0 is large (a semidefinite P regularised by a small rho): then r = G_W x - b_W is well
+// above rounding, and the correction dx = P^-1 G_W mu, mu = -(R'R)^-1 r, lambda -= mu restores
+// G_W x = b_W and keeps P x + q + G_W lambda unchanged.
+void ActiveSetSolver::refine() noexcept {
+  const int q = nact_;
+  double worst = 0.0;
+  for (int i = 0; i < q; ++i) {
+    const int k = ws_k_[i];
+    const double r =
+        static_cast<double>(ws_side_[i]) * rowDot(k, x_.data()) - sideBound(k, ws_side_[i]);
+    d_[i] = r;  // d_ is recomputed by the next runDual
+    worst = std::max(worst, std::abs(r));
+  }
+  if (!(worst > 1e-3 * settings_.eps_abs)) return;
+  double* mu = lam_star_.data();
+  for (int i = 0; i < q; ++i) {  // R' t = -r
+    const double* ri = R_.col(i).data();
+    mu[i] = (-d_[i] - dot(ri, mu, i)) / ri[i];
+  }
+  for (int j = q - 1; j >= 0; --j) {  // R mu = t
+    const double* rj = R_.col(j).data();
+    const double v = mu[j] / rj[j];
+    mu[j] = v;
+    if (j > 0) Map(mu, j) -= v * ConstMap(rj, j);
+  }
+  tmp_.head(q).setZero();
+  for (int j = 0; j < q; ++j) tmp_.head(j + 1) += mu[j] * R_.col(j).head(j + 1);
+  work_.noalias() = Q_.leftCols(q) * tmp_.head(q);
+  backSolve(work_.data());
+  x_ += work_;
+  lam_.head(q) -= lam_star_.head(q);
+  ax_valid_ = false;
+}
+
+// The most violated side (largest violation / ||a_k||) outside the working set, or -1.
+int ActiveSetSolver::mostViolated(int& side) noexcept {
+  const double tol = settings_.eps_abs;
+  const double* x = x_.data();
+  int best = -1;
+  double best_score = 0.0;
+  auto consider = [&](int k, double value) {
+    const double above = value - hi_[k];
+    const double below = lo_[k] - value;
+    if (above > tol) {
+      const double score = above / norm_[k];
+      if (score > best_score) {
+        best_score = score;
+        best = k;
+        side = 1;
+      }
+    } else if (below > tol) {
+      const double score = below / norm_[k];
+      if (score > best_score) {
+        best_score = score;
+        best = k;
+        side = -1;
+      }
+    }
+  };
+  for (int k = 0; k < m_; ++k) {
+    ax_[k] = rowDot(k, x);
+    if (state_[k] == 0) consider(k, ax_[k]);
+  }
+  ax_valid_ = true;
+  if (has_box_) {
+    for (int j = 0; j < n_; ++j) {
+      if (state_[m_ + j] == 0) consider(m_ + j, x[j]);
+    }
+  }
+  return best;
+}
+
+// Adds a violated side; along a dual ray while its normal is dependent on the working set.
+Status ActiveSetSolver::addViolated(int k, int side, Step& step) noexcept {
+  double lambda_k = 0.0;
+  step = Step::kContinue;
+  while (!tryAppend(k, side, lambda_k)) {
+    // n~_k = N~_W c with R c = h.
+    const int q = nact_;
+    double* c = h_.data();
+    for (int j = q - 1; j >= 0; --j) {
+      const double* rj = R_.col(j).data();
+      const double v = c[j] / rj[j];
+      c[j] = v;
+      if (j > 0) Map(c, j) -= v * ConstMap(rj, j);
+    }
+    double t = kInf;
+    int blocking = -1;
+    for (int j = 0; j < q; ++j) {
+      if (isEquality(ws_k_[j]) || !(c[j] > kZeroTol)) continue;
+      const double ratio = std::max(lam_[j], 0.0) / c[j];
+      if (ratio < t) {
+        t = ratio;
+        blocking = j;
+      }
+    }
+    // Along the ray (-c, 1) the dual objective changes at the rate -delta,
+    // delta = sum_j c_j b_j - b_k, and g_k'x - b_k = delta + sum_j c_j (g_j'x - b_j) = delta while
+    // W holds. delta <= eps_abs: side k is implied by W within the tolerance and violated only by
+    // rounding; set it aside until W changes. (lambda only has to stay >= 0 for the next ratio
+    // test, so a multiplier gathered along the ray may go.)
+    double delta = -sideBound(k, side);
+    for (int j = 0; j < q; ++j) delta += c[j] * sideBound(ws_k_[j], ws_side_[j]);
+    if (delta <= settings_.eps_abs) {
+      state_[k] = kSetAside;
+      aside_[naside_++] = k;
+      return Status::kSolved;
+    }
+    if (blocking < 0) {
+      step = Step::kDone;
+      return Status::kPrimalInfeasible;
+    }
+    if (iterations_ >= settings_.max_iterations) {
+      step = Step::kDone;
+      return Status::kMaxIterations;
+    }
+    ++iterations_;
+    for (int j = 0; j < q; ++j) lam_[j] -= t * c[j];
+    lam_[blocking] = 0.0;
+    lambda_k += t;
+    remove(blocking);
+  }
+  return Status::kSolved;
+}
+
+Status ActiveSetSolver::runDual(const double* q) noexcept {
+  // x0 = -P^-1 q; d_k = b_k - g_k'x0; lambda = 0.
+  for (int i = 0; i < n_; ++i) x0_[i] = -q[i];
+  forwardSolve(x0_.data(), 0);
+  backSolve(x0_.data());
+  if (!allFinite(x0_.data(), n_)) return Status::kNumericalError;
+  for (int i = 0; i < nact_; ++i) {
+    const int k = ws_k_[i];
+    d_[i] = sideBound(k, ws_side_[i]) - static_cast<double>(ws_side_[i]) * rowDot(k, x0_.data());
+    lam_[i] = 0.0;
+  }
+  clearAside();
+  const bool timed = std::isfinite(settings_.time_limit);
+  for (;;) {
+    if (timed &&
+        std::chrono::duration<double>(Clock::now() - start_).count() > settings_.time_limit) {
+      return Status::kTimeLimit;
+    }
+    computeLambdaStar();
+    int blocking = -1;
+    double alpha = kInf;
+    for (int j = 0; j < nact_; ++j) {
+      if (isEquality(ws_k_[j]) || !(lam_star_[j] < -kDualTol)) continue;
+      const double ratio = std::max(lam_[j], 0.0) / (lam_[j] - lam_star_[j]);
+      if (ratio < alpha ||
+          (blocking >= 0 && ratio == alpha && lam_star_[j] < lam_star_[blocking])) {
+        alpha = ratio;
+        blocking = j;
+      }
+    }
+    if (blocking >= 0) {
+      if (iterations_ >= settings_.max_iterations) return Status::kMaxIterations;
+      ++iterations_;
+      for (int j = 0; j < nact_; ++j) lam_[j] += alpha * (lam_star_[j] - lam_[j]);
+      lam_[blocking] = 0.0;
+      remove(blocking);
+      continue;
+    }
+    lam_.head(nact_) = lam_star_.head(nact_);
+    if (!allFinite(lam_.data(), nact_)) return Status::kNumericalError;
+    computeX();
+    if (!allFinite(x_.data(), n_)) return Status::kNumericalError;
+    int side = 0;
+    const int k = mostViolated(side);
+    if (k < 0) {
+      refine();
+      return Status::kSolved;
+    }
+    if (iterations_ >= settings_.max_iterations) return Status::kMaxIterations;
+    ++iterations_;
+    Step step = Step::kContinue;
+    const Status status = addViolated(k, side, step);
+    if (step == Step::kDone) return status;
+  }
+}
+
+// Certificate of dual infeasibility from a proximal step x - x_k (length `step`, inf norm):
+// delta = (x - x_k) / step with P delta = 0, q'delta < 0 and delta in the recession cone of the
+// constraints, all within eps_infeasible.
+bool ActiveSetSolver::isUnboundedDirection(const Problem& p, double step) noexcept {
+  if (!(step > 0.0)) return false;
+  const double tol = settings_.eps_infeasible;
+  double* delta = nt_.data();
+  for (int i = 0; i < n_; ++i) delta[i] = (x_[i] - xk_[i]) / step;
+  if (!(p.q.dot(nt_) < -tol)) return false;
+  double* g = work_.data();
+  symmetricProduct(p.P.valuePtr(), delta, g);
+  if (infNorm(g, n_) > tol) return false;
+  for (int k = 0; k < nc_; ++k) {
+    const double v = rowDot(k, delta);
+    if ((std::isfinite(hi_[k]) && v > tol) || (std::isfinite(lo_[k]) && v < -tol)) return false;
+  }
+  return true;
+}
+
+// Outputs and residuals of the original problem.
+void ActiveSetSolver::finish(const Problem& p, Status status) noexcept {
+  y_.setZero();
+  w_.setZero();
+  for (int i = 0; i < nact_; ++i) {
+    const int k = ws_k_[i];
+    const double v = static_cast<double>(ws_side_[i]) * lam_[i];
+    if (k < m_) {
+      y_[k] = v;
+    } else if (has_box_) {
+      w_[k - m_] = v;
+    }
+  }
+  // work_ = P x (upper triangle), then the gradient of the Lagrangian.
+  const double* x = x_.data();
+  double* g = work_.data();
+  symmetricProduct(p.P.valuePtr(), x, g);
+  info_.objective = 0.5 * work_.dot(x_) + p.q.dot(x_) + p.c;
+  work_ += p.q;
+  for (int i = 0; i < nact_; ++i) {  // A'y: only the rows of the working set have y != 0
+    const int k = ws_k_[i];
+    if (k >= m_) continue;
+    for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) g[csr_col_[t]] += csr_val_[t] * y_[k];
+  }
+  if (has_box_) work_ += w_;
+  info_.dual_residual = infNorm(g, n_);
+  if (!ax_valid_) {
+    for (int k = 0; k < m_; ++k) ax_[k] = rowDot(k, x);
+  }
+  double primal = 0.0;
+  for (int k = 0; k < m_; ++k) primal = std::max({primal, lo_[k] - ax_[k], ax_[k] - hi_[k]});
+  if (has_box_) {
+    for (int j = 0; j < n_; ++j)
+      primal = std::max({primal, lo_[m_ + j] - x[j], x[j] - hi_[m_ + j]});
+  }
+  info_.primal_residual = primal;
+  info_.duality_gap = 0.0;
+  info_.iterations = iterations_;
+  if (status == Status::kSolved &&
+      !(std::isfinite(info_.dual_residual) && std::isfinite(info_.objective))) {
+    status = Status::kNumericalError;
+  }
+  info_.status = status;
+  ws_valid_ = status == Status::kSolved;
+}
+
+Status ActiveSetSolver::solve(const Problem& p) noexcept {
+  start_ = Clock::now();
+  info_ = Info{};
+  info_.setup_time = setup_time_;
+  auto done = [&](Status status) {
+    info_.status = status;
+    info_.solve_time = std::chrono::duration<double>(Clock::now() - start_).count();
+    return status;
+  };
+  if (!ready_ || !samePattern(p) || !readValues(p)) return done(Status::kInvalidInput);
+  iterations_ = 0;
+  ax_valid_ = false;
+  if (n_ == 0) {
+    info_.objective = p.c;
+    return done(Status::kSolved);
+  }
+
+  // Values of P and A: re-use the factorisations when they did not change.
+  const Eigen::Index nnz_p = p.P.nonZeros();
+  const Eigen::Index nnz_a = p.A.nonZeros();
+  // Values bit-identical to the cached ones were checked when they were cached.
+  const bool p_same = values_cached_ && sameBits(p.P.valuePtr(), p_values_.data(), nnz_p);
+  const bool a_same = values_cached_ && sameBits(p.A.valuePtr(), a_values_.data(), nnz_a);
+  if ((!p_same && !allFinite(p.P.valuePtr(), nnz_p)) ||
+      (!a_same && !allFinite(p.A.valuePtr(), nnz_a))) {
+    return done(Status::kInvalidInput);
+  }
+  if (!p_same) {
+    std::copy(p.P.valuePtr(), p.P.valuePtr() + nnz_p, p_values_.data());
+    prox_ = false;
+    rho_ = 0.0;
+    if (!factorise(p, 0.0)) {
+      // ||P||_inf of the symmetric matrix.
+      double* rs = work_.data();
+      std::fill(rs, rs + n_, 0.0);
+      for (int j = 0; j < n_; ++j) {
+        for (int t = p_outer_[j]; t < p_outer_[j + 1]; ++t) {
+          const double v = std::abs(p_values_[t]);
+          rs[p_inner_[t]] += v;
+          if (p_inner_[t] != j) rs[j] += v;
+        }
+      }
+      prox_ = true;
+      rho_ = kProxRho * std::max(1.0, infNorm(rs, n_));
+      if (!factorise(p, rho_)) {
+        values_cached_ = false;
+        ws_valid_ = false;
+        factor_valid_ = false;
+        return done(Status::kNumericalError);
+      }
+    }
+  }
+  if (!a_same) {
+    std::copy(p.A.valuePtr(), p.A.valuePtr() + nnz_a, a_values_.data());
+    for (int t = 0; t < static_cast<int>(nnz_a); ++t) csr_val_[t] = a_values_[csr_from_csc_[t]];
+    for (int i = 0; i < m_; ++i) {
+      double s = 0.0;
+      for (int t = csr_ptr_[i]; t < csr_ptr_[i + 1]; ++t) s += csr_val_[t] * csr_val_[t];
+      norm_[i] = s > 0.0 ? std::sqrt(s) : 1.0;
+    }
+  }
+  values_cached_ = true;
+  if (!p_same || !a_same) factor_valid_ = false;
+
+  // Working set: x0 is needed by tryAppend for d; runDual recomputes d for the current q anyway.
+  x0_.setZero();
+  const bool warm = settings_.warm_start && ws_valid_;
+  if (warm && factor_valid_) {
+    refreshWorkingSet();
+  } else {
+    rebuildWorkingSet(warm);
+  }
+
+  Status status = Status::kSolved;
+  if (!prox_) {
+    status = runDual(p.q.data());
+  } else {
+    if (warm) {
+      xk_ = x_;
+    } else {
+      xk_.setZero();
+    }
+    const int max_outer = settings_.max_iterations;
+    for (int outer = 0;; ++outer) {
+      qeff_ = p.q - rho_ * xk_;
+      status = runDual(qeff_.data());
+      if (status != Status::kSolved) break;
+      const double size = infNorm(x_.data(), n_);
+      if (!(size <= kDivergence)) {
+        status = Status::kDualInfeasible;
+        break;
+      }
+      double step = 0.0;
+      for (int i = 0; i < n_; ++i) step = std::max(step, std::abs(x_[i] - xk_[i]));
+      if (step > settings_.eps_abs && isUnboundedDirection(p, step)) {
+        status = Status::kDualInfeasible;
+        break;
+      }
+      xk_ = x_;
+      // P x + q + A'y + w = rho (x_k - x): the original problem is stationary once rho * step is
+      // small.
+      if (rho_ * step <= settings_.eps_abs) break;
+      if (outer + 1 >= max_outer) {
+        status = Status::kMaxIterations;
+        break;
+      }
+    }
+  }
+  finish(p, status);
+  return done(info_.status);
+}
+
+}  // namespace
+
+std::unique_ptr<Solver> makeActiveSetSolver() { return std::make_unique<ActiveSetSolver>(); }
+
+}  // namespace locoman::qp

@@ -1,0 +1,187 @@
+// The interior-point back-end: KKT conditions recomputed from the data on random QPs of several shapes, closed
+// forms, infeasible and unbounded problems, bad input, and no allocation after setup.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include "alloc_counter.hpp"
+#include "qp/solvers.hpp"
+#include "random_qp.hpp"
+
+namespace locoman::qp {
+namespace {
+
+using testing::QpShape;
+using testing::randomQp;
+
+// The solver's own tolerance is 1e-8 here; KKT residuals recomputed independently must be within 1e-6.
+constexpr double kKktTol = 1e-6;
+
+Settings tight() {
+  Settings s;
+  s.eps_abs = 1e-9;
+  s.eps_rel = 1e-9;
+  s.eps_gap_abs = 1e-9;
+  s.eps_gap_rel = 1e-9;
+  return s;
+}
+
+void expectKkt(const Problem& p, const Solver& solver, const std::string& label) {
+  ASSERT_EQ(solver.info().status, Status::kSolved) << label << ": " << toString(solver.info().status);
+  const KktResiduals r = kktResiduals(p, solver.x(), solver.y(), solver.w());
+  EXPECT_LT(r.primal, kKktTol) << label;
+  EXPECT_LT(r.dual, kKktTol * (1.0 + r.scale_dual)) << label;
+  EXPECT_LT(r.complementarity, kKktTol * (1.0 + std::abs(r.objective))) << label;
+  EXPECT_LT(r.sign, kKktTol) << label;
+  EXPECT_NEAR(solver.info().objective, r.objective, 1e-9 * (1.0 + std::abs(r.objective))) << label;
+}
+
+struct ShapeCase {
+  QpShape shape;
+  const char* name;
+};
+
+class IpmRandom : public ::testing::TestWithParam<ShapeCase> {};
+
+TEST_P(IpmRandom, KktConditionsHold) {
+  const ShapeCase c = GetParam();
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    for (const auto& [n, m] : {std::pair{10, 6}, std::pair{30, 20}, std::pair{60, 45}}) {
+      const Problem p = randomQp(c.shape, n, m, seed);
+      auto solver = makeIpmSolver();
+      ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
+      (void)solver->solve(p);
+      expectKkt(p, *solver, std::string(c.name) + " seed " + std::to_string(seed) + " n " + std::to_string(n));
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, IpmRandom,
+                         ::testing::Values(ShapeCase{QpShape::kGeneral, "general"},
+                                           ShapeCase{QpShape::kEqualityOnly, "equality"},
+                                           ShapeCase{QpShape::kBoxOnly, "box"},
+                                           ShapeCase{QpShape::kDegenerate, "degenerate"},
+                                           ShapeCase{QpShape::kRankDeficientP, "rank_deficient"},
+                                           ShapeCase{QpShape::kLinear, "linear"}),
+                         [](const auto& test_info) { return std::string(test_info.param.name); });
+
+TEST(Ipm, EqualityQpMatchesTheKktSolve) {
+  const Problem p = randomQp(QpShape::kEqualityOnly, 12, 5, 42);
+  const Eigen::MatrixXd P = Eigen::MatrixXd(p.P).selfadjointView<Eigen::Upper>();
+  const Eigen::MatrixXd A(p.A);
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(17, 17);
+  K.topLeftCorner(12, 12) = P;
+  K.topRightCorner(12, 5) = A.transpose();
+  K.bottomLeftCorner(5, 12) = A;
+  Eigen::VectorXd rhs(17);
+  rhs << -p.q, p.l;
+  const Eigen::VectorXd sol = K.fullPivLu().solve(rhs);
+  auto solver = makeIpmSolver();
+  ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
+  ASSERT_EQ(solver->solve(p), Status::kSolved);
+  EXPECT_LT((solver->x() - sol.head(12)).lpNorm<Eigen::Infinity>(), 1e-7);
+  EXPECT_LT((solver->y() - sol.tail(5)).lpNorm<Eigen::Infinity>(), 1e-6);
+}
+
+TEST(Ipm, DiagonalBoxQpIsTheClampedMinimiser) {
+  Problem p;
+  p.n = 4;
+  p.m = 0;
+  Eigen::Vector4d d(1.0, 2.0, 0.5, 4.0), q(-3.0, 1.0, 0.2, -10.0);
+  p.P = Eigen::MatrixXd(d.asDiagonal()).sparseView();
+  p.q = q;
+  p.A.resize(0, 4);
+  p.l.resize(0);
+  p.u.resize(0);
+  p.xl = Eigen::Vector4d(-1.0, -1.0, -1.0, -1.0);
+  p.xu = Eigen::Vector4d(1.0, 1.0, 1.0, 1.0);
+  p.P.makeCompressed();
+  p.A.makeCompressed();
+  auto solver = makeIpmSolver();
+  ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
+  ASSERT_EQ(solver->solve(p), Status::kSolved);
+  const Eigen::Vector4d expected = (-q.array() / d.array()).max(-1.0).min(1.0);
+  EXPECT_LT((solver->x() - expected).lpNorm<Eigen::Infinity>(), 1e-7);
+}
+
+TEST(Ipm, InfeasibleProblemIsReported) {
+  // x0 + x1 >= 2 and x0 + x1 <= 1.
+  Problem p;
+  p.n = 2;
+  p.m = 2;
+  p.P = Eigen::MatrixXd(Eigen::Matrix2d::Identity()).sparseView();
+  p.q = Eigen::Vector2d(1.0, -1.0);
+  Eigen::MatrixXd A(2, 2);
+  A << 1.0, 1.0, 1.0, 1.0;
+  p.A = A.sparseView();
+  p.l = Eigen::Vector2d(2.0, -kInf);
+  p.u = Eigen::Vector2d(kInf, 1.0);
+  p.P.makeCompressed();
+  p.A.makeCompressed();
+  auto solver = makeIpmSolver();
+  ASSERT_EQ(solver->setup(p, Settings{}), Status::kSolved);
+  EXPECT_EQ(solver->solve(p), Status::kPrimalInfeasible);
+}
+
+TEST(Ipm, UnboundedProblemIsReported) {
+  // min -x0 + x1^2 subject to x0 >= 0: unbounded along +x0.
+  Problem p;
+  p.n = 2;
+  p.m = 1;
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(2, 2);
+  P(1, 1) = 1.0;
+  p.P = P.sparseView();
+  p.q = Eigen::Vector2d(-1.0, 0.0);
+  Eigen::MatrixXd A(1, 2);
+  A << 1.0, 0.0;
+  p.A = A.sparseView();
+  p.l = Eigen::VectorXd::Constant(1, 0.0);
+  p.u = Eigen::VectorXd::Constant(1, kInf);
+  p.P.makeCompressed();
+  p.A.makeCompressed();
+  auto solver = makeIpmSolver();
+  ASSERT_EQ(solver->setup(p, Settings{}), Status::kSolved);
+  EXPECT_EQ(solver->solve(p), Status::kDualInfeasible);
+}
+
+TEST(Ipm, BadInputIsInvalidNeverACrash) {
+  Problem p = randomQp(QpShape::kGeneral, 8, 4, 3);
+  auto solver = makeIpmSolver();
+  ASSERT_EQ(solver->setup(p, Settings{}), Status::kSolved);
+  Problem nan = p;
+  nan.q[2] = std::nan("");
+  EXPECT_EQ(solver->solve(nan), Status::kInvalidInput);
+  Problem crossed = p;
+  crossed.l[0] = 1.0;
+  crossed.u[0] = 0.0;
+  EXPECT_EQ(solver->solve(crossed), Status::kInvalidInput);
+  Problem wrong = randomQp(QpShape::kGeneral, 9, 4, 3);
+  EXPECT_EQ(solver->solve(wrong), Status::kInvalidInput);
+  EXPECT_EQ(solver->solve(p), Status::kSolved);  // and it still works
+  Settings bad;
+  bad.max_iterations = 0;
+  EXPECT_EQ(makeIpmSolver()->setup(p, bad), Status::kInvalidInput);
+}
+
+TEST(Ipm, SolveAllocatesNothingAfterSetup) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "malloc counting unavailable under ASan";
+  Problem p = randomQp(QpShape::kGeneral, 40, 30, 5);
+  auto solver = makeIpmSolver();
+  ASSERT_EQ(solver->setup(p, Settings{}), Status::kSolved);
+  ASSERT_EQ(solver->solve(p), Status::kSolved);
+  std::size_t allocations = 0;
+  int solved = 0;
+  {
+    testing::ScopedAllocationCount count;
+    for (int k = 0; k < 20; ++k) {
+      p.q[k % p.n] += 0.01;
+      solved += solver->solve(p) == Status::kSolved ? 1 : 0;
+    }
+    allocations = count.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(solved, 20);
+}
+
+}  // namespace
+}  // namespace locoman::qp
