@@ -23,6 +23,7 @@ void BM_IsmpcQp(benchmark::State& state) {
   auto solver = qp::makeSolver(name);
   qp::Settings s;
   s.warm_start = true;
+  s.max_iterations = 2000;  // the first (cold) active-set solve of C = 200 needs about 400 working-set changes
   if (solver->setup(mpc.problem.problem(), s) != qp::Status::kSolved) {
     state.SkipWithError("setup failed");
     return;
@@ -31,8 +32,9 @@ void BM_IsmpcQp(benchmark::State& state) {
   int tick = 0, failures = 0;
   for (auto _ : state) {
     const double t = 0.01 * (tick++ % 500);
-    const double com[2] = {0.02 * std::sin(t), 0.04 * std::sin(2.0 * t)};
-    const double vel[2] = {0.05 + 0.02 * std::cos(t), 0.08 * std::cos(2.0 * t)};
+    // A smooth drift of the LIP state around the nominal walking state (a 5 s period), as between MPC ticks.
+    const double com[2] = {0.01 * std::sin(t), 0.005 * std::sin(2.0 * t)};
+    const double vel[2] = {0.05 + 0.01 * std::cos(t), -0.25 + 0.01 * std::cos(2.0 * t)};
     const double zmp0[2] = {0.0, 0.0};
     mpc.setState(com, vel, zmp0);
     rec.start();

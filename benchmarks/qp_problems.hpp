@@ -17,6 +17,13 @@
 
 namespace locoman::bench {
 
+// A walking state: forward velocity and the lateral velocity towards the next support (the right foot, -y);
+// with zero lateral velocity the first lateral step would be infeasible (the capture point must lie in the span
+// of the future ZMP: x_u = eta int exp(-eta t) x_z(t) dt).
+inline constexpr double kNominalCom[2] = {0.0, 0.0};
+inline constexpr double kNominalComVelocity[2] = {0.05, -0.25};
+inline constexpr double kNominalZmp[2] = {0.0, 0.0};
+
 struct IsmpcQp {
   qp::StructuredProblem problem;
   qp::ConstraintTermId zmp[2], kinematic[2], stability[2];
@@ -127,8 +134,7 @@ inline IsmpcQp makeIsmpcQp(int C) {
     for (int i = 0; i < C; ++i) sv[i] = std::exp(-i * out.eta * out.delta);
     out.problem.setConstraint(out.stability[a], sv, Eigen::VectorXd::Zero(1), Eigen::VectorXd::Zero(1));
   }
-  const double com[2] = {0.0, 0.0}, vel[2] = {0.05, 0.0}, zmp0[2] = {0.0, 0.0};
-  out.setState(com, vel, zmp0);
+  out.setState(kNominalCom, kNominalComVelocity, kNominalZmp);
   return out;
 }
 

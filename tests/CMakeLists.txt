@@ -45,6 +45,7 @@ set_tests_properties(packaging.consumer PROPERTIES LABELS integration TIMEOUT 60
 locoman_add_test(qp_ipm_test unit SOURCES unit/qp/ipm_test.cpp LIBS locoman::qp)
 locoman_add_test(qp_builder_test unit SOURCES unit/qp/builder_test.cpp LIBS locoman::qp)
 locoman_add_test(qp_agreement_test unit SOURCES unit/qp/solvers_agreement_test.cpp LIBS locoman::qp)
+target_include_directories(qp_agreement_test PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
 locoman_add_test(qp_reference_test unit SOURCES unit/qp/reference_solvers_test.cpp LIBS locoman::qp)
 locoman_add_test(qp_qps_test unit SOURCES unit/qp/qps_reader_test.cpp LIBS locoman::qp)
 locoman_add_test(qp_active_set_test unit SOURCES unit/qp/active_set_test.cpp LIBS locoman::qp)

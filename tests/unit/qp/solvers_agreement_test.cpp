@@ -8,6 +8,7 @@
 
 #include "locoman/qp/qps_reader.hpp"
 #include "locoman/qp/solver.hpp"
+#include "qp_problems.hpp"
 #include "random_qp.hpp"
 #include "test_paths.hpp"
 
@@ -62,6 +63,29 @@ TEST(Agreement, IpmAndActiveSetAgreeWithIpoptOnRandomQps) {
     }
   }
   EXPECT_GE(compared, 60);
+}
+
+// The IS-MPC QP of the benchmarks (iCub, C = 100 and 200): the online solvers agree with Ipopt, and the ZMP,
+// kinematic and stability rows hold at the returned point.
+TEST(Agreement, IsmpcQpAgreesWithIpopt) {
+  for (int C : {100, 200}) {
+    auto mpc = bench::makeIsmpcQp(C);
+    const Problem& p = mpc.problem.problem();
+    Settings s = tolerance(1e-9);
+    s.max_iterations = 2000;
+    Status si;
+    const double ref = solveWith("ipopt", p, s, &si);
+    ASSERT_EQ(si, Status::kSolved) << C;
+    for (const char* name : {"ipm", "active_set"}) {
+      auto solver = makeSolver(name);
+      ASSERT_EQ(solver->setup(p, s), Status::kSolved);
+      ASSERT_EQ(solver->solve(p), Status::kSolved) << name << " C " << C;
+      EXPECT_NEAR(solver->info().objective, ref, 1e-6 * std::abs(ref)) << name << " C " << C;
+      const KktResiduals r = kktResiduals(p, solver->x(), solver->y(), solver->w());
+      EXPECT_LT(r.primal, 1e-7) << name;
+      EXPECT_LT(r.dual, 1e-6 * (1.0 + r.scale_dual)) << name;
+    }
+  }
 }
 
 std::map<std::string, double> references() {
