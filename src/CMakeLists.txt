@@ -26,4 +26,8 @@ locoman_add_module(qp
 target_include_directories(locoman_qp PRIVATE ${LOCOMAN_SUITESPARSE_INCLUDE_DIR})
 target_compile_definitions(locoman_qp PRIVATE HAVE_CSTDDEF)
 
+locoman_add_module(gait
+  SOURCES gait/stability.cpp gait/footstep_planner.cpp gait/swing.cpp gait/gait_generator.cpp
+  PUBLIC_DEPS locoman::qp)
+
 add_subdirectory(apps)

@@ -1,0 +1,121 @@
+#pragma once
+/// \file
+/// \brief IS-MPC gait generation (Scianca, De Simone, Lanari, Oriolo, T-RO 2020) from reference velocities.
+///
+/// Every delta the generator (1) plans the candidate footsteps over T_p (timing rule, QP1, QP2:
+/// footstep_planner.hpp), (2) solves the IS-MPC QP over T_c = C delta with the ZMP velocities of both axes and the
+/// positions of the footsteps that fall inside T_c as variables (cost: ZMP velocities squared plus beta times the
+/// distance to the candidates; constraints: the ZMP inside the footprint box rotated by theta_j in single support
+/// and the box moving from one footstep to the next in double support, x and y coupled; the kinematic box between
+/// consecutive footsteps in the previous footstep's frame; the stability constraint with the selected tail), and
+/// (3) integrates the first sample of the LIP exactly. A footstep is fixed from the moment its swing starts.
+///
+/// Start: from standing (ZMP box between the feet), a nonzero command starts an initial double support in which
+/// the box moves to the first support foot. Stop: when the command is zero the next step closes the feet at the
+/// nominal distance, the box then moves back between the feet, and the robot stands.
+///
+/// Real-time contract: configure() allocates; step() allocates nothing, never throws, and on a failed solve keeps
+/// the previous ZMP plan shifted by one sample (counted).
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "locoman/gait/footstep_planner.hpp"
+#include "locoman/gait/lip.hpp"
+#include "locoman/gait/stability.hpp"
+#include "locoman/gait/swing.hpp"
+#include "locoman/qp/builder.hpp"
+#include "locoman/qp/solver.hpp"
+
+namespace locoman::gait {
+
+struct GaitSettings {
+  double com_height = 0.53;                 ///< h, m
+  double gravity = 9.81;                    ///< m/s^2
+  double dt = 0.01;                         ///< delta, s
+  double control_horizon = 1.0;             ///< T_c, s (C = T_c / delta)
+  Tail tail = Tail::kAnticipative;
+  double zmp_box_x = 0.06;                  ///< d_z,x, m, centred on the sole frame
+  double zmp_box_y = 0.04;                  ///< d_z,y, m
+  double beta = 1e4;                        ///< weight of the footstep term
+  double double_support_fraction = 0.4;     ///< T_ds / T_s
+  double initial_double_support = 1.0;      ///< s, the first double support when starting to walk
+  double swing_apex = 0.025;                ///< m
+  double max_zmp_velocity = 0.5;            ///< m/s, used for the T-RO recursive-feasibility bound on T_p
+  std::string solver = "active_set";
+  FootstepPlannerSettings footsteps;
+  /// \brief Throws std::invalid_argument naming the field.
+  void validate() const;
+  /// \brief The sufficient bound of T-RO eq. 28: T_p >= T_c + (1/eta) log(2 v_z,max / (eta d_z,x)), s.
+  [[nodiscard]] double previewBound() const;
+};
+
+enum class Support { kLeft, kRight, kDouble };
+[[nodiscard]] const char* toString(Support s) noexcept;
+
+/// \brief A footstep of the output: the world pose of that foot's sole frame and when it is in contact there.
+struct Footstep {
+  int index = 0;
+  Side side = Side::kLeft;
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();  ///< m
+  double theta = 0.0;                                  ///< rad
+  double t_start = 0.0;                                ///< s, contact begins (0 for the initial feet)
+  double t_end = -1.0;                                 ///< s, contact ends (lift-off); < 0 while in contact
+};
+
+/// \brief The generator's output for one delta.
+struct GaitSample {
+  double t = 0.0;                                             ///< s, time of this sample (after integration)
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();              ///< m, world
+  Eigen::Vector3d com_velocity = Eigen::Vector3d::Zero();     ///< m/s
+  Eigen::Vector3d com_acceleration = Eigen::Vector3d::Zero(); ///< m/s^2
+  Eigen::Vector2d zmp = Eigen::Vector2d::Zero();              ///< m
+  Support support = Support::kDouble;
+  bool swinging = false;
+  Side swing_side = Side::kLeft;
+  SwingSample swing;                                          ///< valid while swinging
+  Eigen::Vector2d zmp_box_centre = Eigen::Vector2d::Zero();   ///< m: the support region's box at this time
+  double zmp_box_theta = 0.0;                                 ///< rad
+  qp::Status status = qp::Status::kSolved;
+  double solve_time = 0.0;                                    ///< s
+  bool saturated = false;                                     ///< the command was saturated (QP1/QP2 bounds)
+};
+
+class GaitGenerator {
+ public:
+  GaitGenerator();
+  ~GaitGenerator();
+  /// \brief Sets up every QP and buffer. Feet: the initial world poses of the left and right sole frames.
+  /// The CoM starts at rest above the midpoint, ZMP at the midpoint. Throws std::invalid_argument.
+  void configure(const GaitSettings& settings, const Eigen::Vector3d& left_foot_xy_theta,
+                 const Eigen::Vector3d& right_foot_xy_theta, std::size_t max_footsteps = 4096);
+  /// \brief Advances by delta with the commands. Allocation-free, never throws.
+  const GaitSample& step(const CommandSchedule& commands) noexcept;
+
+  [[nodiscard]] const std::vector<Footstep>& footsteps() const noexcept { return footsteps_; }
+  [[nodiscard]] const GaitSettings& settings() const noexcept { return settings_; }
+  [[nodiscard]] int controlSamples() const noexcept { return C_; }
+  [[nodiscard]] int previewSamples() const noexcept { return P_; }
+  [[nodiscard]] int qpFailures() const noexcept { return qp_failures_; }
+  [[nodiscard]] int saturations() const noexcept { return saturations_; }
+  [[nodiscard]] double time() const noexcept { return t_; }
+  [[nodiscard]] const LipState& stateX() const noexcept { return x_; }
+  [[nodiscard]] const LipState& stateY() const noexcept { return y_; }
+
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  GaitSettings settings_;
+  int C_ = 0, P_ = 0;
+  double t_ = 0.0;
+  LipState x_, y_;
+  std::vector<Footstep> footsteps_;
+  GaitSample sample_;
+  int qp_failures_ = 0;
+  int saturations_ = 0;
+};
+
+}  // namespace locoman::gait
