@@ -5,10 +5,6 @@ locoman_add_module(model
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS dart dart-utils-urdf NLopt::nlopt PkgConfig::TINYXML2)
 
-locoman_add_module(io
-  SOURCES io/yaml_reader.cpp io/robot_config.cpp
-  PUBLIC_DEPS locoman::model
-  PRIVATE_DEPS yaml-cpp)
 
 # Ipopt 3.11 (Debian): pkg-config only; its headers need HAVE_CSTDDEF defined before inclusion.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt)
@@ -29,5 +25,10 @@ target_compile_definitions(locoman_qp PRIVATE HAVE_CSTDDEF)
 locoman_add_module(gait
   SOURCES gait/stability.cpp gait/footstep_planner.cpp gait/swing.cpp gait/gait_generator.cpp
   PUBLIC_DEPS locoman::qp)
+
+locoman_add_module(io
+  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait
+  PRIVATE_DEPS yaml-cpp)
 
 add_subdirectory(apps)

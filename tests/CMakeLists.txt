@@ -54,3 +54,8 @@ locoman_add_test(qp_active_set_test unit SOURCES unit/qp/active_set_test.cpp LIB
 locoman_add_test(gait_test unit SOURCES unit/gait/stability_test.cpp unit/gait/footstep_planner_test.cpp
                  unit/gait/gait_generator_test.cpp
                  LIBS locoman::gait)
+
+# ---- gait, end to end through the command line ----
+locoman_add_test(gait_files_test integration SOURCES integration/gait_files_test.cpp LIBS)
+target_compile_definitions(gait_files_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
+add_dependencies(gait_files_test locoman)

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   Job job;
   addModelCommands(app, job);
   addQpCommands(app, job);
+  addGaitCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -74,7 +74,8 @@ void FootstepPlannerSettings::validate() const {
 double FootstepPlanner::stepDuration(double speed) const noexcept {
   const auto& s = settings_;
   const double T = s.nominal_step_duration * (s.timing_alpha + s.cruise_velocity) / (s.timing_alpha + std::abs(speed));
-  return std::clamp(T, s.min_step_duration, s.max_step_duration);
+  const double clamped = std::clamp(T, s.min_step_duration, s.max_step_duration);
+  return s.time_step > 0.0 ? std::max(s.time_step, std::round(clamped / s.time_step) * s.time_step) : clamped;
 }
 
 void FootstepPlanner::configure(const FootstepPlannerSettings& settings) {

@@ -139,7 +139,9 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
   P_ = static_cast<int>(std::lround(settings.footsteps.preview / settings.dt));
   d.lip = Lip(settings.com_height, settings.gravity, settings.dt);
   d.stability = StabilityConstraint(d.lip.eta(), settings.dt, C_, P_);
-  d.planner.configure(settings.footsteps);
+  FootstepPlannerSettings fs = settings.footsteps;
+  fs.time_step = settings.dt;  // step timestamps on the MPC's sampling grid
+  d.planner.configure(fs);
   d.plan.reserve(d.planner.maxSteps());
   d.segments.resize(2 * d.planner.maxSteps() + 8);
   footsteps_.clear();
@@ -296,7 +298,7 @@ void GaitGenerator::Impl::buildTimeline(double t, const std::vector<Footstep>& f
       next.variable = true;
       next.k = j;
     }
-    const double ss = t_prev + (1.0 - s.double_support_fraction) * (plan[j].t_step - t_prev);
+    const double ss = t_prev + std::round((1.0 - s.double_support_fraction) * (plan[j].t_step - t_prev) / s.dt) * s.dt;
     add(t_prev, ss, SegmentKind::kSingle, prev, Ref{});
     add(ss, plan[j].t_step, SegmentKind::kDouble, prev, next);
     prev = next;
@@ -390,7 +392,7 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
     } else if (footsteps_.size() < footsteps_.capacity()) {
       // Lift-off: the first planned footstep becomes fixed.
       const PlannedFootstep& f = d.plan[0];
-      const double ss = t + (1.0 - s.double_support_fraction) * (f.t_step - t);
+      const double ss = t + std::round((1.0 - s.double_support_fraction) * (f.t_step - t) / s.dt) * s.dt;
       footsteps_[d.swing_from].t_end = t;
       Footstep fs;
       fs.index = static_cast<int>(footsteps_.size());

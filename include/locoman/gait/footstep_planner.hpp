@@ -59,6 +59,7 @@ struct FootstepPlannerSettings {
   double lateral_distance = 0.14;      ///< l, m between the feet
   double kinematic_box_x = 0.30;       ///< d_a,x, m
   double kinematic_box_y = 0.06;       ///< d_a,y, m
+  double time_step = 0.0;              ///< s: when > 0, step durations are rounded to multiples of it (MPC delta)
   double preview = 1.5;                ///< T_p, s (>= the T-RO bound, 1.31 s at iCub defaults)
   void validate() const;
 };

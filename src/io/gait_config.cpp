@@ -1,0 +1,179 @@
+#include "locoman/io/gait_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "io/yaml_reader.hpp"
+#include "locoman/core/error.hpp"
+#include "locoman/io/robot_config.hpp"
+
+namespace locoman::io {
+
+namespace fs = std::filesystem;
+
+GaitConfig loadGaitConfig(const std::string& path) {
+  const YAML::Node node = loadYamlFile(path);
+  MapReader root(node, path, "");
+  const int version = root.integer("schema_version");
+  if (version != 1) throw root.error("schema_version", "unsupported schema version " + std::to_string(version));
+  GaitConfig c;
+  c.source_file = path;
+  const fs::path robot_rel = root.string("robot");
+  c.robot_file = (robot_rel.is_absolute() ? robot_rel : fs::path(path).parent_path() / robot_rel).lexically_normal().string();
+  auto& s = c.settings;
+  {
+    MapReader lip = root.map("lip");
+    s.com_height = lip.positive("com_height");
+    s.gravity = lip.positive("gravity");
+    s.dt = lip.positive("dt");
+    lip.finish();
+  }
+  {
+    MapReader m = root.map("mpc");
+    s.control_horizon = m.positive("control_horizon");
+    const std::string tail = m.string("tail");
+    if (!gait::parseTail(tail, s.tail)) {
+      throw m.error("tail", "expected truncated, periodic or anticipative, got '" + tail + "'");
+    }
+    s.beta = m.positive("beta");
+    s.max_zmp_velocity = m.positive("max_zmp_velocity");
+    s.solver = m.string("solver");
+    m.finish();
+  }
+  {
+    MapReader z = root.map("zmp_box");
+    s.zmp_box_x = z.positive("x");
+    s.zmp_box_y = z.positive("y");
+    z.finish();
+  }
+  {
+    MapReader t = root.map("timing");
+    auto& f = s.footsteps;
+    f.nominal_step_duration = t.positive("nominal_step_duration");
+    f.cruise_velocity = t.positive("cruise_velocity");
+    f.timing_alpha = t.positive("alpha");
+    f.min_step_duration = t.positive("min_step_duration");
+    f.max_step_duration = t.positive("max_step_duration");
+    s.double_support_fraction = t.positive("double_support_fraction");
+    s.initial_double_support = t.positive("initial_double_support");
+    f.preview = t.positive("preview");
+    t.finish();
+  }
+  {
+    MapReader fsr = root.map("footsteps");
+    auto& f = s.footsteps;
+    f.theta_max = fsr.positive("theta_max");
+    f.lateral_distance = fsr.positive("lateral_distance");
+    f.kinematic_box_x = fsr.positive("kinematic_box_x");
+    f.kinematic_box_y = fsr.positive("kinematic_box_y");
+    s.swing_apex = fsr.number("swing_apex");
+    fsr.finish();
+  }
+  root.finish();
+  try {
+    s.validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(path, 0, "", e.what());
+  }
+  if (s.footsteps.preview < s.previewBound() - 1e-12) {
+    throw root.error("timing", "preview " + std::to_string(s.footsteps.preview) +
+                                   " s is below the T-RO recursive-feasibility bound " +
+                                   std::to_string(s.previewBound()) + " s (T_c + log(2 v_max / (eta d_zx)) / eta)");
+  }
+  // Initial feet: the sole frames at the robot's home posture.
+  const Robot robot = loadRobot(c.robot_file);
+  if (!robot.description.home) {
+    throw ConfigError(c.robot_file, 0, "home_posture", "no home posture stored; run `locoman model home`");
+  }
+  auto data = robot.model->createData();
+  data.update(*robot.model, robot.description.home->q, Eigen::VectorXd::Zero(robot.model->nv()));
+  auto pose = [&](const std::string& frame) {
+    const Eigen::Isometry3d T = data.framePose(*robot.model, robot.model->frameId(frame));
+    return Eigen::Vector3d(T.translation().x(), T.translation().y(), std::atan2(T.linear()(1, 0), T.linear()(0, 0)));
+  };
+  c.left_foot = pose(robot.description.frames.left_sole);
+  c.right_foot = pose(robot.description.frames.right_sole);
+  return c;
+}
+
+std::string gaitConfigYaml(const GaitConfig& c) {
+  const auto& s = c.settings;
+  YAML::Emitter out;
+  out.SetDoublePrecision(12);
+  out << YAML::BeginMap;
+  out << YAML::Key << "schema_version" << YAML::Value << 1;
+  out << YAML::Key << "robot" << YAML::Value << c.robot_file;
+  out << YAML::Key << "lip" << YAML::Value << YAML::BeginMap << YAML::Key << "com_height" << YAML::Value << s.com_height
+      << YAML::Key << "gravity" << YAML::Value << s.gravity << YAML::Key << "dt" << YAML::Value << s.dt << YAML::EndMap;
+  out << YAML::Key << "mpc" << YAML::Value << YAML::BeginMap << YAML::Key << "control_horizon" << YAML::Value
+      << s.control_horizon << YAML::Key << "tail" << YAML::Value << gait::toString(s.tail) << YAML::Key << "beta"
+      << YAML::Value << s.beta << YAML::Key << "max_zmp_velocity" << YAML::Value << s.max_zmp_velocity << YAML::Key
+      << "solver" << YAML::Value << s.solver << YAML::EndMap;
+  out << YAML::Key << "zmp_box" << YAML::Value << YAML::BeginMap << YAML::Key << "x" << YAML::Value << s.zmp_box_x
+      << YAML::Key << "y" << YAML::Value << s.zmp_box_y << YAML::EndMap;
+  const auto& f = s.footsteps;
+  out << YAML::Key << "timing" << YAML::Value << YAML::BeginMap << YAML::Key << "nominal_step_duration" << YAML::Value
+      << f.nominal_step_duration << YAML::Key << "cruise_velocity" << YAML::Value << f.cruise_velocity << YAML::Key
+      << "alpha" << YAML::Value << f.timing_alpha << YAML::Key << "min_step_duration" << YAML::Value
+      << f.min_step_duration << YAML::Key << "max_step_duration" << YAML::Value << f.max_step_duration << YAML::Key
+      << "double_support_fraction" << YAML::Value << s.double_support_fraction << YAML::Key << "initial_double_support"
+      << YAML::Value << s.initial_double_support << YAML::Key << "preview" << YAML::Value << f.preview << YAML::EndMap;
+  out << YAML::Key << "footsteps" << YAML::Value << YAML::BeginMap << YAML::Key << "theta_max" << YAML::Value
+      << f.theta_max << YAML::Key << "lateral_distance" << YAML::Value << f.lateral_distance << YAML::Key
+      << "kinematic_box_x" << YAML::Value << f.kinematic_box_x << YAML::Key << "kinematic_box_y" << YAML::Value
+      << f.kinematic_box_y << YAML::Key << "swing_apex" << YAML::Value << s.swing_apex << YAML::EndMap;
+  out << YAML::Key << "derived" << YAML::Value << YAML::BeginMap << YAML::Key << "eta" << YAML::Value
+      << std::sqrt(s.gravity / s.com_height) << YAML::Key << "control_samples" << YAML::Value
+      << static_cast<int>(std::lround(s.control_horizon / s.dt)) << YAML::Key << "preview_samples" << YAML::Value
+      << static_cast<int>(std::lround(f.preview / s.dt)) << YAML::Key << "preview_bound" << YAML::Value
+      << s.previewBound() << YAML::Key << "initial_left_sole" << YAML::Value << YAML::Flow << YAML::BeginSeq
+      << c.left_foot.x() << c.left_foot.y() << c.left_foot.z() << YAML::EndSeq << YAML::Key << "initial_right_sole"
+      << YAML::Value << YAML::Flow << YAML::BeginSeq << c.right_foot.x() << c.right_foot.y() << c.right_foot.z()
+      << YAML::EndSeq << YAML::EndMap;
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+gait::CommandSchedule readCommands(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw ParseError(path, 0, "cannot open the command file");
+  std::string line;
+  if (!std::getline(f, line)) throw ParseError(path, 1, "empty file; expected the header 't,vx,vy,omega'");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line != "t,vx,vy,omega") throw ParseError(path, 1, "expected the header 't,vx,vy,omega', got '" + line + "'");
+  std::vector<gait::VelocityCommand> out;
+  int n = 1;
+  while (std::getline(f, line)) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    double v[4];
+    std::stringstream ss(line);
+    std::string cell;
+    int k = 0;
+    while (std::getline(ss, cell, ',')) {
+      if (k >= 4) throw ParseError(path, n, "expected 4 values (t,vx,vy,omega), got more: '" + line + "'");
+      char* end = nullptr;
+      v[k] = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || end == cell.c_str() || *end != '\0') {
+        throw ParseError(path, n, "column " + std::to_string(k + 1) + ": expected a number, got '" + cell + "'");
+      }
+      if (!std::isfinite(v[k])) throw ParseError(path, n, "column " + std::to_string(k + 1) + ": not finite: '" + cell + "'");
+      ++k;
+    }
+    if (k != 4) throw ParseError(path, n, "expected 4 values (t,vx,vy,omega), got " + std::to_string(k));
+    if (out.empty() && v[0] != 0.0) throw ParseError(path, n, "the first command must start at t = 0, got " + std::to_string(v[0]));
+    if (!out.empty() && !(v[0] > out.back().t)) {
+      throw ParseError(path, n, "t must increase strictly: " + std::to_string(v[0]) + " after " + std::to_string(out.back().t));
+    }
+    out.push_back({v[0], v[1], v[2], v[3]});
+  }
+  if (out.empty()) throw ParseError(path, n, "no command rows");
+  return gait::CommandSchedule(std::move(out));
+}
+
+}  // namespace locoman::io
