@@ -9,3 +9,8 @@ add_executable(qp_bench qp_bench.cpp)
 target_include_directories(qp_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(qp_bench PRIVATE locoman::qp benchmark::benchmark)
 locoman_set_warnings(qp_bench)
+
+add_executable(gait_bench gait_bench.cpp)
+target_include_directories(gait_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gait_bench PRIVATE locoman::gait benchmark::benchmark)
+locoman_set_warnings(gait_bench)

@@ -104,6 +104,19 @@ struct GaitGenerator::Impl {
   int plan_count = 0;      // planned steps kept (after stop truncation)
   bool plan_closes = false;  // the last kept step is a closing step followed by a stop
   bool closing = false;      // the step in progress is the closing step
+  bool swinging = false;     // in single support: the swing target is still an MPC variable (k = 0)
+  Eigen::Vector2d target_candidate = Eigen::Vector2d::Zero();
+  // MPC footstep variables of this tick: candidate, side, orientation, and the previous footstep's pose.
+  struct Var {
+    bool used = false;
+    Side side = Side::kLeft;
+    Eigen::Vector2d candidate = Eigen::Vector2d::Zero();
+    double theta = 0.0;
+    double prev_theta = 0.0;
+    bool prev_fixed = true;
+    Eigen::Vector2d prev_position = Eigen::Vector2d::Zero();
+  };
+  std::vector<Var> vars;
   // Indices into footsteps_.
   int left = 0, right = 1;  // the latest footstep of each side
   int support = 1, swing_from = 0, target = -1;
@@ -127,6 +140,8 @@ struct GaitGenerator::Impl {
 };
 
 GaitGenerator::GaitGenerator() : impl_(std::make_unique<Impl>()) {}
+const qp::Problem& GaitGenerator::lastProblem() const noexcept { return impl_->mpc.problem(); }
+const qp::Solver& GaitGenerator::lastSolver() const noexcept { return *impl_->solver; }
 GaitGenerator::~GaitGenerator() = default;
 
 void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3d& left_foot,
@@ -159,8 +174,9 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
 
   // The IS-MPC QP: [u_x (C), u_y (C), f_x (F), f_y (F)].
   const double T_ss_min = (1.0 - settings.double_support_fraction) * settings.footsteps.min_step_duration;
-  d.F = static_cast<int>(std::ceil(settings.control_horizon / T_ss_min)) + 1;
+  d.F = static_cast<int>(std::ceil(settings.control_horizon / T_ss_min)) + 2;  // + the swing target
   const int F = d.F;
+  d.vars.assign(F, Impl::Var{});
   qp::ProblemBuilder b;
   const qp::Block ux = b.addVariables("zmp_velocity_x", C_);
   const qp::Block uy = b.addVariables("zmp_velocity_y", C_);
@@ -274,29 +290,36 @@ void GaitGenerator::Impl::buildTimeline(double t, const std::vector<Footstep>& f
       anchor = fixed(support);
       anchor_time = phase_end;
       break;
-    case Mode::kWalking:
+    case Mode::kWalking: {
+      Ref tgt = fixed(target);
+      if (swinging) {
+        tgt.variable = true;
+        tgt.k = 0;
+      }
       add(phase_start, ss_end, SegmentKind::kSingle, fixed(support), Ref{});
-      add(ss_end, phase_end, SegmentKind::kDouble, fixed(support), fixed(target));
+      add(ss_end, phase_end, SegmentKind::kDouble, fixed(support), tgt);
       if (closing) {
-        const Ref mid = midpoint(left, right);
+        Ref mid = midpoint(left, right);  // with the target's current position
         const double t_stop = phase_end + s.double_support_fraction * s.footsteps.nominal_step_duration;
-        add(phase_end, t_stop, SegmentKind::kDouble, fixed(target), mid);
+        add(phase_end, t_stop, SegmentKind::kDouble, tgt, mid);
         add(t_stop, kInfTime, SegmentKind::kStand, mid, Ref{});
         return;
       }
-      anchor = fixed(target);
+      anchor = tgt;
       anchor_time = phase_end;
       break;
+    }
   }
   Ref prev = anchor;
   double t_prev = anchor_time;
+  const int offset = (mode == Mode::kWalking && swinging) ? 1 : 0;
   for (int j = 0; j < plan_count; ++j) {
     Ref next;
     next.position = plan[j].position;
     next.theta = wrapNear(plan[j].theta, prev.theta);
-    if (j < F) {
+    if (j + offset < F) {
       next.variable = true;
-      next.k = j;
+      next.k = j + offset;
     }
     const double ss = t_prev + std::round((1.0 - s.double_support_fraction) * (plan[j].t_step - t_prev) / s.dt) * s.dt;
     add(t_prev, ss, SegmentKind::kSingle, prev, Ref{});
@@ -408,6 +431,8 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
         d.right = fs.index;
       }
       d.closing = d.plan_closes && d.plan_count == 1;
+      d.swinging = true;
+      d.target_candidate = f.position;
       d.mode = Impl::Mode::kWalking;
       d.phase_start = t;
       d.ss_end = ss;
@@ -418,6 +443,9 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
       d.phase_end = t + s.double_support_fraction * s.footsteps.nominal_step_duration;
     }
   }
+
+  // The swing target is an MPC variable until touch-down.
+  if (d.mode == Impl::Mode::kWalking && d.swinging && t >= d.ss_end - 1e-9) d.swinging = false;
 
   // ---- Footstep plan over the preview.
   d.plan_count = 0;
@@ -459,9 +487,38 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
 
   // ---- IS-MPC QP values.
   const int F = d.F;
+  {
+    // The footstep variables of this tick.
+    for (auto& v : d.vars) v.used = false;
+    int k = 0;
+    const bool walking = d.mode == Impl::Mode::kWalking;
+    Eigen::Vector2d prev_pos = Eigen::Vector2d::Zero();
+    double prev_theta = 0.0;
+    if (walking && d.swinging) {
+      auto& v = d.vars[0];
+      const Footstep& tg = footsteps_[d.target];
+      v = Impl::Var{true, tg.side, d.target_candidate, tg.theta, footsteps_[d.support].theta, true,
+                    footsteps_[d.support].position};
+      prev_pos = tg.position;
+      prev_theta = tg.theta;
+      k = 1;
+    } else if (d.mode == Impl::Mode::kStarting || walking) {
+      const Footstep& a = footsteps_[d.mode == Impl::Mode::kStarting ? d.support : d.target];
+      prev_pos = a.position;
+      prev_theta = a.theta;
+    }
+    const bool first_fixed = k == 0;
+    for (int j = 0; j < d.plan_count && k < F; ++j, ++k) {
+      auto& v = d.vars[k];
+      v = Impl::Var{true, d.plan[j].side, d.plan[j].position, d.plan[j].theta, prev_theta, j == 0 && first_fixed,
+                    prev_pos};
+      prev_theta = d.plan[j].theta;
+      prev_pos = d.plan[j].position;
+    }
+  }
   d.g.setZero();
   for (int k = 0; k < F; ++k) {
-    const Eigen::Vector2d cand = k < d.plan_count ? d.plan[k].position : Eigen::Vector2d::Zero();
+    const Eigen::Vector2d cand = d.vars[k].used ? d.vars[k].candidate : Eigen::Vector2d::Zero();
     d.g[k] = -2.0 * s.beta * cand.x();
     d.g[F + k] = -2.0 * s.beta * cand.y();
   }
@@ -485,33 +542,26 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
     }
   }
   d.mpc.setConstraint(d.zmp_rows, d.a_zmp, d.l_zmp, d.u_zmp);
-  // Kinematic rows between consecutive footsteps (the first after the anchor, fixed).
+  // Kinematic rows between consecutive footsteps, in the previous footstep's frame (the first one's previous is
+  // fixed: the support or the anchor).
   e = 0;
-  {
-    int anchor = -1;
-    if (d.mode == Impl::Mode::kStarting) anchor = d.support;
-    if (d.mode == Impl::Mode::kWalking) anchor = d.target;
-    for (int k = 0; k < F; ++k) {
-      const bool used = k < d.plan_count && anchor >= 0;
-      const double th = k == 0 ? (anchor >= 0 ? footsteps_[anchor].theta : 0.0) : (used ? d.plan[k - 1].theta : 0.0);
-      const double cs = std::cos(th), sn = std::sin(th);
-      const Side side = used ? d.plan[k].side : Side::kLeft;
-      for (int r = 0; r < 2; ++r) {
-        const double ax = r == 0 ? cs : -sn;
-        const double ay = r == 0 ? sn : cs;
-        d.a_kin[e++] = ax;
-        d.a_kin[e++] = ay;
-        if (k > 0) {
-          d.a_kin[e++] = -ax;
-          d.a_kin[e++] = -ay;
-        }
-        const double centre = r == 0 ? 0.0 : lateralSign(side) * s.footsteps.lateral_distance;
-        const double half = 0.5 * (r == 0 ? s.footsteps.kinematic_box_x : s.footsteps.kinematic_box_y);
-        const double offset =
-            (k == 0 && anchor >= 0) ? ax * footsteps_[anchor].position.x() + ay * footsteps_[anchor].position.y() : 0.0;
-        d.l_kin[2 * k + r] = used ? offset + centre - half : -qp::kInf;
-        d.u_kin[2 * k + r] = used ? offset + centre + half : qp::kInf;
+  for (int k = 0; k < F; ++k) {
+    const auto& v = d.vars[k];
+    const double cs = std::cos(v.prev_theta), sn = std::sin(v.prev_theta);
+    for (int r = 0; r < 2; ++r) {
+      const double ax = r == 0 ? cs : -sn;
+      const double ay = r == 0 ? sn : cs;
+      d.a_kin[e++] = ax;
+      d.a_kin[e++] = ay;
+      if (k > 0) {
+        d.a_kin[e++] = v.prev_fixed ? 0.0 : -ax;
+        d.a_kin[e++] = v.prev_fixed ? 0.0 : -ay;
       }
+      const double centre = r == 0 ? 0.0 : lateralSign(v.side) * s.footsteps.lateral_distance;
+      const double half = 0.5 * (r == 0 ? s.footsteps.kinematic_box_x : s.footsteps.kinematic_box_y);
+      const double offset = v.prev_fixed ? ax * v.prev_position.x() + ay * v.prev_position.y() : 0.0;
+      d.l_kin[2 * k + r] = v.used ? offset + centre - half : -qp::kInf;
+      d.u_kin[2 * k + r] = v.used ? offset + centre + half : qp::kInf;
     }
   }
   d.mpc.setConstraint(d.kinematic_rows, d.a_kin, d.l_kin, d.u_kin);
@@ -542,7 +592,12 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
       d.u_prev_x[i] = sol[i];
       d.u_prev_y[i] = sol[C_ + i];
     }
-    for (int k = 0; k < std::min(F, d.plan_count); ++k) d.plan[k].position = Eigen::Vector2d(sol[2 * C_ + k], sol[2 * C_ + F + k]);
+    int k = 0;
+    if (d.mode == Impl::Mode::kWalking && d.swinging) {
+      footsteps_[d.target].position = Eigen::Vector2d(sol[2 * C_], sol[2 * C_ + F]);
+      k = 1;
+    }
+    for (int j = 0; j < d.plan_count && k < F; ++j, ++k) d.plan[j].position = Eigen::Vector2d(sol[2 * C_ + k], sol[2 * C_ + F + k]);
     d.have_previous = true;
   } else {
     ++qp_failures_;

@@ -103,6 +103,10 @@ class GaitGenerator {
   [[nodiscard]] double time() const noexcept { return t_; }
   [[nodiscard]] const LipState& stateX() const noexcept { return x_; }
   [[nodiscard]] const LipState& stateY() const noexcept { return y_; }
+  /// \brief The IS-MPC QP of the last step() (values as solved), for diagnostics and cross-checks.
+  [[nodiscard]] const qp::Problem& lastProblem() const noexcept;
+  /// \brief The solver's result for it.
+  [[nodiscard]] const qp::Solver& lastSolver() const noexcept;
 
 
  private:

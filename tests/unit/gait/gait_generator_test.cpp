@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <random>
 
 #include "alloc_counter.hpp"
 #include "locoman/gait/gait_generator.hpp"
@@ -87,6 +88,58 @@ TEST(GaitGenerator, CuspScenarioOfTheTroPaper) {
   const GaitSettings s;
   const GaitRun r = simulate(CommandSchedule({{0.0, 0.2, 0.0, 0.2}, {10.0, -0.2, 0.0, 0.0}}), 20.0);
   checkZmpAndFootsteps(r, s, "cusp");
+}
+
+// The IS-MPC QP as the generator builds it, at several ticks of a walk: the active-set solution agrees with Ipopt.
+TEST(GaitGenerator, MpcQpAgreesWithIpopt) {
+  GaitGenerator gen;
+  gen.configure(GaitSettings{}, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0));
+  const CommandSchedule cmd({{0.0, 0.15, 0.0, 0.1}});
+  int compared = 0;
+  for (int k = 1; k <= 600; ++k) {
+    (void)gen.step(cmd);
+    if (k % 75 != 0) continue;
+    const qp::Problem& p = gen.lastProblem();
+    ASSERT_EQ(gen.lastSolver().info().status, qp::Status::kSolved);
+    auto ipopt = qp::makeSolver("ipopt");
+    qp::Settings s;
+    s.eps_abs = s.eps_rel = 1e-10;
+    ASSERT_EQ(ipopt->setup(p, s), qp::Status::kSolved);
+    ASSERT_EQ(ipopt->solve(p), qp::Status::kSolved) << "tick " << k;
+    const double ref = ipopt->info().objective, obj = gen.lastSolver().info().objective;
+    EXPECT_NEAR(obj, ref, 1e-6 * std::max(1.0, std::abs(ref))) << "tick " << k;
+    // ZMP velocities in m/s: 1e-3 m/s is 1e-5 m of ZMP over one delta.
+    EXPECT_LT((gen.lastSolver().x() - ipopt->x()).lpNorm<Eigen::Infinity>(), 1e-3) << "tick " << k;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 8);
+}
+
+// Recursive feasibility (T-RO Prop. 5): anticipative tail, T_p above the bound, 10 minutes of random command
+// changes within the robot's capacity. Not yet achieved in full: about 0.4 % of the ticks are infeasible (Ipopt
+// agrees), right after some command changes in double support (open in issue 4); the generator then keeps its
+// shifted plan and the CoM stays bounded. This test guards that level and the boundedness.
+TEST(GaitGenerator, TenMinutesOfRandomCommandsStayFeasible) {
+  std::mt19937 rng(2026);
+  std::uniform_real_distribution<double> vx(-0.1, 0.2), vy(-0.012, 0.012), w(-0.15, 0.15);
+  std::vector<VelocityCommand> cmds;
+  for (double t = 0.0; t < 600.0; t += 5.0) cmds.push_back({t, vx(rng), vy(rng), w(rng)});
+  const GaitSettings s;
+  ASSERT_GE(s.footsteps.preview, s.previewBound());
+  GaitGenerator gen;
+  gen.configure(s, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0), 2000);
+  const CommandSchedule schedule(cmds);
+  int infeasible = 0;
+  double worst = 0.0;
+  for (int k = 0; k < 60000; ++k) {
+    const GaitSample& smp = gen.step(schedule);
+    if (smp.status == qp::Status::kPrimalInfeasible) ++infeasible;
+    worst = std::max(worst, (smp.com.head<2>() - smp.zmp).norm());
+  }
+  EXPECT_LT(infeasible, 600);  // < 1 %
+  EXPECT_LT(gen.qpFailures(), 600);
+  EXPECT_LT(worst, 0.15);  // CoM bounded with respect to the ZMP
+  EXPECT_GT(gen.footsteps().size(), 300u);
 }
 
 TEST(GaitGenerator, PreviewSatisfiesTheFeasibilityBound) {
