@@ -28,6 +28,22 @@
 //   depends on q, l, u); otherwise the equality rows and then the previous inequality sides are
 //   re-added (not counted as iterations). The dual iterations start from lambda = 0, which is dual
 //   feasible for any working set, so warm and cold solves reach the same optimum.
+// * What a warm solve re-uses (the common tick changes q or a few bounds and not the working set):
+//   - the values of P and A are compared bit for bit with cached copies; when they are the same,
+//     P's Cholesky factor and the Q1, R of the working set are kept;
+//   - x0 and g_k'x0 of the working set are kept while q is bit-identical too, so d_W costs O(|W|);
+//   - a small dense P (n <= kMaxExplicitInverse) seen in two consecutive solves gets an explicit
+//     inverse P^-1 = U^-1 U^-T, kept when a probe shows its rounding well below eps_abs: x0 and x
+//     are then matrix-vector products instead of latency-bound triangular solves; with a dense A
+//     too, A P^-1 gives g_k'x0 without forming x0;
+//   - x = x0 - P^-1 (G_W lambda) is formed from the rows of the working set (x = x0 - U^-1 Q1 t
+//     with t = R lambda only when that is cheaper: a banded P with few active sides), and
+//     G_W lambda = A'y + w is kept for the dual residual of Info;
+//   - one pass over the rows of A checks the constraints; its values also give the residuals of
+//     the refinement step and the primal residual of Info.
+//   A is stored by rows (CSR) with the runs of consecutive columns of each row, so that row
+//   products are dense loops, and, when at least kDenseA of it is nonzero, as a dense row-major
+//   matrix for matrix-vector products with all rows.
 // * A semidefinite or ill-conditioned P is handled with proximal-point outer iterations (DAQP's
 //   eps_prox): each solves min 1/2 x'(P + rho I)x + (q - rho x_k)'x warm-started from the previous
 //   working set, until the stationarity residual of the original problem,
@@ -73,6 +89,27 @@ constexpr double kZeroTol = 1e-11;
 constexpr double kDivergence = 1e10;
 /// state_ of a constraint implied by the working set (within eps_abs), skipped until W changes.
 constexpr std::int8_t kSetAside = 2;
+/// A row of A whose runs of consecutive columns are at least this long on average is read run by
+/// run (dense loops); other rows entry by entry through the column indices.
+constexpr int kMinMeanRun = 4;
+/// Runs shorter than this are summed by a plain loop rather than by an Eigen expression.
+constexpr int kShortRun = 8;
+/// A with at least this fraction of nonzeros is also kept as a dense row-major matrix (products
+/// with all rows are then matrix-vector products).
+constexpr double kDenseA = 0.4;
+/// A dense P of at most this size whose values repeat gets an explicit inverse: x0 and x are then
+/// matrix-vector products instead of two latency-bound triangular solves.
+constexpr int kMaxExplicitInverse = 128;
+/// ... kept when a probe ||P (P^-1 v) - v||_inf is at most this times eps_abs ||v||_inf (the
+/// rounding of x = P^-1 b, which shows in the dual residual, grows with P's condition number;
+/// beyond it the backward-stable triangular solves are kept).
+constexpr double kExplicitResidual = 1e-3;
+/// The explicit inverses are formed once P (and A) were the same in this many consecutive solves
+/// after a change (forming them costs about ten solves).
+constexpr int kRepeatsForInverse = 2;
+/// Triangular systems (with R, or with a dense U) of at least this size are solved with Eigen's
+/// blocked solves, smaller ones with column loops and the reciprocal diagonal (faster there).
+constexpr int kBlockedSolve = 192;
 
 double infNorm(const double* v, int n) noexcept {
   double r = 0.0;
@@ -91,6 +128,28 @@ bool sameBits(const double* a, const double* b, Eigen::Index n) noexcept {
 double dot(const double* a, const double* b, int n) noexcept {
   if (n <= 0) return 0.0;
   return ConstMap(a, n).dot(ConstMap(b, n));
+}
+
+// a'x over one run of consecutive entries.
+double runDot(const double* a, const double* x, int len) noexcept {
+  if (len >= kShortRun) return ConstMap(a, len).dot(ConstMap(x, len));
+  double s0 = 0.0, s1 = 0.0;
+  int i = 0;
+  for (; i + 1 < len; i += 2) {
+    s0 += a[i] * x[i];
+    s1 += a[i + 1] * x[i + 1];
+  }
+  if (i < len) s0 += a[i] * x[i];
+  return s0 + s1;
+}
+
+// y += alpha a over one run.
+void runAxpy(double alpha, const double* a, double* y, int len) noexcept {
+  if (len >= kShortRun) {
+    Map(y, len) += alpha * ConstMap(a, len);
+    return;
+  }
+  for (int i = 0; i < len; ++i) y[i] += alpha * a[i];
 }
 
 class ActiveSetSolver final : public Solver {
@@ -116,10 +175,35 @@ class ActiveSetSolver final : public Solver {
   void forwardSolve(double* y, int first) const noexcept;
   // U y = g in place.
   void backSolve(double* y) const noexcept;
+  // (P + rho I) y = g in place by the two triangular solves.
+  void solveP(double* y) const noexcept {
+    forwardSolve(y, 0);
+    backSolve(y);
+  }
+  // out = (P + rho I)^-1 in (in != out).
+  void applyInverse(const double* in, double* out) const noexcept;
+  // Pinv_ = (U'U)^-1 from the factor; pinv_valid_ when it passes the probe (kExplicitResidual).
+  void buildInverse() noexcept;
+  // R_W' y = y and R_W y = y in place (R_W the triangle of the working set).
+  void solveRt(double* y) const noexcept;
+  void solveR(double* y) const noexcept;
+  // Whether the rows of A in the working set are enough to use the dense A for G_W c.
+  [[nodiscard]] bool denseRowsPay() const noexcept;
   // a_k'x (general row) or x_j (box).
   double rowDot(int k, const double* x) const noexcept;
+  // y += alpha a_k (general row) or y_j += alpha (box).
+  void rowAxpy(int k, double alpha, double* y) const noexcept;
+  // out = sum_i c_i g_{k_i} over the working set (G_W c with the signed normals).
+  void combineNormals(const double* c, double* out) noexcept;
   // out = P x from the upper triangle with values pv.
   void symmetricProduct(const double* pv, const double* x, double* out) const noexcept;
+  // out = P x with the cached values of P.
+  void multiplyP(const double* x, double* out) const noexcept;
+  // Whether x = x0 - P^-1 (G_W lambda) is cheaper than x0 - U^-1 Q1 (R lambda) for the working
+  // set (and G_W lambda is needed for the dual residual anyway).
+  [[nodiscard]] bool xByRows() const noexcept {
+    return nact_ > 0 && (pinv_valid_ || envelope_ <= static_cast<double>(n_) * nact_);
+  }
   [[nodiscard]] double sideBound(int k, int side) const noexcept {
     return side > 0 ? hi_[k] : -lo_[k];
   }
@@ -133,6 +217,14 @@ class ActiveSetSolver final : public Solver {
   void refreshWorkingSet() noexcept;
   void addEqualities() noexcept;
   // ---- iterations -------------------------------------------------------------------------------
+  bool updateX0(const double* q) noexcept;
+  // x0_ from x0_q_ when updateX0 did not form it.
+  void ensureX0() noexcept {
+    if (x0_vec_valid_) return;
+    applyInverse(x0_q_.data(), x0_.data());
+    x0_ = -x0_;
+    x0_vec_valid_ = true;
+  }
   Status runDual(const double* q) noexcept;
   Status addViolated(int k, int side, Step& step) noexcept;
   void computeLambdaStar() noexcept;
@@ -158,6 +250,10 @@ class ActiveSetSolver final : public Solver {
   // A by rows (CSR) with the current values.
   std::vector<int> csr_ptr_, csr_col_, csr_from_csc_;
   Eigen::VectorXd csr_val_;
+  // Runs of consecutive columns of the rows of A: the runs of row k are run_ptr_[k] to
+  // run_ptr_[k + 1] - 1, run r covers the columns run_col_[r] .. run_col_[r] + run_len_[r] - 1
+  // with the values csr_val_[run_off_[r] ...]. A row without runs is read entry by entry.
+  std::vector<int> run_ptr_, run_col_, run_len_, run_off_;
   // Combined bounds of rows and box, (m + n); infinite for the box when the problem has none.
   Eigen::VectorXd lo_, hi_, norm_;
   // Cholesky factor of P (+ rho I): upper triangular, column envelope first_[j] <= i <= j.
@@ -165,7 +261,25 @@ class ActiveSetSolver final : public Solver {
   Eigen::VectorXd inv_diag_;  // 1 / U_jj
   Eigen::VectorXd diag_;      // P_jj (+ rho)
   std::vector<int> first_;
-  bool dense_ = false;  // envelope >= half the triangle: Eigen's blocked LLT
+  double envelope_ = 0.0;  // entries of U's envelope
+  bool dense_ = false;     // envelope >= half the triangle: Eigen's blocked LLT
+  bool diagonal_ = false;  // P (and U) diagonal
+  Eigen::MatrixXd Pd_;     // dense_: P (both triangles), for P x
+  // dense_ and n <= kMaxExplicitInverse: Pinv_ = P^-1 (built once P repeated, see
+  // kRepeatsForInverse, and kept when well conditioned; Uinv_ = U^-1 on the way).
+  Eigen::MatrixXd Pinv_, Uinv_;
+  bool pinv_valid_ = false;
+  bool pinv_tried_ = false;
+  int p_repeats_ = 0;  // consecutive solves with bit-identical P (A) values
+  int a_repeats_ = 0;
+  // pinv_valid_ and A dense: APinv_ = A P^-1 (built once A repeated too).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> APinv_;
+  bool ap_valid_ = false;
+  // A dense enough: A as a dense row-major matrix (else empty).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Ad_;
+  bool a_dense_ = false;
+  Eigen::VectorXd yw_, ax0_;  // (m) row coefficients of G_W c; A x0
+  Eigen::VectorXd rinv_;      // 1 / R_ii of the working set
   bool prox_ = false;
   double rho_ = 0.0;
   // Working set: order of the columns of Q1 and R.
@@ -176,12 +290,23 @@ class ActiveSetSolver final : public Solver {
   std::vector<int> aside_;  // the constraints set aside
   int naside_ = 0;
   int nact_ = 0;
+  int equalities_ = 0;  // rows and box entries with l = u in the current bounds
   int nprev_ = 0;
   bool ws_valid_ = false;      // the working set is the optimal one of the last solve
   bool factor_valid_ = false;  // Q_, R_ match the working set for the current U_ and A
   Eigen::VectorXd lam_, lam_star_, d_;
+  Eigen::VectorXd t_;    // R't = -d_W, i.e. t = R lambda* (set by computeLambdaStar)
+  Eigen::VectorXd gx0_;  // g_k'x0 of each working-set entry
+  // x0_ = -(P + rho I)^-1 x0_q_ for the current factor when x0_valid_.
+  Eigen::VectorXd x0_q_;
+  bool x0_valid_ = false;
+  bool x0_vec_valid_ = false;  // x0_ itself is formed (else only g_k'x0 through APinv_)
+  bool x0_finite_ = false;
+  // g_ = G_W lambda = A'y + w for the working set and lambda when g_valid_.
+  Eigen::VectorXd g_;
+  bool g_valid_ = false;
   // Vectors.
-  Eigen::VectorXd x0_, x_, xk_, qeff_, y_, w_, ax_, nt_, z_, h_, h2_, tmp_, work_;
+  Eigen::VectorXd x0_, x_, xk_, qeff_, y_, w_, ax_, nt_, z_, h_, h2_, tmp_, work_, res_;
   bool ax_valid_ = false;  // ax_ = A x_ for the current values
   int iterations_ = 0;
   Info info_;
@@ -229,6 +354,30 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
     }
   }
   csr_val_.setZero(nnz_a);
+  run_ptr_.assign(m_ + 1, 0);
+  run_col_.clear();
+  run_len_.clear();
+  run_off_.clear();
+  for (int i = 0; i < m_; ++i) {
+    const int begin = csr_ptr_[i];
+    const int end = csr_ptr_[i + 1];
+    int runs = 0;
+    for (int t = begin; t < end; ++t) {
+      if (t == begin || csr_col_[t] != csr_col_[t - 1] + 1) ++runs;
+    }
+    if (runs > 0 && end - begin >= kMinMeanRun * runs) {
+      for (int t = begin; t < end; ++t) {
+        if (t == begin || csr_col_[t] != csr_col_[t - 1] + 1) {
+          run_col_.push_back(csr_col_[t]);
+          run_len_.push_back(1);
+          run_off_.push_back(t);
+        } else {
+          ++run_len_.back();
+        }
+      }
+    }
+    run_ptr_[i + 1] = static_cast<int>(run_col_.size());
+  }
 
   // Envelope of P's upper triangle: the Cholesky factor has no entry above the first stored row of
   // a column.
@@ -238,9 +387,29 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
     for (int t = p_outer_[j]; t < p_outer_[j + 1]; ++t) f = std::min(f, p_inner_[t]);
     first_[j] = f;
   }
-  double envelope = 0.0;
-  for (int j = 0; j < n_; ++j) envelope += j - first_[j] + 1;
-  dense_ = envelope >= 0.25 * n_ * (n_ + 1.0);
+  envelope_ = 0.0;
+  diagonal_ = true;
+  for (int j = 0; j < n_; ++j) {
+    envelope_ += j - first_[j] + 1;
+    if (first_[j] != j) diagonal_ = false;
+  }
+  dense_ = envelope_ >= 0.25 * n_ * (n_ + 1.0) && !diagonal_;
+  Pd_.setZero(dense_ ? n_ : 0, dense_ ? n_ : 0);
+  const int ni = dense_ && n_ <= kMaxExplicitInverse ? n_ : 0;
+  Pinv_.setZero(ni, ni);
+  Uinv_.setZero(ni, ni);
+  pinv_valid_ = false;
+  pinv_tried_ = false;
+  p_repeats_ = 0;
+  a_repeats_ = 0;
+  a_dense_ = m_ > 0 && nnz_a >= kDenseA * m_ * static_cast<double>(n_);
+  Ad_.setZero(a_dense_ ? m_ : 0, a_dense_ ? n_ : 0);
+  const bool with_ap = a_dense_ && ni > 0;
+  APinv_.setZero(with_ap ? m_ : 0, with_ap ? n_ : 0);
+  ap_valid_ = false;
+  yw_.setZero(m_);
+  ax0_.setZero(m_);
+  rinv_.setZero(n_);
 
   lo_.setConstant(nc_, -kInf);
   hi_.setConstant(nc_, kInf);
@@ -261,10 +430,14 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
   nprev_ = 0;
   ws_valid_ = false;
   factor_valid_ = false;
+  x0_valid_ = false;
+  x0_vec_valid_ = false;
+  x0_finite_ = false;
+  g_valid_ = false;
   prox_ = false;
   rho_ = 0.0;
-  for (Eigen::VectorXd* v :
-       {&lam_, &lam_star_, &d_, &x0_, &x_, &xk_, &qeff_, &nt_, &z_, &h_, &h2_, &tmp_, &work_}) {
+  for (Eigen::VectorXd* v : {&lam_, &lam_star_, &d_, &t_, &gx0_, &x0_q_, &g_, &x0_, &x_, &xk_,
+                             &qeff_, &nt_, &z_, &h_, &h2_, &tmp_, &work_, &res_}) {
     v->setZero(n_);
   }
   y_.setZero(m_);
@@ -296,22 +469,24 @@ bool ActiveSetSolver::samePattern(const Problem& p) const noexcept {
 // Copies the bounds and validates them and q; false for NaN / infinite data or crossed bounds.
 bool ActiveSetSolver::readValues(const Problem& p) noexcept {
   if (!allFinite(p.q.data(), n_) || !std::isfinite(p.c)) return false;
-  auto bad = [](double lo, double hi) {
-    return std::isnan(lo) || std::isnan(hi) || lo > hi || lo == kInf || hi == -kInf;
-  };
-  for (int i = 0; i < m_; ++i) {
-    if (bad(p.l[i], p.u[i])) return false;
-    lo_[i] = p.l[i];
-    hi_[i] = p.u[i];
-  }
-  if (has_box_) {
-    for (int j = 0; j < n_; ++j) {
-      if (bad(p.xl[j], p.xu[j])) return false;
-      lo_[m_ + j] = p.xl[j];
-      hi_[m_ + j] = p.xu[j];
+  // Branch-free: lo <= hi fails for NaN; lo = +inf or hi = -inf is no bound either.
+  unsigned good = 1;
+  int equalities = 0;
+  auto read = [&](const double* l, const double* u, double* lo, double* hi, int count) {
+    for (int i = 0; i < count; ++i) {
+      const double a = l[i];
+      const double b = u[i];
+      good &= static_cast<unsigned>(a <= b) & static_cast<unsigned>(a < kInf) &
+              static_cast<unsigned>(b > -kInf);
+      equalities += static_cast<int>(a == b);
+      lo[i] = a;
+      hi[i] = b;
     }
-  }
-  return true;
+  };
+  read(p.l.data(), p.u.data(), lo_.data(), hi_.data(), m_);
+  if (has_box_) read(p.xl.data(), p.xu.data(), lo_.data() + m_, hi_.data() + m_, n_);
+  equalities_ = equalities;
+  return good != 0;
 }
 
 // U'U = P + shift I restricted to the envelope; false when a pivot is not safely positive.
@@ -355,6 +530,18 @@ bool ActiveSetSolver::factorise(const Problem& p, double shift) noexcept {
 }
 
 void ActiveSetSolver::forwardSolve(double* y, int first) const noexcept {
+  if (diagonal_) {
+    for (int i = first; i < n_; ++i) y[i] *= inv_diag_[i];
+    return;
+  }
+  if (dense_ && n_ >= kBlockedSolve) {
+    const int len = n_ - first;
+    if (len > 0) {
+      Map yy(y + first, len);
+      U_.bottomRightCorner(len, len).triangularView<Eigen::Upper>().transpose().solveInPlace(yy);
+    }
+    return;
+  }
   const double* U = U_.data();
   for (int i = first; i < n_; ++i) {
     const double* ui = U + static_cast<std::ptrdiff_t>(i) * n_;
@@ -364,6 +551,15 @@ void ActiveSetSolver::forwardSolve(double* y, int first) const noexcept {
 }
 
 void ActiveSetSolver::backSolve(double* y) const noexcept {
+  if (diagonal_) {
+    for (int i = 0; i < n_; ++i) y[i] *= inv_diag_[i];
+    return;
+  }
+  if (dense_ && n_ >= kBlockedSolve) {
+    Map yy(y, n_);
+    U_.triangularView<Eigen::Upper>().solveInPlace(yy);
+    return;
+  }
   const double* U = U_.data();
   for (int j = n_ - 1; j >= 0; --j) {
     const double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
@@ -376,8 +572,16 @@ void ActiveSetSolver::backSolve(double* y) const noexcept {
 
 double ActiveSetSolver::rowDot(int k, const double* x) const noexcept {
   if (k >= m_) return x[k - m_];
-  // Four partial sums: the additions of one long sum would form a latency-bound chain.
   const double* val = csr_val_.data();
+  const int r_end = run_ptr_[k + 1];
+  if (run_ptr_[k] < r_end) {
+    double s = 0.0;
+    for (int r = run_ptr_[k]; r < r_end; ++r) {
+      s += runDot(val + run_off_[r], x + run_col_[r], run_len_[r]);
+    }
+    return s;
+  }
+  // Four partial sums: the additions of one long sum would form a latency-bound chain.
   const int* col = csr_col_.data();
   const int end = csr_ptr_[k + 1];
   int t = csr_ptr_[k];
@@ -390,6 +594,106 @@ double ActiveSetSolver::rowDot(int k, const double* x) const noexcept {
   }
   for (; t < end; ++t) s0 += val[t] * x[col[t]];
   return (s0 + s1) + (s2 + s3);
+}
+
+void ActiveSetSolver::rowAxpy(int k, double alpha, double* y) const noexcept {
+  if (k >= m_) {
+    y[k - m_] += alpha;
+    return;
+  }
+  const double* val = csr_val_.data();
+  const int r_end = run_ptr_[k + 1];
+  if (run_ptr_[k] < r_end) {
+    for (int r = run_ptr_[k]; r < r_end; ++r) {
+      runAxpy(alpha, val + run_off_[r], y + run_col_[r], run_len_[r]);
+    }
+    return;
+  }
+  const int* col = csr_col_.data();
+  for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) y[col[t]] += alpha * val[t];
+}
+
+bool ActiveSetSolver::denseRowsPay() const noexcept {
+  if (!a_dense_) return false;
+  int rows = 0;
+  for (int i = 0; i < nact_; ++i) rows += ws_k_[i] < m_ ? 1 : 0;
+  return 4 * rows >= m_;
+}
+
+void ActiveSetSolver::combineNormals(const double* c, double* out) noexcept {
+  if (denseRowsPay()) {
+    // A'y (one matrix-vector product) with y_k = c_i s_i on the rows of the working set.
+    yw_.setZero();
+    for (int i = 0; i < nact_; ++i) {
+      if (ws_k_[i] < m_) yw_[ws_k_[i]] = static_cast<double>(ws_side_[i]) * c[i];
+    }
+    Map(out, n_).noalias() = Ad_.transpose() * yw_;
+    for (int i = 0; i < nact_; ++i) {
+      if (ws_k_[i] >= m_) out[ws_k_[i] - m_] += static_cast<double>(ws_side_[i]) * c[i];
+    }
+    return;
+  }
+  std::fill(out, out + n_, 0.0);
+  for (int i = 0; i < nact_; ++i) {
+    const double v = static_cast<double>(ws_side_[i]) * c[i];
+    if (v != 0.0) rowAxpy(ws_k_[i], v, out);
+  }
+}
+
+void ActiveSetSolver::multiplyP(const double* x, double* out) const noexcept {
+  if (dense_) {
+    Map(out, n_).noalias() = Pd_ * ConstMap(x, n_);
+    return;
+  }
+  symmetricProduct(p_values_.data(), x, out);
+}
+
+void ActiveSetSolver::applyInverse(const double* in, double* out) const noexcept {
+  if (pinv_valid_) {
+    Map(out, n_).noalias() = Pinv_ * ConstMap(in, n_);
+    return;
+  }
+  std::copy(in, in + n_, out);
+  solveP(out);
+}
+
+// Pinv_ = U^-1 U^-T; kept (pinv_valid_) when it passes the probe of kExplicitResidual.
+void ActiveSetSolver::buildInverse() noexcept {
+  pinv_tried_ = true;
+  pinv_valid_ = false;
+  // Column j of U^-1 solves U c = e_j and is zero below j.
+  Uinv_.setZero();
+  for (int j = 0; j < n_; ++j) {
+    double* c = Uinv_.col(j).data();
+    c[j] = 1.0;
+    for (int i = j; i >= 0; --i) {
+      const double v = c[i] * inv_diag_[i];
+      c[i] = v;
+      if (i > 0) Map(c, i) -= v * ConstMap(U_.col(i).data(), i);
+    }
+  }
+  // P^-1 = U^-1 U^-T: column j is sum_{k >= j} U^-1(:, k) U^-1(j, k). Uinv_ is upper triangular,
+  // so the transpose is formed in Pinv_'s lower triangle first: Pinv_(k, j) = U^-1(j, k).
+  Pinv_ = Uinv_.transpose();
+  for (int j = n_ - 1; j >= 0; --j) {
+    // rhs = U^-1(j, j:n) (column j of the transpose, rows j..n-1), read before column j is
+    // overwritten: keep it in work_.
+    const int len = n_ - j;
+    work_.head(len) = Pinv_.col(j).tail(len);
+    Pinv_.col(j).noalias() = Uinv_.rightCols(len) * work_.head(len);
+  }
+  if (!Pinv_.allFinite()) return;
+  // Probe v with entries in [-1, 1) from a fixed linear congruential sequence.
+  std::uint32_t state = 12345u;
+  for (int i = 0; i < n_; ++i) {
+    state = state * 1664525u + 1013904223u;
+    work_[i] = static_cast<double>(state >> 8) * (2.0 / 16777216.0) - 1.0;
+  }
+  z_.noalias() = Pinv_ * work_;
+  nt_.noalias() = Pd_ * z_;
+  nt_ -= work_;
+  pinv_valid_ = nt_.lpNorm<Eigen::Infinity>() <=
+                kExplicitResidual * settings_.eps_abs * work_.lpNorm<Eigen::Infinity>();
 }
 
 // out = P x from the upper triangle (values pv in the pattern of setup).
@@ -417,6 +721,7 @@ void ActiveSetSolver::symmetricProduct(const double* pv, const double* x,
 // Appends side `side` of constraint k with multiplier `lambda` unless its scaled normal is
 // (numerically) in the span of the working set's; then h_ holds Q1'n~ and nothing changes.
 bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
+  ensureX0();
   double* nt = nt_.data();
   std::fill(nt, nt + n_, 0.0);
   int first = n_;
@@ -448,13 +753,16 @@ bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
   Q_.col(q) = z_ / rho;
   R_.col(q).head(q) = h_.head(q);
   R_(q, q) = rho;
+  rinv_[q] = 1.0 / rho;
   ws_k_[q] = k;
   ws_side_[q] = side;
   lam_[q] = lambda;
-  d_[q] = sideBound(k, side) - static_cast<double>(side) * rowDot(k, x0_.data());
+  gx0_[q] = static_cast<double>(side) * rowDot(k, x0_.data());
+  d_[q] = sideBound(k, side) - gx0_[q];
   state_[k] = static_cast<std::int8_t>(side);
   ++nact_;
   clearAside();
+  g_valid_ = false;
   return true;
 }
 
@@ -464,12 +772,14 @@ void ActiveSetSolver::remove(int j) noexcept {
   const int q = nact_;
   state_[ws_k_[j]] = 0;
   clearAside();
+  g_valid_ = false;
   for (int c = j; c + 1 < q; ++c) {
     R_.col(c).head(c + 2) = R_.col(c + 1).head(c + 2);
     ws_k_[c] = ws_k_[c + 1];
     ws_side_[c] = ws_side_[c + 1];
     lam_[c] = lam_[c + 1];
     d_[c] = d_[c + 1];
+    gx0_[c] = gx0_[c + 1];
   }
   for (int c = j; c + 1 < q; ++c) {
     const double a = R_(c, c);
@@ -496,6 +806,7 @@ void ActiveSetSolver::remove(int j) noexcept {
     }
   }
   --nact_;
+  for (int c = j; c < nact_; ++c) rinv_[c] = 1.0 / R_(c, c);
 }
 
 void ActiveSetSolver::clearWorkingSet() noexcept {
@@ -539,41 +850,84 @@ void ActiveSetSolver::rebuildWorkingSet(bool keep_inequalities) noexcept {
 // Same P and A: keep the factorisation, drop the sides whose bound became infinite, add the new
 // equality rows.
 void ActiveSetSolver::refreshWorkingSet() noexcept {
+  int equalities = 0;
   for (int i = nact_ - 1; i >= 0; --i) {
-    if (!std::isfinite(sideBound(ws_k_[i], ws_side_[i]))) remove(i);
+    if (!std::isfinite(sideBound(ws_k_[i], ws_side_[i]))) {
+      remove(i);
+    } else {
+      equalities += isEquality(ws_k_[i]) ? 1 : 0;
+    }
   }
-  addEqualities();
+  if (equalities < equalities_) addEqualities();  // a row became an equality
 }
 
 // ---- iterations --------------------------------------------------------------------------------
 
-// lambda* = -(R'R)^-1 d_W.
+// lambda* = -(R'R)^-1 d_W: R't = -d_W, R lambda* = t.
 void ActiveSetSolver::computeLambdaStar() noexcept {
   const int q = nact_;
-  double* t = lam_star_.data();
-  for (int i = 0; i < q; ++i) {
-    const double* ri = R_.col(i).data();
-    t[i] = (-d_[i] - dot(ri, t, i)) / ri[i];
+  if (q == 0) return;
+  Map t(t_.data(), q);
+  t = -d_.head(q);
+  solveRt(t.data());
+  lam_star_.head(q) = t;
+  solveR(lam_star_.data());
+}
+
+void ActiveSetSolver::solveRt(double* y) const noexcept {
+  const int q = nact_;
+  if (q >= kBlockedSolve) {
+    Map yy(y, q);
+    R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().transpose().solveInPlace(yy);
+    return;
+  }
+  for (int i = 0; i < q; ++i) y[i] = (y[i] - dot(R_.col(i).data(), y, i)) * rinv_[i];
+}
+
+void ActiveSetSolver::solveR(double* y) const noexcept {
+  const int q = nact_;
+  if (q >= kBlockedSolve) {
+    Map yy(y, q);
+    R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(yy);
+    return;
   }
   for (int j = q - 1; j >= 0; --j) {
-    const double* rj = R_.col(j).data();
-    const double v = t[j] / rj[j];
-    t[j] = v;
-    if (j > 0) Map(t, j) -= v * ConstMap(rj, j);
+    const double v = y[j] * rinv_[j];
+    y[j] = v;
+    if (j > 0) Map(y, j) -= v * ConstMap(R_.col(j).data(), j);
   }
 }
 
-// x = x0 - U^-1 Q1 R lambda.
+// x = x0 - P^-1 G_W lambda for lambda = lambda* (R lambda = t_): from the rows of the working set
+// (then g_ = G_W lambda is kept for the dual residual) or as x0 - U^-1 Q1 t.
 void ActiveSetSolver::computeX() noexcept {
   const int q = nact_;
-  tmp_.head(q).setZero();
-  for (int j = 0; j < q; ++j) tmp_.head(j + 1) += lam_[j] * R_.col(j).head(j + 1);
-  if (q > 0) {
-    work_.noalias() = Q_.leftCols(q) * tmp_.head(q);
-  } else {
-    work_.setZero();
+  if (pinv_valid_) {
+    // x = -P^-1 (q + G_W lambda): one product with the explicit inverse.
+    if (q > 0) {
+      combineNormals(lam_.data(), g_.data());
+    } else {
+      g_.setZero();
+    }
+    g_valid_ = true;
+    tmp_ = x0_q_ + g_;
+    x_.noalias() = -Pinv_ * tmp_;
+    ax_valid_ = false;
+    return;
   }
-  backSolve(work_.data());
+  if (xByRows()) {
+    combineNormals(lam_.data(), g_.data());
+    g_valid_ = true;
+    applyInverse(g_.data(), work_.data());
+  } else {
+    g_valid_ = false;
+    if (q > 0) {
+      work_.noalias() = Q_.leftCols(q) * t_.head(q);
+      backSolve(work_.data());
+    } else {
+      work_.setZero();
+    }
+  }
   x_ = x0_ - work_;
   ax_valid_ = false;
 }
@@ -581,35 +935,37 @@ void ActiveSetSolver::computeX() noexcept {
 // One step of iterative refinement on the active constraints. x = x0 - P^-1 G_W lambda cancels
 // when x0 is large (a semidefinite P regularised by a small rho): then r = G_W x - b_W is well
 // above rounding, and the correction dx = P^-1 G_W mu, mu = -(R'R)^-1 r, lambda -= mu restores
-// G_W x = b_W and keeps P x + q + G_W lambda unchanged.
+// G_W x = b_W and keeps P x + q + G_W lambda unchanged. The constraint values come from ax_ (the
+// pass of mostViolated at this x).
 void ActiveSetSolver::refine() noexcept {
   const int q = nact_;
+  if (q == 0) return;
   double worst = 0.0;
+  double* r = res_.data();
   for (int i = 0; i < q; ++i) {
     const int k = ws_k_[i];
-    const double r =
-        static_cast<double>(ws_side_[i]) * rowDot(k, x_.data()) - sideBound(k, ws_side_[i]);
-    d_[i] = r;  // d_ is recomputed by the next runDual
-    worst = std::max(worst, std::abs(r));
+    const double value = k >= m_ ? x_[k - m_] : (ax_valid_ ? ax_[k] : rowDot(k, x_.data()));
+    r[i] = static_cast<double>(ws_side_[i]) * value - sideBound(k, ws_side_[i]);
+    worst = std::max(worst, std::abs(r[i]));
   }
   if (!(worst > 1e-3 * settings_.eps_abs)) return;
-  double* mu = lam_star_.data();
-  for (int i = 0; i < q; ++i) {  // R' t = -r
-    const double* ri = R_.col(i).data();
-    mu[i] = (-d_[i] - dot(ri, mu, i)) / ri[i];
+  Map t(tmp_.data(), q);
+  Map mu(lam_star_.data(), q);
+  t = -res_.head(q);
+  solveRt(t.data());  // R't = -r
+  mu = t;
+  solveR(mu.data());  // R mu = t
+  if (xByRows()) {
+    combineNormals(mu.data(), z_.data());  // G_W mu
+    if (g_valid_) g_ -= z_;
+    applyInverse(z_.data(), work_.data());
+  } else {
+    g_valid_ = false;
+    work_.noalias() = Q_.leftCols(q) * t;
+    backSolve(work_.data());
   }
-  for (int j = q - 1; j >= 0; --j) {  // R mu = t
-    const double* rj = R_.col(j).data();
-    const double v = mu[j] / rj[j];
-    mu[j] = v;
-    if (j > 0) Map(mu, j) -= v * ConstMap(rj, j);
-  }
-  tmp_.head(q).setZero();
-  for (int j = 0; j < q; ++j) tmp_.head(j + 1) += mu[j] * R_.col(j).head(j + 1);
-  work_.noalias() = Q_.leftCols(q) * tmp_.head(q);
-  backSolve(work_.data());
   x_ += work_;
-  lam_.head(q) -= lam_star_.head(q);
+  lam_.head(q) -= mu;
   ax_valid_ = false;
 }
 
@@ -638,9 +994,16 @@ int ActiveSetSolver::mostViolated(int& side) noexcept {
       }
     }
   };
-  for (int k = 0; k < m_; ++k) {
-    ax_[k] = rowDot(k, x);
-    if (state_[k] == 0) consider(k, ax_[k]);
+  if (a_dense_) {
+    ax_.noalias() = Ad_ * x_;
+    for (int k = 0; k < m_; ++k) {
+      if (state_[k] == 0) consider(k, ax_[k]);
+    }
+  } else {
+    for (int k = 0; k < m_; ++k) {
+      ax_[k] = rowDot(k, x);
+      if (state_[k] == 0) consider(k, ax_[k]);
+    }
   }
   ax_valid_ = true;
   if (has_box_) {
@@ -659,12 +1022,7 @@ Status ActiveSetSolver::addViolated(int k, int side, Step& step) noexcept {
     // n~_k = N~_W c with R c = h.
     const int q = nact_;
     double* c = h_.data();
-    for (int j = q - 1; j >= 0; --j) {
-      const double* rj = R_.col(j).data();
-      const double v = c[j] / rj[j];
-      c[j] = v;
-      if (j > 0) Map(c, j) -= v * ConstMap(rj, j);
-    }
+    solveR(c);
     double t = kInf;
     int blocking = -1;
     for (int j = 0; j < q; ++j) {
@@ -699,20 +1057,55 @@ Status ActiveSetSolver::addViolated(int k, int side, Step& step) noexcept {
     for (int j = 0; j < q; ++j) lam_[j] -= t * c[j];
     lam_[blocking] = 0.0;
     lambda_k += t;
+    g_valid_ = false;
     remove(blocking);
   }
   return Status::kSolved;
 }
 
+// x0 = -(P + rho I)^-1 q and g_k'x0 of the working set, unless q and the factor are those of the
+// last call. False when x0 is not finite.
+bool ActiveSetSolver::updateX0(const double* q) noexcept {
+  if (x0_valid_ && sameBits(q, x0_q_.data(), n_)) return x0_finite_;
+  std::copy(q, q + n_, x0_q_.data());
+  x0_valid_ = true;
+  if (ap_valid_) {
+    // g_k'x0 = -(A P^-1 q)_k for rows, -(P^-1 q)_j for the box; x0 itself only when needed.
+    ax0_.noalias() = APinv_ * ConstMap(q, n_);
+    for (int i = 0; i < nact_; ++i) {
+      const int k = ws_k_[i];
+      const double v = k < m_ ? ax0_[k] : Pinv_.col(k - m_).dot(ConstMap(q, n_));
+      gx0_[i] = -static_cast<double>(ws_side_[i]) * v;
+    }
+    x0_vec_valid_ = false;
+    x0_finite_ = allFinite(gx0_.data(), nact_);
+    return x0_finite_;
+  }
+  x0_vec_valid_ = true;
+  applyInverse(q, x0_.data());
+  x0_ = -x0_;
+  x0_finite_ = allFinite(x0_.data(), n_);
+  if (!x0_finite_) return false;
+  if (denseRowsPay()) {
+    ax0_.noalias() = Ad_ * x0_;
+    for (int i = 0; i < nact_; ++i) {
+      const int k = ws_k_[i];
+      gx0_[i] = static_cast<double>(ws_side_[i]) * (k < m_ ? ax0_[k] : x0_[k - m_]);
+    }
+  } else {
+    for (int i = 0; i < nact_; ++i) {
+      gx0_[i] = static_cast<double>(ws_side_[i]) * rowDot(ws_k_[i], x0_.data());
+    }
+  }
+  return true;
+}
+
 Status ActiveSetSolver::runDual(const double* q) noexcept {
   // x0 = -P^-1 q; d_k = b_k - g_k'x0; lambda = 0.
-  for (int i = 0; i < n_; ++i) x0_[i] = -q[i];
-  forwardSolve(x0_.data(), 0);
-  backSolve(x0_.data());
-  if (!allFinite(x0_.data(), n_)) return Status::kNumericalError;
+  g_valid_ = false;
+  if (!updateX0(q)) return Status::kNumericalError;
   for (int i = 0; i < nact_; ++i) {
-    const int k = ws_k_[i];
-    d_[i] = sideBound(k, ws_side_[i]) - static_cast<double>(ws_side_[i]) * rowDot(k, x0_.data());
+    d_[i] = sideBound(ws_k_[i], ws_side_[i]) - gx0_[i];
     lam_[i] = 0.0;
   }
   clearAside();
@@ -737,6 +1130,7 @@ Status ActiveSetSolver::runDual(const double* q) noexcept {
     if (blocking >= 0) {
       if (iterations_ >= settings_.max_iterations) return Status::kMaxIterations;
       ++iterations_;
+      g_valid_ = false;
       for (int j = 0; j < nact_; ++j) lam_[j] += alpha * (lam_star_[j] - lam_[j]);
       lam_[blocking] = 0.0;
       remove(blocking);
@@ -752,6 +1146,7 @@ Status ActiveSetSolver::runDual(const double* q) noexcept {
       refine();
       return Status::kSolved;
     }
+    g_valid_ = false;  // lambda changes from here on
     if (iterations_ >= settings_.max_iterations) return Status::kMaxIterations;
     ++iterations_;
     Step step = Step::kContinue;
@@ -770,7 +1165,7 @@ bool ActiveSetSolver::isUnboundedDirection(const Problem& p, double step) noexce
   for (int i = 0; i < n_; ++i) delta[i] = (x_[i] - xk_[i]) / step;
   if (!(p.q.dot(nt_) < -tol)) return false;
   double* g = work_.data();
-  symmetricProduct(p.P.valuePtr(), delta, g);
+  multiplyP(delta, g);
   if (infNorm(g, n_) > tol) return false;
   for (int k = 0; k < nc_; ++k) {
     const double v = rowDot(k, delta);
@@ -782,7 +1177,7 @@ bool ActiveSetSolver::isUnboundedDirection(const Problem& p, double step) noexce
 // Outputs and residuals of the original problem.
 void ActiveSetSolver::finish(const Problem& p, Status status) noexcept {
   y_.setZero();
-  w_.setZero();
+  if (has_box_) w_.setZero();
   for (int i = 0; i < nact_; ++i) {
     const int k = ws_k_[i];
     const double v = static_cast<double>(ws_side_[i]) * lam_[i];
@@ -792,27 +1187,27 @@ void ActiveSetSolver::finish(const Problem& p, Status status) noexcept {
       w_[k - m_] = v;
     }
   }
-  // work_ = P x (upper triangle), then the gradient of the Lagrangian.
+  // work_ = P x (upper triangle), then the gradient of the Lagrangian P x + q + A'y + w, with
+  // A'y + w = G_W lambda (only the working set has multipliers).
   const double* x = x_.data();
   double* g = work_.data();
-  symmetricProduct(p.P.valuePtr(), x, g);
+  multiplyP(x, g);
   info_.objective = 0.5 * work_.dot(x_) + p.q.dot(x_) + p.c;
-  work_ += p.q;
-  for (int i = 0; i < nact_; ++i) {  // A'y: only the rows of the working set have y != 0
-    const int k = ws_k_[i];
-    if (k >= m_) continue;
-    for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) g[csr_col_[t]] += csr_val_[t] * y_[k];
-  }
-  if (has_box_) work_ += w_;
-  info_.dual_residual = infNorm(g, n_);
-  if (!ax_valid_) {
+  if (!g_valid_) combineNormals(lam_.data(), g_.data());
+  work_ += p.q + g_;
+  info_.dual_residual = work_.lpNorm<Eigen::Infinity>();
+  if (!ax_valid_ && a_dense_) {
+    ax_.noalias() = Ad_ * x_;
+  } else if (!ax_valid_) {
     for (int k = 0; k < m_; ++k) ax_[k] = rowDot(k, x);
   }
+  // max(0, lo - v, v - hi) over rows and box (the infinite bounds give -inf).
   double primal = 0.0;
-  for (int k = 0; k < m_; ++k) primal = std::max({primal, lo_[k] - ax_[k], ax_[k] - hi_[k]});
+  if (m_ > 0) {
+    primal = std::max({primal, (lo_.head(m_) - ax_).maxCoeff(), (ax_ - hi_.head(m_)).maxCoeff()});
+  }
   if (has_box_) {
-    for (int j = 0; j < n_; ++j)
-      primal = std::max({primal, lo_[m_ + j] - x[j], x[j] - hi_[m_ + j]});
+    primal = std::max({primal, (lo_.tail(n_) - x_).maxCoeff(), (x_ - hi_.tail(n_)).maxCoeff()});
   }
   info_.primal_residual = primal;
   info_.duality_gap = 0.0;
@@ -853,7 +1248,19 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
     return done(Status::kInvalidInput);
   }
   if (!p_same) {
-    std::copy(p.P.valuePtr(), p.P.valuePtr() + nnz_p, p_values_.data());
+    p_values_ = ConstMap(p.P.valuePtr(), nnz_p);  // same size: no allocation
+    if (dense_) {
+      for (int j = 0; j < n_; ++j) {
+        for (int t = p_outer_[j]; t < p_outer_[j + 1]; ++t) {
+          Pd_(p_inner_[t], j) = p_values_[t];
+          Pd_(j, p_inner_[t]) = p_values_[t];
+        }
+      }
+    }
+    x0_valid_ = false;
+    pinv_valid_ = false;
+    pinv_tried_ = false;
+    ap_valid_ = false;
     prox_ = false;
     rho_ = 0.0;
     if (!factorise(p, 0.0)) {
@@ -878,8 +1285,14 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
     }
   }
   if (!a_same) {
-    std::copy(p.A.valuePtr(), p.A.valuePtr() + nnz_a, a_values_.data());
+    a_values_ = ConstMap(p.A.valuePtr(), nnz_a);  // same size: no allocation
     for (int t = 0; t < static_cast<int>(nnz_a); ++t) csr_val_[t] = a_values_[csr_from_csc_[t]];
+    ap_valid_ = false;
+    if (a_dense_) {
+      for (int j = 0; j < n_; ++j) {
+        for (int t = a_outer_[j]; t < a_outer_[j + 1]; ++t) Ad_(a_inner_[t], j) = a_values_[t];
+      }
+    }
     for (int i = 0; i < m_; ++i) {
       double s = 0.0;
       for (int t = csr_ptr_[i]; t < csr_ptr_[i + 1]; ++t) s += csr_val_[t] * csr_val_[t];
@@ -888,10 +1301,29 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
   }
   values_cached_ = true;
   if (!p_same || !a_same) factor_valid_ = false;
+  // P (A) the same in kRepeatsForInverse consecutive solves: its explicit inverse (A P^-1) pays.
+  p_repeats_ = p_same ? p_repeats_ + 1 : 0;
+  a_repeats_ = a_same ? a_repeats_ + 1 : 0;
+  if (p_repeats_ >= kRepeatsForInverse && !prox_ && !pinv_tried_ && Pinv_.size() > 0) {
+    buildInverse();
+  }
+  if (pinv_valid_ && a_repeats_ >= kRepeatsForInverse && !ap_valid_ && APinv_.size() > 0) {
+    APinv_.noalias() = Ad_.lazyProduct(Pinv_);  // coefficient-wise: no temporaries
+    ap_valid_ = true;
+  }
 
-  // Working set: x0 is needed by tryAppend for d; runDual recomputes d for the current q anyway.
-  x0_.setZero();
+  // x0 for the first q before the working set: tryAppend computes g_k'x0 of each entry it adds
+  // (runDual would recompute them all if x0 changed afterwards).
   const bool warm = settings_.warm_start && ws_valid_;
+  if (prox_) {
+    if (warm) {
+      xk_ = x_;
+    } else {
+      xk_.setZero();
+    }
+    qeff_ = p.q - rho_ * xk_;
+  }
+  (void)updateX0(prox_ ? qeff_.data() : p.q.data());  // runDual reports a non-finite x0
   if (warm && factor_valid_) {
     refreshWorkingSet();
   } else {
@@ -902,14 +1334,9 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
   if (!prox_) {
     status = runDual(p.q.data());
   } else {
-    if (warm) {
-      xk_ = x_;
-    } else {
-      xk_.setZero();
-    }
     const int max_outer = settings_.max_iterations;
     for (int outer = 0;; ++outer) {
-      qeff_ = p.q - rho_ * xk_;
+      if (outer > 0) qeff_ = p.q - rho_ * xk_;
       status = runDual(qeff_.data());
       if (status != Status::kSolved) break;
       const double size = infNorm(x_.data(), n_);

@@ -1,16 +1,44 @@
-// The `ipm` back-end: a primal-dual interior-point method (Mehrotra predictor-corrector) for
+// The `ipm` back-end: a primal-dual interior-point method (Mehrotra predictor-corrector plus
+// Gondzio's multiple centrality correctors) for
 //     min 1/2 x'Px + q'x  s.t.  l <= Ax <= u,  xl <= x <= xu,
 // on the quasi-definite KKT system
 //     [ P + rho I + W_box   A'  ] [dx]   [r_x]
 //     [ A                  -D   ] [dy] = [r_y]
-// factorised by SuiteSparse LDL with an AMD ordering computed once at setup (symbolic analysis once, numeric
-// refactorisation every iteration on the same pattern). Every finite side of a row or of the box carries a slack
-// s > 0 and a multiplier z > 0; the two sides of a row are condensed into one KKT row (D = 1 / (z_u/s_u + z_l/s_l)),
-// equality rows get D = delta (dual regularisation), the box is condensed into the diagonal. rho and delta are
-// dynamic regularisations (proximal terms centred at the current iterate, Friedlander-Orban), raised when a pivot
-// has the wrong sign; iterative refinement against the unregularised system corrects the directions.
-// The data are equilibrated (modified Ruiz on [P A'; A 0], then a cost scaling); every tolerance is checked on the
-// original, unscaled problem. Primal and dual infeasibility are detected from certificates built from the dual
+// factorised by SuiteSparse LDL with an AMD ordering computed once at setup (symbolic analysis
+// once, numeric refactorisation every iteration on the same pattern). Every finite side of a row or
+// of the box carries a slack s > 0 and a multiplier z > 0. The sides of a row are condensed into
+// one KKT row, D = 1 / sum_sides 1/(s/z + d_s); equality rows get D = delta; the box sides are
+// condensed into the diagonal, W_box = sum_sides 1/(s/z + d_s); a fixed variable (xl = xu) is an
+// equality with 1/delta on the diagonal. The multiplier steps are recovered from the KKT unknowns
+// (dy of each row, dw from the stationarity row), not by dividing by s/z, which tends to 0.
+//
+// Two modes, d_s being the dual regularisation of the inequality sides:
+// - exact: d_s = 0, rho = delta relax to 1e-9, iterative refinement against the factorised
+//   matrix. The directions are (nearly) exact Newton directions: fast and accurate on well-posed
+//   problems, and needed where the dual is badly conditioned (LISWET: any d_s slows it down).
+// - regularised: the primal-dual regularisation of Friedlander & Orban (2012), a proximal point
+//   step centred at the current iterate: +rho on the primal diagonal, -delta on every dual row
+//   (d_s = delta included), and the direction is that of the regularised system. The multiplier
+//   steps stay bounded by residual / delta even where the active rows are dependent or no
+//   strictly feasible point exists (LP-derived problems such as QSC205 and QRECIPE, or a'x <= b
+//   and a'x >= b given as two rows), where exact directions blow up and the steps collapse. rho
+//   and delta start at 1e-6 and 1e-4 and shrink with the relative decrease of mu (the rule of
+//   PIQP, Schwan et al. 2023) down to 1e-13.
+// solve() runs the exact mode first. When it stalls (two consecutive steps shorter than 5e-4, more
+// than two factorisations that needed a raised regularisation, a failed factorisation or
+// non-finite iterates) it restarts from a fresh initial point in the regularised mode;
+// max_iterations bounds the iterations of both modes together.
+//
+// In both modes a factorisation counts as failed, and rho and delta are raised by 100 before
+// refactorising, when a pivot has the wrong sign or when the KKT solve leaves a relative residual
+// above 1e-5. Mehrotra's corrector is followed by up to three centrality correctors (Colombo &
+// Gondzio 2008), each kept only if it lengthens the step; a QP takes one step length for the
+// primal and dual variables (an LP two). The start is a regularised least-squares point shifted
+// into the interior (Mehrotra). The data are equilibrated (modified Ruiz on [P A'; A 0], then a
+// cost scaling); every tolerance is checked on the original, unscaled problem: primal and dual
+// residuals, the gap |f - g| and, so that the objective and not only the residuals is accurate,
+// the sum of the parts of the gap, sum |x_j rd_j| + sum |z_i r_i| + s'z, against half the gap
+// tolerance. Primal and dual infeasibility are detected from certificates built from the dual
 // iterates and the primal directions. After setup, solve() allocates nothing.
 #include <suitesparse/amd.h>
 extern "C" {  // ldl.h has no C++ guards
@@ -21,8 +49,6 @@ extern "C" {  // ldl.h has no C++ guards
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <numeric>
 
 #include "qp/solvers.hpp"
 
@@ -33,14 +59,32 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr double kFractionToBoundary = 0.995;
-constexpr double kRhoInit = 1e-6;    // primal proximal regularisation at the first iteration (scaled problem)
-constexpr double kDeltaInit = 1e-4;  // dual proximal regularisation at the first iteration
-constexpr double kExactReg = 1e-9;  // floor of rho and delta in the exact mode
-constexpr double kRegLimit = 1e-14;  // lower limit of both  // lower limit of both  // lower limit of both
-constexpr double kRegMax = 1e-2;
 constexpr int kRuizIterations = 15;
 constexpr int kRefinementSteps = 3;
-constexpr double kStallStep = 1e-3;  // exact mode: two consecutive shorter steps switch to the proximal mode
+// Regularisation (scaled problem). Exact mode: rho and delta start at 1e-8 and relax to kExactReg.
+// Regularised mode: they start at kRhoInit / kDeltaInit and shrink with mu down to kRegLimit.
+// Failed factorisations raise both (at most to kRegMax).
+constexpr double kExactReg = 1e-9;
+constexpr double kRhoInit = 1e-6;
+constexpr double kDeltaInit = 1e-4;
+constexpr double kRegLimit = 1e-13;
+constexpr double kRegMax = 1e-2;
+// A KKT solve whose relative residual exceeds kMaxSolveError fails its factorisation; at most
+// kSolveAttempts factorisations per iteration.
+constexpr double kMaxSolveError = 1e-5;
+constexpr int kSolveAttempts = 4;
+// Exact mode stalled: two consecutive steps shorter than kStallStep, or more than kMaxExactRetries
+// factorisations that needed a raised regularisation.
+constexpr double kStallStep = 5e-4;
+constexpr int kMaxExactRetries = 2;
+// Gondzio's multiple centrality correctors (Colombo & Gondzio 2008): up to kMaxCorrectors per
+// iteration; each aims at a step longer by kMccStep, is kept if it gains kMccGain * kMccStep, and
+// pulls the complementarity products into [kMccLow, kMccHigh] * sigma mu.
+constexpr int kMaxCorrectors = 3;
+constexpr double kMccStep = 0.1;
+constexpr double kMccGain = 0.1;
+constexpr double kMccLow = 0.1;
+constexpr double kMccHigh = 10.0;
 
 // Side of a constraint: bit 1 lower finite, bit 2 upper finite; kEquality overrides.
 constexpr unsigned char kLower = 1;
@@ -62,24 +106,32 @@ class IpmSolver final : public Solver {
   void initialPoint() noexcept;
   bool factorise() noexcept;
   void scalings() noexcept;
-  void regularisedResiduals() noexcept;
-  void updateProximal(double mu_prev) noexcept;
-  void centresAtIterate() noexcept;
+  void raiseRegularisation() noexcept;
+  void updateRegularisation(double mu_prev) noexcept;
+  void stepLengths(double& ap, double& ad) const noexcept;
+  double muAfter(double ap, double ad) const noexcept;
+  void centralityCorrectors(double sigma_mu, double& ap, double& ad) noexcept;
   Status iterate(Clock::time_point t0, int& it, bool& stalled) noexcept;
-  // Dual regularisation of the sides of inequalities: delta in the proximal mode, none in the exact mode.
-  double sideDelta() const noexcept { return proximal_ ? delta_ : 0.0; }
-  void solveKkt(Eigen::VectorXd& rhs_sol) noexcept;  // in place: rhs (nk) -> solution (nk)
+  // Dual regularisation of the sides of inequalities: delta in the regularised mode, none in the
+  // exact mode.
+  double sideDelta() const noexcept { return regularised_ ? delta_ : 0.0; }
+  double solveKkt(Eigen::VectorXd& rhs_sol) noexcept;  // in place: rhs (nk) -> solution (nk)
   void kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noexcept;
   void residuals() noexcept;
   void direction(bool corrector, double sigma_mu) noexcept;
-  double maxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv, const unsigned char* mask, unsigned char bit,
-                 int size) const noexcept;
+  double maxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv, const unsigned char* mask,
+                 unsigned char bit, int size) const noexcept;
   bool converged() noexcept;
   bool primalInfeasible() noexcept;
   bool dualInfeasible() noexcept;
   void writeOutput(Status status, int iterations) noexcept;
   void recover(bool corrector, double sigma_mu) noexcept;
-  double dualResidualAfter(double ap, double ad) const noexcept;
+  // Complementarity residual r_c of one side: s z, plus in the corrector the affine second-order
+  // term, minus the centring target and the centrality correctors' target.
+  static double complementarity(double s, double z, double aff_ds, double aff_dz, double cor,
+                                bool corrector, double sigma_mu) noexcept {
+    return s * z + (corrector ? aff_ds * aff_dz - sigma_mu - cor : 0.0);
+  }
 
   Settings settings_;
   Info info_;
@@ -106,33 +158,39 @@ class IpmSolver final : public Solver {
   std::vector<int> Lp_, parent_, lnz_, flag_, Li_, pattern_;
   std::vector<double> Lx_, Dl_, Yl_;
   double rho_ = 1e-8, delta_ = 1e-8;
-  double reg_limit_ = 1e-10;
+  double reg_limit_ = kRegLimit;
+  // factorise(): scalings from the iterates (else the fixed scalings of the start).
   bool iterating_ = false;
-  bool proximal_ = false;  // proximal method of multipliers (else: exact Newton directions)  // factorise(): scalings from the iterates (else the start's fixed scalings)
-  int no_primal_update_ = 0, no_dual_update_ = 0;
-  double prev_prim_ = 0.0, prev_dual_ = 0.0;
+  bool regularised_ = false;  // regularised mode (else: exact mode), see the header comment
+  // Factorisations that needed a raised regularisation, in the current mode.
+  int retried_factorisations_ = 0;
 
-  // Iterates (scaled space). Rows: y (equality multipliers), sl/zl (lower sides), su/zu (upper sides).
+  // Iterates (scaled space). Rows: y (equality multipliers), sl/zl (lower sides), su/zu (upper
+  // sides).
   Eigen::VectorXd x_, y_, sl_, zl_, su_, zu_, bsl_, bzl_, bsu_, bzu_;
   // Directions.
   Eigen::VectorXd dx_, dy_, dsl_, dzl_, dsu_, dzu_, dbsl_, dbzl_, dbsu_, dbzu_;
-  Eigen::VectorXd aff_dsl_, aff_dzl_, aff_dsu_, aff_dzu_, aff_dbsl_, aff_dbzl_, aff_dbsu_, aff_dbzu_;
+  Eigen::VectorXd aff_dsl_, aff_dzl_, aff_dsu_, aff_dzu_, aff_dbsl_, aff_dbzl_, aff_dbsu_,
+      aff_dbzu_;
+  // Centrality correctors: extra complementarity targets of each side, and a copy of the accepted
+  // direction.
+  Eigen::VectorXd cor_sl_, cor_su_, cor_bsl_, cor_bsu_;
+  Eigen::VectorXd sav_dx_, sav_dy_, sav_dsl_, sav_dzl_, sav_dsu_, sav_dzu_, sav_dbsl_, sav_dbzl_,
+      sav_dbsu_, sav_dbzu_;
   // Residuals (scaled): rd (n), re (m, equality rows), side residuals.
   Eigen::VectorXd rd_, re_, rsl_, rsu_, rbsl_, rbsu_;
-  // Proximal centres (x, equality multipliers, side multipliers) and the residuals of the proximal subproblem.
-  Eigen::VectorXd xi_, lam_, nul_, nuu_, bnul_, bnuu_;
-  Eigen::VectorXd rxr_, rer_, rslr_, rsur_, rbslr_, rbsur_;
-  Eigen::VectorXd Px_, Ax_, Aty_, Pdx_, Atdv_;
-  Eigen::VectorXd Drow_, Wbox_, vbox_, rhs_, sol_, res_, tmp_nk_, tmp_nk2_;
+  Eigen::VectorXd Px_, Ax_, Aty_;
+  Eigen::VectorXd Drow_, Wbox_, rhs_, sol_, res_, tmp_nk_;
   Eigen::VectorXd x_out_, y_out_, w_out_;
   double mu_ = 0.0;
   // Unscaled residuals of the current iterate.
   double prim_res_ = 0.0, dual_res_ = 0.0, gap_ = 0.0, obj_ = 0.0, compl_ = 0.0;
-  double xrd_ = 0.0, yrp_ = 0.0;  // |x'rd| and |multipliers' primal residuals| (unscaled)
+  double xrd_ = 0.0,
+         yrp_ = 0.0;  // sum |x_j rd_j| and sum |multiplier * primal residual| (unscaled)
   double prim_scale_ = 0.0, dual_scale_ = 0.0, gap_scale_ = 0.0;
 };
 
-// ---------------------------------------------------------------------------------------------------------------
+// ------------------------------------------------------------------------------------------------
 // Setup: structure only.
 
 Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
@@ -177,7 +235,8 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   std::vector<K> entries;
   entries.reserve(P_.nonZeros() + A_.nonZeros() + nk_);
   for (int j = 0; j < n_; ++j) {
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) entries.push_back({P_.innerIndexPtr()[k], j, k});
+    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k)
+      entries.push_back({P_.innerIndexPtr()[k], j, k});
   }
   for (int j = 0; j < n_; ++j) {
     for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
@@ -201,7 +260,8 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
     perm_.assign(nk_, 0);
     double control[AMD_CONTROL], amd_info[AMD_INFO];
     amd_defaults(control);
-    const int rc = nk_ > 0 ? amd_order(nk_, cp.data(), ci.data(), perm_.data(), control, amd_info) : AMD_OK;
+    const int rc =
+        nk_ > 0 ? amd_order(nk_, cp.data(), ci.data(), perm_.data(), control, amd_info) : AMD_OK;
     if (rc != AMD_OK && rc != AMD_OK_BUT_JUMBLED) {
       info_.status = Status::kNumericalError;
       return info_.status;
@@ -252,25 +312,28 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   pattern_.assign(nk_, 0);
   Dl_.assign(nk_, 0.0);
   Yl_.assign(nk_, 0.0);
-  if (nk_ > 0) ldl_symbolic(nk_, Kp_.data(), Ki_.data(), Lp_.data(), parent_.data(), lnz_.data(), flag_.data(), nullptr, nullptr);
+  if (nk_ > 0)
+    ldl_symbolic(nk_, Kp_.data(), Ki_.data(), Lp_.data(), parent_.data(), lnz_.data(), flag_.data(),
+                 nullptr, nullptr);
   Li_.assign(std::max(1, Lp_[nk_]), 0);
   Lx_.assign(std::max(1, Lp_[nk_]), 0.0);
 
   auto vec = [](Eigen::VectorXd& v, int size) { v = Eigen::VectorXd::Zero(size); };
-  for (auto* v : {&x_, &dx_, &rd_, &Px_, &Aty_, &Wbox_, &vbox_, &x_out_, &xi_, &bnul_, &bnuu_, &rxr_, &rbslr_, &Pdx_, &Atdv_,
-                  &rbsur_}) {
+  for (auto* v : {&x_, &dx_, &rd_, &Px_, &Aty_, &Wbox_, &x_out_, &cor_bsl_, &cor_bsu_, &sav_dx_,
+                  &sav_dbsl_, &sav_dbzl_, &sav_dbsu_, &sav_dbzu_}) {
     vec(*v, n_);
   }
-  for (auto* v : {&bsl_, &bzl_, &bsu_, &bzu_, &dbsl_, &dbzl_, &dbsu_, &dbzu_, &aff_dbsl_, &aff_dbzl_, &aff_dbsu_,
-                  &aff_dbzu_, &rbsl_, &rbsu_}) {
+  for (auto* v : {&bsl_, &bzl_, &bsu_, &bzu_, &dbsl_, &dbzl_, &dbsu_, &dbzu_, &aff_dbsl_,
+                  &aff_dbzl_, &aff_dbsu_, &aff_dbzu_, &rbsl_, &rbsu_}) {
     vec(*v, n_);
   }
-  for (auto* v : {&y_, &sl_, &zl_, &su_, &zu_, &dy_, &dsl_, &dzl_, &dsu_, &dzu_, &aff_dsl_, &aff_dzl_, &aff_dsu_,
-                  &aff_dzu_, &re_, &rsl_, &rsu_, &Ax_, &Drow_, &y_out_, &Adx_, &lam_, &nul_, &nuu_, &rer_, &rslr_,
-                  &rsur_}) {
+  for (auto* v : {&y_,      &sl_,     &zl_,     &su_,      &zu_,      &dy_,      &dsl_,
+                  &dzl_,    &dsu_,    &dzu_,    &aff_dsl_, &aff_dzl_, &aff_dsu_, &aff_dzu_,
+                  &re_,     &rsl_,    &rsu_,    &Ax_,      &Drow_,    &y_out_,   &Adx_,
+                  &cor_sl_, &cor_su_, &sav_dy_, &sav_dsl_, &sav_dzl_, &sav_dsu_, &sav_dzu_}) {
     vec(*v, m_);
   }
-  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_, &tmp_nk2_}) vec(*v, nk_);
+  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_}) vec(*v, nk_);
   w_out_ = has_box_ ? Eigen::VectorXd::Zero(n_) : Eigen::VectorXd();
   setup_done_ = true;
   info_.setup_time = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -278,12 +341,13 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   return info_.status;
 }
 
-// ---------------------------------------------------------------------------------------------------------------
+// ------------------------------------------------------------------------------------------------
 // Values: copy, classify the constraints, equilibrate.
 
 bool IpmSolver::loadAndScale(const Problem& p) noexcept {
-  if (p.n != n_ || p.m != m_ || p.P.nonZeros() != P_.nonZeros() || p.A.nonZeros() != A_.nonZeros() ||
-      p.hasBox() != has_box_ || p.q.size() != n_ || p.l.size() != m_ || p.u.size() != m_) {
+  if (p.n != n_ || p.m != m_ || p.P.nonZeros() != P_.nonZeros() ||
+      p.A.nonZeros() != A_.nonZeros() || p.hasBox() != has_box_ || p.q.size() != n_ ||
+      p.l.size() != m_ || p.u.size() != m_) {
     return false;
   }
   const double* pv = p.P.valuePtr();
@@ -329,7 +393,8 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
       xu_[j] = hi;
       if (lo > -kInf) t |= kLower;
       if (hi < kInf) t |= kUpper;
-      if (lo == hi) t = kEquality;  // a fixed variable: an equality with a free multiplier, no slack
+      if (lo == hi)
+        t = kEquality;  // a fixed variable: an equality with a free multiplier, no slack
     } else {
       xl_[j] = -kInf;
       xu_[j] = kInf;
@@ -418,7 +483,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
   return true;
 }
 
-// ---------------------------------------------------------------------------------------------------------------
+// ------------------------------------------------------------------------------------------------
 // Linear algebra.
 
 bool IpmSolver::factorise() noexcept {
@@ -433,10 +498,11 @@ bool IpmSolver::factorise() noexcept {
     std::copy(Kx_base_.begin(), Kx_base_.end(), Kx_.begin());
     for (int j = 0; j < n_; ++j) Kx_[slot_diag_[j]] += rho_ + Wbox_[j];
     for (int i = 0; i < m_; ++i) Kx_[slot_diag_[n_ + i]] -= Drow_[i];
-    const int rank = nk_ > 0 ? ldl_numeric(nk_, Kp_.data(), Ki_.data(), Kx_.data(), Lp_.data(), parent_.data(),
-                                           lnz_.data(), Li_.data(), Lx_.data(), Dl_.data(), Yl_.data(),
-                                           pattern_.data(), flag_.data(), nullptr, nullptr)
-                             : 0;
+    const int rank =
+        nk_ > 0 ? ldl_numeric(nk_, Kp_.data(), Ki_.data(), Kx_.data(), Lp_.data(), parent_.data(),
+                              lnz_.data(), Li_.data(), Lx_.data(), Dl_.data(), Yl_.data(),
+                              pattern_.data(), flag_.data(), nullptr, nullptr)
+                : 0;
     bool ok = rank == nk_;
     if (ok) {
       for (int k = 0; k < nk_; ++k) {
@@ -447,17 +513,25 @@ bool IpmSolver::factorise() noexcept {
         }
       }
     }
-    if (ok) return true;
+    if (ok) {
+      if (attempt > 0) ++retried_factorisations_;
+      return true;
+    }
     // Wrong inertia or a zero pivot: raise the regularisation and refactorise.
-    rho_ = std::min(kRegMax, std::max(rho_ * 100.0, 1e-8));
-    delta_ = std::min(kRegMax, std::max(delta_ * 100.0, 1e-8));
-    reg_limit_ = std::min(10.0 * reg_limit_, 1e-8);
+    raiseRegularisation();
   }
   return false;
 }
 
-// KKT scalings of the current iterate: box sides condensed into the (1,1) block, the sides of a row into one
-// (2,2) entry. Each side contributes 1 / (s/z + delta): the dual proximal term keeps the entry bounded by 1/delta.
+void IpmSolver::raiseRegularisation() noexcept {
+  rho_ = std::min(kRegMax, std::max(rho_ * 100.0, 1e-8));
+  delta_ = std::min(kRegMax, std::max(delta_ * 100.0, 1e-8));
+  reg_limit_ = std::min(10.0 * reg_limit_, 1e-8);
+}
+
+// KKT scalings of the current iterate: box sides condensed into the (1,1) block, the sides of a row
+// into one (2,2) entry. Each side contributes 1 / (s/z + delta): the dual proximal term keeps the
+// entry bounded by 1/delta.
 void IpmSolver::scalings() noexcept {
   const double ds = sideDelta();
   for (int j = 0; j < n_; ++j) {
@@ -484,7 +558,8 @@ void IpmSolver::scalings() noexcept {
 }
 
 void IpmSolver::kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noexcept {
-  // v and out in permuted order; K stored as permuted upper triangle (the factorised, regularised matrix).
+  // v and out in permuted order; K stored as permuted upper triangle (the factorised, regularised
+  // matrix).
   out.setZero();
   for (int j = 0; j < nk_; ++j) {
     for (int k = Kp_[j]; k < Kp_[j + 1]; ++k) {
@@ -495,8 +570,10 @@ void IpmSolver::kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noex
   }
 }
 
-void IpmSolver::solveKkt(Eigen::VectorXd& b) noexcept {
-  // Permute the right-hand side, solve, refine against the factorised (regularised) matrix, permute back.
+double IpmSolver::solveKkt(Eigen::VectorXd& b) noexcept {
+  // Permute the right-hand side, solve, refine against the factorised (regularised) matrix, permute
+  // back. Returns the residual of the returned solution relative to the right-hand side (infinity
+  // norms).
   for (int k = 0; k < nk_; ++k) tmp_nk_[k] = b[perm_[k]];  // permuted rhs
   sol_ = tmp_nk_;
   if (nk_ > 0) {
@@ -506,25 +583,38 @@ void IpmSolver::solveKkt(Eigen::VectorXd& b) noexcept {
   }
   const double bnorm = tmp_nk_.lpNorm<Eigen::Infinity>();
   double last = kInf;
+  bool refined = false;  // sol_ changed since the last residual
   for (int r = 0; r < kRefinementSteps; ++r) {
     kktMultiply(sol_, res_);
     res_ = tmp_nk_ - res_;
     const double rn = res_.lpNorm<Eigen::Infinity>();
-    if (!(rn < last) || rn <= 1e-14 * (1.0 + bnorm)) break;
+    refined = false;
+    if (!(rn < last) || rn <= 1e-14 * (1.0 + bnorm)) {
+      last = rn;
+      break;
+    }
     last = rn;
     ldl_lsolve(nk_, res_.data(), Lp_.data(), Li_.data(), Lx_.data());
     ldl_dsolve(nk_, res_.data(), Dl_.data());
     ldl_ltsolve(nk_, res_.data(), Lp_.data(), Li_.data(), Lx_.data());
     sol_ += res_;
+    refined = true;
+  }
+  if (refined || kRefinementSteps == 0) {
+    kktMultiply(sol_, res_);
+    res_ = tmp_nk_ - res_;
+    last = res_.lpNorm<Eigen::Infinity>();
   }
   for (int k = 0; k < nk_; ++k) b[perm_[k]] = sol_[k];
+  return bnorm > 0.0 ? last / bnorm : last;
 }
 
-// ---------------------------------------------------------------------------------------------------------------
+// ------------------------------------------------------------------------------------------------
 // Iterates.
 
 void IpmSolver::initialPoint() noexcept {
-  // Least-squares start: min 1/2 x'Px + q'x + 1/2 sum over sides (c'x - target)^2, equalities nearly enforced.
+  // Least-squares start: min 1/2 x'Px + q'x + 1/2 sum over sides (c'x - target)^2, equalities
+  // nearly enforced.
   iterating_ = false;
   rho_ = 1e-8;
   delta_ = 1e-8;
@@ -556,7 +646,8 @@ void IpmSolver::initialPoint() noexcept {
       rhs_[n_ + i] = 0.0;
     } else {
       Drow_[i] = 1.0;
-      rhs_[n_ + i] = (t == (kLower | kUpper)) ? 0.5 * (l_[i] + u_[i]) : (t & kLower ? l_[i] : u_[i]);
+      rhs_[n_ + i] =
+          (t == (kLower | kUpper)) ? 0.5 * (l_[i] + u_[i]) : (t & kLower ? l_[i] : u_[i]);
     }
   }
   if (!factorise()) {
@@ -635,14 +726,16 @@ void IpmSolver::residuals() noexcept {
       Px_[i] += Pv[k] * x_[j];
       if (i != j) Px_[j] += Pv[k] * x_[i];
     }
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) Ax_[A_.innerIndexPtr()[k]] += Av[k] * x_[j];
+    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
+      Ax_[A_.innerIndexPtr()[k]] += Av[k] * x_[j];
   }
   // Full row multipliers into work_m_, box multipliers into work_n_.
   for (int i = 0; i < m_; ++i) work_m_[i] = row_type_[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
   for (int j = 0; j < n_; ++j) work_n_[j] = bzu_[j] - bzl_[j];
   for (int j = 0; j < n_; ++j) {
     double s = 0.0;
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) s += Av[k] * work_m_[A_.innerIndexPtr()[k]];
+    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
+      s += Av[k] * work_m_[A_.innerIndexPtr()[k]];
     Aty_[j] = s;
   }
   rd_ = Px_ + q_ + Aty_ + work_n_;
@@ -655,7 +748,8 @@ void IpmSolver::residuals() noexcept {
     if (row_type_[i] & kUpper) sz += su_[i] * zu_[i];
   }
   for (int j = 0; j < n_; ++j) {
-    rbsl_[j] = (box_type_[j] & kLower) ? bsl_[j] - x_[j] + xl_[j] : (box_type_[j] == kEquality ? x_[j] - xl_[j] : 0.0);
+    rbsl_[j] = (box_type_[j] & kLower) ? bsl_[j] - x_[j] + xl_[j]
+                                       : (box_type_[j] == kEquality ? x_[j] - xl_[j] : 0.0);
     rbsu_[j] = (box_type_[j] & kUpper) ? bsu_[j] + x_[j] - xu_[j] : 0.0;
     if (box_type_[j] & kLower) sz += bsl_[j] * bzl_[j];
     if (box_type_[j] & kUpper) sz += bsu_[j] * bzu_[j];
@@ -716,42 +810,47 @@ void IpmSolver::residuals() noexcept {
   const double g = (-0.5 * xPx - support) / c_;
   obj_ = f;
   gap_ = std::abs(f - g);
-  // f - g = x'rd + s'z - (multipliers)'(primal residuals): the parts separately, so that they cannot cancel.
-  xrd_ = std::abs(x_.dot(rd_)) / c_;
+  // f - g = x'rd + s'z - (multipliers)'(primal residuals): the parts separately, so that they
+  // cannot cancel.
+  xrd_ = (x_.array() * rd_.array()).abs().sum() / c_;
   double yrp = 0.0;
   for (int i = 0; i < m_; ++i) {
-    if (row_type_[i] == kEquality) yrp += y_[i] * re_[i];
-    yrp += zl_[i] * rsl_[i] + zu_[i] * rsu_[i];
+    if (row_type_[i] == kEquality) yrp += std::abs(y_[i] * re_[i]);
+    yrp += std::abs(zl_[i] * rsl_[i]) + std::abs(zu_[i] * rsu_[i]);
   }
   for (int j = 0; j < n_; ++j) {
     if (box_type_[j] == kEquality) {
-      yrp += bzu_[j] * rbsl_[j];
+      yrp += std::abs(bzu_[j] * rbsl_[j]);
     } else {
-      yrp += bzl_[j] * rbsl_[j] + bzu_[j] * rbsu_[j];
+      yrp += std::abs(bzl_[j] * rbsl_[j]) + std::abs(bzu_[j] * rbsu_[j]);
     }
   }
-  yrp_ = std::abs(yrp) / c_;
+  yrp_ = yrp / c_;
   // Relative to the objective values themselves, constant included (what a user compares).
   gap_scale_ = std::max(std::abs(f + objective_constant_), std::abs(g + objective_constant_));
 }
 
 bool IpmSolver::converged() noexcept {
-  // The gap test uses both |f - g| and the complementarity s'z: with a small but nonzero dual residual over many
-  // variables, f - g can be small while the iterate is still far from optimal (LISWET6).
+  // Besides the residuals, |f - g| and the sum of its parts, sum |x_j rd_j| + sum |z_i r_i| + s'z:
+  // those parts can cancel in f - g while the objective is still off (LISWET2, LISWET6, QBEACONF),
+  // their sum bounds the objective's error. Half the gap tolerance leaves a margin for the part
+  // that the current iterate only estimates (x'rd stands for x*'rd).
   const double gap_tol = settings_.eps_gap_abs + settings_.eps_gap_rel * gap_scale_;
   return prim_res_ <= settings_.eps_abs + settings_.eps_rel * prim_scale_ &&
-         dual_res_ <= settings_.eps_abs + settings_.eps_rel * dual_scale_ && gap_ <= gap_tol && compl_ <= gap_tol &&
-         (std::getenv("NOXRD") || (xrd_ + yrp_ + compl_ <= gap_tol));
+         dual_res_ <= settings_.eps_abs + settings_.eps_rel * dual_scale_ && gap_ <= gap_tol &&
+         xrd_ + yrp_ + compl_ <= 0.5 * gap_tol;
 }
 
 bool IpmSolver::primalInfeasible() noexcept {
-  // Certificate: multipliers (y, w) with A'y + w = 0 and a negative support function, relative to their size.
+  // Certificate: multipliers (y, w) with A'y + w = 0 and a negative support function, relative to
+  // their size.
   double ynorm = 0.0;
   for (int i = 0; i < m_; ++i) ynorm = std::max(ynorm, std::abs(work_m_[i] * E_[i]));
   for (int j = 0; j < n_; ++j) ynorm = std::max(ynorm, std::abs(work_n_[j] / D_[j]));
   if (!(ynorm > 0.0)) return false;
   double residual = 0.0;
-  for (int j = 0; j < n_; ++j) residual = std::max(residual, std::abs((Aty_[j] + work_n_[j]) / D_[j]));
+  for (int j = 0; j < n_; ++j)
+    residual = std::max(residual, std::abs((Aty_[j] + work_n_[j]) / D_[j]));
   double support = 0.0;
   for (int i = 0; i < m_; ++i) {
     const double e = E_[i];
@@ -769,7 +868,8 @@ bool IpmSolver::primalInfeasible() noexcept {
 }
 
 bool IpmSolver::dualInfeasible() noexcept {
-  // Certificate: a direction dx with P dx = 0, q'dx < 0, A dx in the recession cone of the constraints.
+  // Certificate: a direction dx with P dx = 0, q'dx < 0, A dx in the recession cone of the
+  // constraints.
   double dxn = 0.0;
   for (int j = 0; j < n_; ++j) dxn = std::max(dxn, std::abs(D_[j] * dx_[j]));
   if (!(dxn > 0.0)) return false;
@@ -788,7 +888,8 @@ bool IpmSolver::dualInfeasible() noexcept {
       work_n_[i] += Pv[k] * dx_[j];
       if (i != j) work_n_[j] += Pv[k] * dx_[i];
     }
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) work_m_[A_.innerIndexPtr()[k]] += Av[k] * dx_[j];
+    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
+      work_m_[A_.innerIndexPtr()[k]] += Av[k] * dx_[j];
   }
   for (int j = 0; j < n_; ++j) {
     if (std::abs(work_n_[j] / (c_ * D_[j])) > eps * dxn) return false;
@@ -806,53 +907,34 @@ bool IpmSolver::dualInfeasible() noexcept {
   return true;
 }
 
-// Residuals of the proximal subproblem at the current iterate (scaled): the stationarity residual gains
-// rho (x - xi), every primal row (equality, side of an inequality, side of the box) gains -delta (multiplier - centre).
-void IpmSolver::regularisedResiduals() noexcept {
-  rxr_ = rd_ + rho_ * (x_ - xi_);
-  for (int i = 0; i < m_; ++i) {
-    const unsigned char t = row_type_[i];
-    rer_[i] = t == kEquality ? re_[i] - delta_ * (y_[i] - lam_[i]) : 0.0;
-    rslr_[i] = (t & kLower) ? rsl_[i] - delta_ * (zl_[i] - nul_[i]) : 0.0;
-    rsur_[i] = (t & kUpper) ? rsu_[i] - delta_ * (zu_[i] - nuu_[i]) : 0.0;
-  }
-  for (int j = 0; j < n_; ++j) {
-    const unsigned char t = box_type_[j];
-    if (t == kEquality) {  // x_j - xl_j - delta (w_j - centre) with the free multiplier w_j in bzu_
-      rbslr_[j] = rbsl_[j] - delta_ * (bzu_[j] - bnuu_[j]);
-      rbsur_[j] = 0.0;
-      continue;
-    }
-    rbslr_[j] = (t & kLower) ? rbsl_[j] - delta_ * (bzl_[j] - bnul_[j]) : 0.0;
-    rbsur_[j] = (t & kUpper) ? rbsu_[j] - delta_ * (bzu_[j] - bnuu_[j]) : 0.0;
-  }
-}
-
-// Right-hand side of the Newton system of the proximal subproblem. Complementarity target: s z = sigma_mu (the
-// corrector adds the affine second-order term). For one side with c'x + s = beta form and its regularised
-// residual r_s: c'dx + ds - delta dz = -r_s, z ds + s dz = -r_c, hence dz = (c'dx - t) / (d + delta) with
-// t = -r_s + r_c / z, d = s / z. Rows: upper side c = a, lower side c = -a. Scalings come from scalings().
+// Right-hand side of the Newton system. Complementarity target: s z = sigma_mu (the corrector adds
+// the affine second-order term and the centrality correctors' targets, see complementarity()).
+// For one side in the form c'x + s = beta with residual r_s:
+//     c'dx + ds - delta_s dz = -r_s,   z ds + s dz = -r_c,
+// hence dz = (c'dx - t) / (d + delta_s) with t = -r_s + r_c / z, d = s / z, delta_s = sideDelta().
+// Rows: upper side c = a, lower side c = -a; box sides c = +-e_j. Scalings come from scalings().
 void IpmSolver::direction(bool corrector, double sigma_mu) noexcept {
   const double ds = sideDelta();
-  rhs_.head(n_) = -rxr_;
+  rhs_.head(n_) = -rd_;
   for (int j = 0; j < n_; ++j) {
     double v = 0.0;
-    if (box_type_[j] == kEquality) v = -rbslr_[j] / delta_;  // dx_j - delta dw_j = -r
+    if (box_type_[j] == kEquality) v = -rbsl_[j] / delta_;  // dx_j - delta dw_j = -(x_j - xl_j)
     if (box_type_[j] & kUpper) {
-      const double rc = bsu_[j] * bzu_[j] + (corrector ? aff_dbsu_[j] * aff_dbzu_[j] - sigma_mu : 0.0);
-      v += (-rbsur_[j] + rc / bzu_[j]) / (bsu_[j] / bzu_[j] + ds);
+      const double rc = complementarity(bsu_[j], bzu_[j], aff_dbsu_[j], aff_dbzu_[j], cor_bsu_[j],
+                                        corrector, sigma_mu);
+      v += (-rbsu_[j] + rc / bzu_[j]) / (bsu_[j] / bzu_[j] + ds);
     }
     if (box_type_[j] & kLower) {
-      const double rc = bsl_[j] * bzl_[j] + (corrector ? aff_dbsl_[j] * aff_dbzl_[j] - sigma_mu : 0.0);
-      v -= (-rbslr_[j] + rc / bzl_[j]) / (bsl_[j] / bzl_[j] + ds);
+      const double rc = complementarity(bsl_[j], bzl_[j], aff_dbsl_[j], aff_dbzl_[j], cor_bsl_[j],
+                                        corrector, sigma_mu);
+      v -= (-rbsl_[j] + rc / bzl_[j]) / (bsl_[j] / bzl_[j] + ds);
     }
-    vbox_[j] = v;
     rhs_[j] += v;
   }
   for (int i = 0; i < m_; ++i) {
     const unsigned char type = row_type_[i];
     if (type == kEquality) {
-      rhs_[n_ + i] = -rer_[i];
+      rhs_[n_ + i] = -re_[i];
       continue;
     }
     if (type == 0) {
@@ -861,19 +943,21 @@ void IpmSolver::direction(bool corrector, double sigma_mu) noexcept {
     }
     double v = 0.0;
     if (type & kUpper) {
-      const double rc = su_[i] * zu_[i] + (corrector ? aff_dsu_[i] * aff_dzu_[i] - sigma_mu : 0.0);
-      v += (-rsur_[i] + rc / zu_[i]) / (su_[i] / zu_[i] + ds);
+      const double rc = complementarity(su_[i], zu_[i], aff_dsu_[i], aff_dzu_[i], cor_su_[i],
+                                        corrector, sigma_mu);
+      v += (-rsu_[i] + rc / zu_[i]) / (su_[i] / zu_[i] + ds);
     }
     if (type & kLower) {
-      const double rc = sl_[i] * zl_[i] + (corrector ? aff_dsl_[i] * aff_dzl_[i] - sigma_mu : 0.0);
-      v -= (-rslr_[i] + rc / zl_[i]) / (sl_[i] / zl_[i] + ds);
+      const double rc = complementarity(sl_[i], zl_[i], aff_dsl_[i], aff_dzl_[i], cor_sl_[i],
+                                        corrector, sigma_mu);
+      v -= (-rsl_[i] + rc / zl_[i]) / (sl_[i] / zl_[i] + ds);
     }
     rhs_[n_ + i] = v * Drow_[i];
   }
 }
 
-double IpmSolver::maxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv, const unsigned char* mask,
-                          unsigned char bit, int size) const noexcept {
+double IpmSolver::maxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv,
+                          const unsigned char* mask, unsigned char bit, int size) const noexcept {
   double a = 1.0;
   for (int k = 0; k < size; ++k) {
     if ((mask[k] & bit) && dv[k] < 0.0) a = std::min(a, -v[k] / dv[k]);
@@ -898,45 +982,45 @@ void IpmSolver::writeOutput(Status status, int iterations) noexcept {
   info_.duality_gap = gap_;
 }
 
-
-// After the KKT solve (solution in rhs_): the slack and multiplier steps of every side. The multiplier steps are
-// taken from the KKT unknowns themselves (dy of each row; dw from the stationarity row), not from c'dx / (d + delta)
-// alone: near the solution d = s / z tends to 0 and dividing by it would amplify the rounding errors of dx. Every
-// step satisfies the regularised Newton equations exactly (up to the KKT solve's accuracy).
+// After the KKT solve (solution in rhs_): the slack and multiplier steps of every side. The
+// multiplier steps are taken from the KKT unknowns themselves (dy of each row; dw from the
+// stationarity row), not from c'dx / (d + delta) alone: near the solution d = s / z tends to 0 and
+// dividing by it would amplify the rounding errors of dx. Every step satisfies the regularised
+// Newton equations exactly (up to the KKT solve's accuracy).
 void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
   dx_ = rhs_.head(n_);
   const double* Av = A_.valuePtr();
   const double* Pv = P_.valuePtr();
   Adx_.setZero();
-  Pdx_.setZero();
-  Atdv_.setZero();
+  // (P + rho I) dx + A' dy in the regularised mode; the exact mode takes the steps of the
+  // unregularised system.
+  if (regularised_) {
+    work_n_ = rho_ * dx_;
+  } else {
+    work_n_.setZero();
+  }
   for (int i = 0; i < m_; ++i) work_m_[i] = row_type_[i] != 0 ? rhs_[n_ + i] : 0.0;
   for (int j = 0; j < n_; ++j) {
     for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
       const int i = A_.innerIndexPtr()[k];
       Adx_[i] += Av[k] * dx_[j];
-      Atdv_[j] += Av[k] * work_m_[i];
+      work_n_[j] += Av[k] * work_m_[i];
     }
     for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
       const int i = P_.innerIndexPtr()[k];
-      Pdx_[i] += Pv[k] * dx_[j];
-      if (i != j) Pdx_[j] += Pv[k] * dx_[i];
+      work_n_[i] += Pv[k] * dx_[j];
+      if (i != j) work_n_[j] += Pv[k] * dx_[i];
     }
   }
-  // (P + rho I) dx + A' dy in the proximal mode; the exact mode refines against the matrix without rho.
-  work_n_ = Pdx_ + Atdv_;
-  if (proximal_) work_n_ += rho_ * dx_;
   const double delta = sideDelta();
-  auto rcOf = [&](double s, double z, double aff_ds, double aff_dz) {
-    return s * z + (corrector ? aff_ds * aff_dz - sigma_mu : 0.0);
-  };
   // dz of one side from c'dx (used only for the better-conditioned side of a two-sided constraint).
   auto dzOf = [&](double cdx, double s, double z, double r_s, double rc) {
     return (cdx - (-r_s + rc / z)) / (s / z + delta);
   };
   // Splits the total multiplier step dtot = dz_u - dz_l of a constraint between its sides.
-  auto split = [&](unsigned char t, double total, double cdx, double su, double zu, double rsu, double rcu, double sl,
-                   double zl, double rsl, double rcl, double& dzu, double& dzl) {
+  auto split = [&](unsigned char t, double total, double cdx, double su, double zu, double rsu,
+                   double rcu, double sl, double zl, double rsl, double rcl, double& dzu,
+                   double& dzl) {
     if ((t & kUpper) && (t & kLower)) {
       if (su / zu >= sl / zl) {
         dzu = dzOf(cdx, su, zu, rsu, rcu);
@@ -963,9 +1047,14 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
       continue;
     }
     dy_[i] = 0.0;
-    const double rcu = (t & kUpper) ? rcOf(su_[i], zu_[i], aff_dsu_[i], aff_dzu_[i]) : 0.0;
-    const double rcl = (t & kLower) ? rcOf(sl_[i], zl_[i], aff_dsl_[i], aff_dzl_[i]) : 0.0;
-    split(t, rhs_[n_ + i], Adx_[i], su_[i], zu_[i], rsur_[i], rcu, sl_[i], zl_[i], rslr_[i], rcl, dzu_[i], dzl_[i]);
+    const double rcu = (t & kUpper) ? complementarity(su_[i], zu_[i], aff_dsu_[i], aff_dzu_[i],
+                                                      cor_su_[i], corrector, sigma_mu)
+                                    : 0.0;
+    const double rcl = (t & kLower) ? complementarity(sl_[i], zl_[i], aff_dsl_[i], aff_dzl_[i],
+                                                      cor_sl_[i], corrector, sigma_mu)
+                                    : 0.0;
+    split(t, rhs_[n_ + i], Adx_[i], su_[i], zu_[i], rsu_[i], rcu, sl_[i], zl_[i], rsl_[i], rcl,
+          dzu_[i], dzl_[i]);
     dsu_[i] = (t & kUpper) ? (-rcu - su_[i] * dzu_[i]) / zu_[i] : 0.0;
     dsl_[i] = (t & kLower) ? (-rcl - sl_[i] * dzl_[i]) / zl_[i] : 0.0;
   }
@@ -975,87 +1064,144 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
       dbsu_[j] = dbzu_[j] = dbsl_[j] = dbzl_[j] = 0.0;
       continue;
     }
-    const double dw = -rxr_[j] - work_n_[j];  // stationarity: (P + rho I) dx + A'dy + dw = -rx
+    const double dw = -rd_[j] - work_n_[j];  // stationarity: (P + rho I) dx + A'dy + dw = -rd
     if (t == kEquality) {  // the free multiplier of a fixed variable lives in bzu_
       dbzu_[j] = dw;
       dbsu_[j] = dbsl_[j] = dbzl_[j] = 0.0;
       continue;
     }
-    const double rcu = (t & kUpper) ? rcOf(bsu_[j], bzu_[j], aff_dbsu_[j], aff_dbzu_[j]) : 0.0;
-    const double rcl = (t & kLower) ? rcOf(bsl_[j], bzl_[j], aff_dbsl_[j], aff_dbzl_[j]) : 0.0;
-    split(t, dw, dx_[j], bsu_[j], bzu_[j], rbsur_[j], rcu, bsl_[j], bzl_[j], rbslr_[j], rcl, dbzu_[j], dbzl_[j]);
+    const double rcu = (t & kUpper) ? complementarity(bsu_[j], bzu_[j], aff_dbsu_[j], aff_dbzu_[j],
+                                                      cor_bsu_[j], corrector, sigma_mu)
+                                    : 0.0;
+    const double rcl = (t & kLower) ? complementarity(bsl_[j], bzl_[j], aff_dbsl_[j], aff_dbzl_[j],
+                                                      cor_bsl_[j], corrector, sigma_mu)
+                                    : 0.0;
+    split(t, dw, dx_[j], bsu_[j], bzu_[j], rbsu_[j], rcu, bsl_[j], bzl_[j], rbsl_[j], rcl, dbzu_[j],
+          dbzl_[j]);
     dbsu_[j] = (t & kUpper) ? (-rcu - bsu_[j] * dbzu_[j]) / bzu_[j] : 0.0;
     dbsl_[j] = (t & kLower) ? (-rcl - bsl_[j] * dbzl_[j]) / bzl_[j] : 0.0;
   }
 }
 
-// Unscaled dual residual ||P x + q + A'y + w||_inf after a step of length ap in x and ad in the multipliers: it is
-// linear in both, rd + ap P dx + ad (A' dy + dw), so it is exact without forming the new iterate.
-double IpmSolver::dualResidualAfter(double ap, double ad) const noexcept {
-  double r = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    const double v = rd_[j] + ap * Pdx_[j] + ad * (Atdv_[j] + dbzu_[j] - dbzl_[j]);
-    r = std::max(r, std::abs(v) / (c_ * D_[j]));
-  }
-  return r;
-}
-
-// Proximal-point bookkeeping after a step (PIQP): a centre moves to the iterate when the matching unregularised
-// residual decreased by 5% (or is already within tolerance); the regularisations shrink with the relative decrease
-// of mu, faster when the centre moved.
-void IpmSolver::updateProximal(double mu_prev) noexcept {
-  if (!proximal_) {  // exact mode: centres at the iterate, regularisation relaxed to its floor
-    centresAtIterate();
+// Regularisation after a step. Exact mode: rho and delta relax by 10 per iteration to kExactReg.
+// Regularised mode: both shrink with the relative decrease of mu (PIQP's rule), to reg_limit_.
+void IpmSolver::updateRegularisation(double mu_prev) noexcept {
+  if (!regularised_) {
     rho_ = std::max(kExactReg, rho_ * 0.1);
     delta_ = std::max(kExactReg, delta_ * 0.1);
     return;
   }
-  const double mu_rate = mu_prev > 0.0 ? std::max(0.0, (mu_prev - mu_) / mu_prev) : 0.0;
-  const bool dual_ok = dual_res_ <= settings_.eps_abs + settings_.eps_rel * dual_scale_;
-  const bool prim_ok = prim_res_ <= settings_.eps_abs + settings_.eps_rel * prim_scale_;
-  const double rate_p = num_sides_ > 0 ? mu_rate : 0.9;
-  if (dual_res_ < 0.95 * prev_dual_ || dual_ok) {
-    xi_ = x_;
-    rho_ = std::max(reg_limit_, (1.0 - rate_p) * rho_);
-  } else {
-    ++no_primal_update_;
-    rho_ = std::max(reg_limit_, (1.0 - 0.666 * rate_p) * rho_);
-  }
-  if (prim_res_ < 0.95 * prev_prim_ || prim_ok) {
-    lam_ = y_;
-    nul_ = zl_;
-    nuu_ = zu_;
-    bnul_ = bzl_;
-    bnuu_ = bzu_;
-    delta_ = std::max(reg_limit_, (1.0 - rate_p) * delta_);
-  } else {
-    ++no_dual_update_;
-    delta_ = std::max(reg_limit_, (1.0 - 0.666 * rate_p) * delta_);
-  }
-  prev_prim_ = prim_res_;
-  prev_dual_ = dual_res_;
+  double rate = 0.9;  // no inequality: no mu to follow
+  if (num_sides_ > 0) rate = mu_prev > 0.0 ? std::max(0.0, (mu_prev - mu_) / mu_prev) : 0.0;
+  rho_ = std::max(reg_limit_, (1.0 - rate) * rho_);
+  delta_ = std::max(reg_limit_, (1.0 - rate) * delta_);
 }
 
-// The predictor-corrector iterations from the current start; it counts iterations over both phases. In the exact
-// mode, two consecutive steps shorter than kStallStep (or a failed factorisation) end the phase as stalled.
+// Longest steps in (0, 1] that keep the slacks (primal) and the side multipliers (dual)
+// nonnegative.
+void IpmSolver::stepLengths(double& ap, double& ad) const noexcept {
+  const unsigned char* rt = row_type_.data();
+  const unsigned char* bt = box_type_.data();
+  ap = std::min({maxStep(sl_, dsl_, rt, kLower, m_), maxStep(su_, dsu_, rt, kUpper, m_),
+                 maxStep(bsl_, dbsl_, bt, kLower, n_), maxStep(bsu_, dbsu_, bt, kUpper, n_)});
+  ad = std::min({maxStep(zl_, dzl_, rt, kLower, m_), maxStep(zu_, dzu_, rt, kUpper, m_),
+                 maxStep(bzl_, dbzl_, bt, kLower, n_), maxStep(bzu_, dbzu_, bt, kUpper, n_)});
+}
+
+// Mean complementarity s'z / (number of sides) after steps ap (slacks) and ad (multipliers).
+double IpmSolver::muAfter(double ap, double ad) const noexcept {
+  double sz = 0.0;
+  for (int i = 0; i < m_; ++i) {
+    if (row_type_[i] & kLower) sz += (sl_[i] + ap * dsl_[i]) * (zl_[i] + ad * dzl_[i]);
+    if (row_type_[i] & kUpper) sz += (su_[i] + ap * dsu_[i]) * (zu_[i] + ad * dzu_[i]);
+  }
+  for (int j = 0; j < n_; ++j) {
+    if (box_type_[j] & kLower) sz += (bsl_[j] + ap * dbsl_[j]) * (bzl_[j] + ad * dbzl_[j]);
+    if (box_type_[j] & kUpper) sz += (bsu_[j] + ap * dbsu_[j]) * (bzu_[j] + ad * dbzu_[j]);
+  }
+  return num_sides_ > 0 ? sz / num_sides_ : 0.0;
+}
+
+// Gondzio's multiple centrality correctors (Colombo & Gondzio 2008): aim at longer steps ap +
+// kMccStep by pulling the complementarity products of the trial point into [kMccLow, kMccHigh] *
+// sigma_mu; a corrector is kept only if it lengthens the step by at least kMccGain * kMccStep.
+void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) noexcept {
+  for (int k = 0; k < kMaxCorrectors; ++k) {
+    const double a_now = std::min(ap, ad);
+    if (kFractionToBoundary * a_now >= 1.0) return;
+    const double tp = std::min(1.0, (is_lp_ ? ap : a_now) + kMccStep);
+    const double td = std::min(1.0, (is_lp_ ? ad : a_now) + kMccStep);
+    const double lo = kMccLow * sigma_mu, hi = kMccHigh * sigma_mu;
+    auto target = [&](double s, double ds, double z, double dz) {
+      const double v = (s + tp * ds) * (z + td * dz);
+      if (v < lo) return lo - v;
+      if (v > hi) return std::max(-hi, hi - v);
+      return 0.0;
+    };
+    for (int i = 0; i < m_; ++i) {
+      if (row_type_[i] & kLower) cor_sl_[i] += target(sl_[i], dsl_[i], zl_[i], dzl_[i]);
+      if (row_type_[i] & kUpper) cor_su_[i] += target(su_[i], dsu_[i], zu_[i], dzu_[i]);
+    }
+    for (int j = 0; j < n_; ++j) {
+      if (box_type_[j] & kLower) cor_bsl_[j] += target(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
+      if (box_type_[j] & kUpper) cor_bsu_[j] += target(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
+    }
+    sav_dx_ = dx_;
+    sav_dy_ = dy_;
+    sav_dsl_ = dsl_;
+    sav_dzl_ = dzl_;
+    sav_dsu_ = dsu_;
+    sav_dzu_ = dzu_;
+    sav_dbsl_ = dbsl_;
+    sav_dbzl_ = dbzl_;
+    sav_dbsu_ = dbsu_;
+    sav_dbzu_ = dbzu_;
+    direction(true, sigma_mu);
+    solveKkt(rhs_);
+    recover(true, sigma_mu);
+    double np = 0.0, nd = 0.0;
+    stepLengths(np, nd);
+    const double a_new = std::min(np, nd);
+    if (a_new >= a_now + kMccGain * kMccStep) {
+      ap = np;
+      ad = nd;
+      continue;
+    }
+    dx_ = sav_dx_;
+    dy_ = sav_dy_;
+    dsl_ = sav_dsl_;
+    dzl_ = sav_dzl_;
+    dsu_ = sav_dsu_;
+    dzu_ = sav_dzu_;
+    dbsl_ = sav_dbsl_;
+    dbzl_ = sav_dbzl_;
+    dbsu_ = sav_dbsu_;
+    dbzu_ = sav_dbzu_;
+    return;
+  }
+}
+
+// The predictor-corrector iterations from the current start; it counts the iterations of both
+// modes. In the exact mode, two consecutive steps shorter than kStallStep, more than
+// kMaxExactRetries factorisations with a raised regularisation, a failed factorisation or
+// non-finite iterates end the mode as stalled.
 Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept {
   stalled = false;
   Status status = Status::kMaxIterations;
   const int first = it;
   int short_steps = 0;
   double mu_prev = 0.0;
-  const unsigned char* rt = row_type_.data();
-  const unsigned char* bt = box_type_.data();
+  retried_factorisations_ = 0;
   for (;; ++it) {
     residuals();
     if (settings_.verbose) {
-      std::printf("ipm %3d  obj %+.8e  prim %.2e  dual %.2e  gap %.2e  mu %.2e  rho %.0e  delta %.0e  x'rd %.1e  "
-                  "y'rp %.1e  s'z %.1e\n",
-                  it, obj_, prim_res_, dual_res_, gap_, mu_, rho_, delta_, xrd_, yrp_, compl_);
+      std::printf(
+          "ipm %3d  obj %+.8e  prim %.2e  dual %.2e  gap %.2e  mu %.2e  rho %.0e  delta %.0e\n", it,
+          obj_, prim_res_, dual_res_, gap_, mu_, rho_, delta_);
     }
     if (!std::isfinite(prim_res_) || !std::isfinite(dual_res_) || !std::isfinite(mu_)) {
       status = Status::kNumericalError;
-      stalled = !proximal_;
+      stalled = !regularised_;
       break;
     }
     if (converged()) {
@@ -1071,46 +1217,42 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       status = Status::kTimeLimit;
       break;
     }
-    if (it > first) {
-      updateProximal(mu_prev);
-    } else {
-      prev_prim_ = prim_res_;
-      prev_dual_ = dual_res_;
+    if (it > first) updateRegularisation(mu_prev);
+    // Predictor. A factorisation that does not solve its own system accurately counts as failed:
+    // the regularisation is raised and the matrix refactorised.
+    bool factorised = false;
+    for (int attempt = 0; attempt < kSolveAttempts && !factorised; ++attempt) {
+      if (!factorise()) break;
+      direction(false, 0.0);
+      const double solve_error = solveKkt(rhs_);
+      factorised = solve_error <= kMaxSolveError;
+      if (!factorised) {
+        if (settings_.verbose)
+          std::printf("ipm: inaccurate KKT solve (%.1e), raising the regularisation\n",
+                      solve_error);
+        raiseRegularisation();
+        ++retried_factorisations_;
+      }
     }
-    // Predictor.
-    if (!factorise()) {
-      if (settings_.verbose) std::printf("ipm: factorisation failed (rho %.1e, delta %.1e)\n", rho_, delta_);
+    if (!factorised) {
+      if (settings_.verbose)
+        std::printf("ipm: factorisation failed (rho %.1e, delta %.1e)\n", rho_, delta_);
       status = Status::kNumericalError;
-      stalled = !proximal_;
+      stalled = !regularised_;
       break;
     }
-    regularisedResiduals();  // after factorise(): it may have raised rho and delta
-    direction(false, 0.0);
-    solveKkt(rhs_);
     recover(false, 0.0);
     if (it > first && dualInfeasible()) {
       status = Status::kDualInfeasible;
       break;
     }
-    double ap = std::min({maxStep(sl_, dsl_, rt, kLower, m_), maxStep(su_, dsu_, rt, kUpper, m_),
-                          maxStep(bsl_, dbsl_, bt, kLower, n_), maxStep(bsu_, dbsu_, bt, kUpper, n_)});
-    double ad = std::min({maxStep(zl_, dzl_, rt, kLower, m_), maxStep(zu_, dzu_, rt, kUpper, m_),
-                          maxStep(bzl_, dbzl_, bt, kLower, n_), maxStep(bzu_, dbzu_, bt, kUpper, n_)});
+    double ap = 0.0, ad = 0.0;
+    stepLengths(ap, ad);
     double sigma_mu = 0.0;
     if (num_sides_ > 0) {
-      double sz = 0.0;
-      for (int i = 0; i < m_; ++i) {
-        if (rt[i] & kLower) sz += (sl_[i] + ap * dsl_[i]) * (zl_[i] + ad * dzl_[i]);
-        if (rt[i] & kUpper) sz += (su_[i] + ap * dsu_[i]) * (zu_[i] + ad * dzu_[i]);
-      }
-      for (int j = 0; j < n_; ++j) {
-        if (bt[j] & kLower) sz += (bsl_[j] + ap * dbsl_[j]) * (bzl_[j] + ad * dbzl_[j]);
-        if (bt[j] & kUpper) sz += (bsu_[j] + ap * dbsu_[j]) * (bzu_[j] + ad * dbzu_[j]);
-      }
-      const double mu_aff = sz / num_sides_;
-      const double sigma = std::max(std::getenv("SIGMIN") ? std::atof(std::getenv("SIGMIN")) : 0.0, std::pow(std::min(1.0, mu_aff / mu_), 3));
+      const double sigma = std::pow(std::min(1.0, muAfter(ap, ad) / mu_), 3);
       sigma_mu = sigma * mu_;
-      // Corrector with the same factorisation.
+      // Mehrotra's corrector with the same factorisation, then the centrality correctors.
       aff_dsl_ = dsl_;
       aff_dzl_ = dzl_;
       aff_dsu_ = dsu_;
@@ -1119,35 +1261,22 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       aff_dbzl_ = dbzl_;
       aff_dbsu_ = dbsu_;
       aff_dbzu_ = dbzu_;
+      cor_sl_.setZero();
+      cor_su_.setZero();
+      cor_bsl_.setZero();
+      cor_bsu_.setZero();
       direction(true, sigma_mu);
       solveKkt(rhs_);
       recover(true, sigma_mu);
-      ap = std::min({maxStep(sl_, dsl_, rt, kLower, m_), maxStep(su_, dsu_, rt, kUpper, m_),
-                     maxStep(bsl_, dbsl_, bt, kLower, n_), maxStep(bsu_, dbsu_, bt, kUpper, n_)});
-      ad = std::min({maxStep(zl_, dzl_, rt, kLower, m_), maxStep(zu_, dzu_, rt, kUpper, m_),
-                     maxStep(bzl_, dbzl_, bt, kLower, n_), maxStep(bzu_, dbzu_, bt, kUpper, n_)});
+      stepLengths(ap, ad);
+      centralityCorrectors(sigma_mu, ap, ad);
     }
-    const double tau = kFractionToBoundary;
-    ap = std::min(1.0, tau * ap);
-    ad = std::min(1.0, tau * ad);
-    if (!is_lp_ && ap != ad) {
-      // Separate step lengths in a QP couple through P dx: keep them only when the dual residual does not suffer.
-      const double a = std::min(ap, ad);
-      bool keep = proximal_;
-      const int rule = std::getenv("SEPRULE") ? std::atoi(std::getenv("SEPRULE")) : 0;
-      if (keep && rule > 0) {
-        const double r_sep = dualResidualAfter(ap, ad);
-        const double r_joint = dualResidualAfter(a, a);
-        if (rule == 1) keep = r_sep <= r_joint;
-        if (rule == 2) keep = r_sep <= std::max(r_joint, (1.0 - 0.1 * a) * dual_res_);
-        if (rule == 3) keep = r_sep <= std::max(r_joint, 0.1 * (settings_.eps_abs + settings_.eps_rel * dual_scale_));
-        if (rule == 4) keep = false;
-      }
-      if (!keep) ap = ad = a;
-    }
-    if (!proximal_) {
+    ap = std::min(1.0, kFractionToBoundary * ap);
+    ad = std::min(1.0, kFractionToBoundary * ad);
+    if (!is_lp_) ap = ad = std::min(ap, ad);  // separate lengths in a QP would couple through P dx
+    if (!regularised_) {
       short_steps = std::min(ap, ad) < kStallStep ? short_steps + 1 : 0;
-      if (short_steps >= 2) {
+      if (short_steps >= 2 || retried_factorisations_ > kMaxExactRetries) {
         if (settings_.verbose) std::printf("ipm: exact mode stalled (steps %.1e, %.1e)\n", ap, ad);
         status = Status::kNumericalError;
         stalled = true;
@@ -1158,8 +1287,10 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
     if (settings_.verbose) {
       Eigen::Index jmax = 0;
       const double dxmax = n_ > 0 ? dx_.cwiseAbs().maxCoeff(&jmax) : 0.0;
-      std::printf("      step primal %.3e dual %.3e sigma_mu %.2e |dx| %.2e at %d (box %d, x %.2e)\n", ap, ad, sigma_mu,
-                  dxmax, static_cast<int>(jmax), n_ > 0 ? box_type_[jmax] : 0, n_ > 0 ? x_[jmax] : 0.0);
+      std::printf(
+          "      step primal %.3e dual %.3e sigma_mu %.2e |dx| %.2e at %d (box %d, x %.2e)\n", ap,
+          ad, sigma_mu, dxmax, static_cast<int>(jmax), n_ > 0 ? box_type_[jmax] : 0,
+          n_ > 0 ? x_[jmax] : 0.0);
     }
     mu_prev = mu_;
     x_ += ap * dx_;
@@ -1176,15 +1307,6 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
   return status;
 }
 
-void IpmSolver::centresAtIterate() noexcept {
-  xi_ = x_;
-  lam_ = y_;
-  nul_ = zl_;
-  nuu_ = zu_;
-  bnul_ = bzl_;
-  bnuu_ = bzu_;
-}
-
 Status IpmSolver::solve(const Problem& problem) noexcept {
   const auto t0 = Clock::now();
   if (!setup_done_ || !loadAndScale(problem)) {
@@ -1192,21 +1314,21 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
     info_.status = Status::kInvalidInput;
     return info_.status;
   }
+  // The exact mode first; if it stalls, the regularised mode from a fresh start with the remaining
+  // iterations.
   int it = 0;
   bool stalled = false;
   Status status = Status::kMaxIterations;
-  for (int phase = 0; phase < 2; ++phase) {
-    proximal_ = phase == 1;
+  for (int mode = 0; mode < 2; ++mode) {
+    regularised_ = mode == 1;
     initialPoint();
     iterating_ = true;
-    if (proximal_) {
+    if (regularised_) {
       rho_ = kRhoInit;
       delta_ = kDeltaInit;
     }
     reg_limit_ = kRegLimit;
-    no_primal_update_ = no_dual_update_ = 0;
-    centresAtIterate();
-    if (settings_.verbose) std::printf("ipm: %s mode\n", proximal_ ? "proximal" : "exact");
+    if (settings_.verbose) std::printf("ipm: %s mode\n", regularised_ ? "regularised" : "exact");
     status = iterate(t0, it, stalled);
     if (!stalled || it >= settings_.max_iterations) break;
   }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -637,6 +638,259 @@ TEST(ActiveSet, MpcShapedQp) {
             << smooth.median_us << " us (" << smooth.median_iterations
             << " iterations) with smooth changes, " << noisy.median_us << " us ("
             << noisy.median_iterations << " iterations) with white noise on q\n";
+}
+
+// ---- the warm paths of repeated data ---------------------------------------------------------
+//
+// A warm solve re-uses what did not change: P's factor (and, for a small dense P seen twice, its
+// explicit inverse), the factorisation of the working set, x0 while q is the same, A P^-1 while
+// A is the same. These tests change one piece of data at a time and check each solve against the
+// KKT conditions recomputed from the data and against a cold solve of a fresh solver.
+
+// A dense, well-conditioned P (eigenvalues in [1, ~6]), fully dense A, a box.
+Problem denseQp(int n, int m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> N(0.0, 1.0);
+  Eigen::MatrixXd B(n, n);
+  for (int i = 0; i < B.size(); ++i) B.data()[i] = N(rng) / std::sqrt(static_cast<double>(n));
+  const Eigen::MatrixXd P = B.transpose() * B + Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd A(m, n);
+  for (int i = 0; i < A.size(); ++i) A.data()[i] = N(rng);
+  Eigen::VectorXd x0(n);
+  for (int i = 0; i < n; ++i) x0[i] = 0.3 * N(rng);
+  const Eigen::VectorXd z0 = A * x0;
+  Problem p;
+  p.name = "dense";
+  p.n = n;
+  p.m = m;
+  p.P = P.triangularView<Eigen::Upper>().toDenseMatrix().sparseView(0.0, 0.0);
+  p.P.makeCompressed();
+  p.A = A.sparseView(0.0, 0.0);
+  p.A.makeCompressed();
+  p.q.resize(n);
+  for (int i = 0; i < n; ++i) p.q[i] = 3.0 * N(rng);
+  p.l.resize(m);
+  p.u.resize(m);
+  for (int i = 0; i < m; ++i) {
+    if (i < 3) {
+      p.l[i] = p.u[i] = z0[i];
+    } else {
+      p.l[i] = z0[i] - 0.2;
+      p.u[i] = i % 2 == 0 ? z0[i] + 0.2 : kInf;
+    }
+  }
+  p.xl = Eigen::VectorXd::Constant(n, -1.0);
+  p.xu = Eigen::VectorXd::Constant(n, 1.0);
+  return p;
+}
+
+// Solves `p` with a fresh instance, warm start off, tight tolerances.
+Eigen::VectorXd coldReference(const Problem& p) {
+  int iterations = 0;
+  return coldSolve(p, &iterations);
+}
+
+TEST(ActiveSet, RepeatedDenseDataIsReusedExactly) {
+  Problem p = denseQp(30, 20, 21);
+  Settings s;
+  s.eps_abs = 1e-8;  // the explicit inverse of this P passes its probe (rounding ~1e-15)
+  auto solver = makeActiveSetSolver();
+  ASSERT_EQ(solver->setup(p, s), Status::kSolved);
+  const Problem base = p;
+  std::mt19937 rng(4);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::vector<double> noise(4000);
+  for (double& v : noise) v = N(rng);
+  std::size_t next = 0;
+  std::size_t allocations = 0;
+  int active_changes = 0;
+  Eigen::VectorXd y_previous = Eigen::VectorXd::Zero(p.m);
+  for (int tick = 0; tick < 60; ++tick) {
+    const std::string label = "tick " + std::to_string(tick);
+    // Ticks 1-19: q moves (small steps, a large one every fifth tick: the working set changes);
+    // 20-29: only the bounds move (q, P, A bit-identical); 30: A changes, then only q again;
+    // 40: P changes; 50-59: nothing changes at all.
+    if (tick >= 1 && tick < 20) {
+      const double size = tick % 5 == 0 ? 1.0 : 1e-2;
+      for (int i = 0; i < p.n; ++i) p.q[i] = base.q[i] + size * noise[next++];
+    } else if (tick >= 20 && tick < 30) {
+      for (int i = 3; i < p.m; ++i) {
+        const double shift = 0.05 * noise[next++];
+        p.l[i] = base.l[i] + shift;
+        if (std::isfinite(base.u[i])) p.u[i] = base.u[i] + shift;
+      }
+    } else if (tick == 30) {
+      for (int t = 0; t < p.A.nonZeros(); ++t) p.A.valuePtr()[t] *= 1.0 + 0.05 * noise[next++];
+    } else if (tick > 30 && tick < 50) {
+      for (int i = 0; i < p.n; ++i) p.q[i] += 0.05 * noise[next++];
+    }
+    if (tick == 40) {
+      for (int t = 0; t < p.P.nonZeros(); ++t) p.P.valuePtr()[t] *= 1.0 + 0.01 * noise[next++];
+    }
+    const Eigen::VectorXd x_before = solver->x();
+    Status status = Status::kInvalidInput;
+    {
+      testing::ScopedAllocationCount count;
+      status = solver->solve(p);
+      allocations += count.count();
+    }
+    ASSERT_EQ(status, Status::kSolved) << label;
+    expectKkt(p, *solver, label);
+    // The explicit inverse and the dense products keep the dual residual at rounding level.
+    const KktResiduals r = kktResiduals(p, solver->x(), solver->y(), solver->w());
+    EXPECT_LT(r.dual, 1e-10 * (1.0 + r.scale_dual)) << label;
+    EXPECT_LT((solver->x() - coldReference(p)).lpNorm<Eigen::Infinity>(), 1e-6) << label;
+    if (tick >= 51) {
+      EXPECT_EQ(solver->info().iterations, 0) << label;
+      EXPECT_LT((solver->x() - x_before).lpNorm<Eigen::Infinity>(), 1e-13) << label;
+    }
+    for (int i = 0; i < p.m; ++i) {
+      active_changes += (solver->y()[i] != 0.0) != (y_previous[i] != 0.0) ? 1 : 0;
+    }
+    y_previous = solver->y();
+  }
+  EXPECT_GT(active_changes, 4);  // the large steps of q did change the working set
+  if (testing::allocationCountingAvailable()) {
+    EXPECT_EQ(allocations, 0u);
+  }
+}
+
+TEST(ActiveSet, IllConditionedDensePWarmSolvesMatchColdSolves) {
+  // P = V diag(1 .. 1e-8) V' (condition 1e8, still definite, no proximal iterations): x0 = -P^-1 q
+  // is ~1e8 times larger than x, yet warm solves (a repeated P: the explicit-inverse candidate)
+  // keep the KKT conditions and agree with cold solves.
+  const int n = 24;
+  const int m = 10;
+  std::mt19937 rng(8);
+  std::normal_distribution<double> N(0.0, 1.0);
+  Eigen::MatrixXd G(n, n);
+  for (int i = 0; i < G.size(); ++i) G.data()[i] = N(rng);
+  const Eigen::MatrixXd V = G.householderQr().householderQ();
+  Eigen::VectorXd eig(n);
+  for (int i = 0; i < n; ++i) eig[i] = std::pow(10.0, -8.0 * i / (n - 1));
+  const Eigen::MatrixXd Pd = V * eig.asDiagonal() * V.transpose();
+  Problem p = denseQp(n, m, 5);
+  p.P = Eigen::MatrixXd(Pd.triangularView<Eigen::Upper>()).sparseView(0.0, 0.0);
+  p.P.makeCompressed();
+  auto solver = makeActiveSetSolver();
+  ASSERT_EQ(solver->setup(p, Settings{}), Status::kSolved);
+  const Eigen::VectorXd q0 = p.q;
+  for (int tick = 0; tick < 12; ++tick) {
+    const std::string label = "tick " + std::to_string(tick);
+    for (int i = 0; i < n; ++i) p.q[i] = q0[i] * (1.0 + 0.01 * std::sin(tick + i));
+    ASSERT_EQ(solver->solve(p), Status::kSolved) << label;
+    expectKkt(p, *solver, label);
+    const KktResiduals r = kktResiduals(p, solver->x(), solver->y(), solver->w());
+    EXPECT_LT(r.dual, 1e-8 * (1.0 + r.scale_dual)) << label;
+    EXPECT_LT((solver->x() - coldReference(p)).lpNorm<Eigen::Infinity>(), 1e-5) << label;
+  }
+}
+
+TEST(ActiveSet, RowsWithRunsOfColumnsAndBandedP) {
+  // Rows of A of every kind the row products distinguish: long runs of consecutive columns
+  // (prefix sums, a band), short scattered entries, a dense row, an empty row; P diagonal, then
+  // tridiagonal (the envelope Cholesky). Checked against the KKT conditions, against Ipopt's
+  // objective and between warm and cold solves.
+  const int n = 40;
+  std::vector<Eigen::Triplet<double>> t;
+  int row = 0;
+  for (int i = 0; i < 12; ++i, ++row) {  // prefix sums over 0..3i+3, and variable 39
+    for (int j = 0; j <= 3 * i + 3; ++j) t.emplace_back(row, j, 0.1);
+    t.emplace_back(row, 39, -0.5);
+  }
+  for (int i = 0; i < 8; ++i, ++row) {  // a band of width 9
+    for (int j = 4 * i; j < 4 * i + 9; ++j) t.emplace_back(row, j, 1.0 + 0.1 * (j % 3));
+  }
+  for (int i = 0; i < 6; ++i, ++row) {  // scattered entries
+    for (int j = i; j < n; j += 5) t.emplace_back(row, j, (j % 2 == 0 ? 1.0 : -1.0));
+  }
+  for (int j = 0; j < n; ++j) t.emplace_back(row, j, std::cos(0.3 * j));  // dense
+  ++row;
+  ++row;  // empty row: 0 within its bounds
+  const int m = row;
+  Problem p;
+  p.name = "runs";
+  p.n = n;
+  p.m = m;
+  p.A.resize(m, n);
+  p.A.setFromTriplets(t.begin(), t.end());
+  p.A.makeCompressed();
+  p.q.resize(n);
+  for (int j = 0; j < n; ++j) p.q[j] = 2.0 * std::sin(0.7 * j) - 1.0;
+  p.l = Eigen::VectorXd::Constant(m, -0.3);
+  p.u = Eigen::VectorXd::Constant(m, 0.4);
+  p.l[12] = p.u[12] = 0.1;  // an equality among the band rows
+  p.u[m - 2] = kInf;
+  p.xl = Eigen::VectorXd::Constant(n, -2.0);
+  p.xu = Eigen::VectorXd::Constant(n, 2.0);
+  const Eigen::MatrixXd A(p.A);
+  for (const bool banded : {false, true}) {
+    Eigen::MatrixXd Pd = Eigen::MatrixXd::Zero(n, n);
+    for (int j = 0; j < n; ++j) {
+      Pd(j, j) = 1.0 + 0.1 * (j % 4);
+      if (banded && j > 0) Pd(j - 1, j) = Pd(j, j - 1) = 0.4;
+    }
+    p.P = Eigen::MatrixXd(Pd.triangularView<Eigen::Upper>()).sparseView(0.0, 0.0);
+    p.P.makeCompressed();
+    const std::string label = banded ? "tridiagonal P" : "diagonal P";
+    auto solver = makeActiveSetSolver();
+    ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
+    ASSERT_EQ(solver->solve(p), Status::kSolved) << label;
+    expectKkt(p, *solver, label);
+    int active = 0;
+    for (int i = 0; i < m; ++i) active += solver->y()[i] != 0.0 ? 1 : 0;
+    EXPECT_GT(active, 3) << label;
+    auto ipopt = makeIpoptSolver();
+    Settings is = tight();
+    is.eps_rel = 1e-9;
+    ASSERT_EQ(ipopt->setup(p, is), Status::kSolved);
+    ASSERT_EQ(ipopt->solve(p), Status::kSolved) << label;
+    EXPECT_NEAR(solver->info().objective, ipopt->info().objective,
+                1e-6 * (1.0 + std::abs(ipopt->info().objective)))
+        << label;
+    // Warm solves: q moves, then the bounds of the prefix rows.
+    Problem moved = p;
+    for (int tick = 1; tick <= 6; ++tick) {
+      for (int j = 0; j < n; ++j) moved.q[j] = p.q[j] + 0.2 * std::sin(tick + 0.5 * j);
+      if (tick > 3) {
+        for (int i = 0; i < 12; ++i) moved.u[i] = p.u[i] - 0.05 * tick;
+      }
+      const std::string tl = label + " tick " + std::to_string(tick);
+      ASSERT_EQ(solver->solve(moved), Status::kSolved) << tl;
+      expectKkt(moved, *solver, tl);
+      EXPECT_LT((solver->x() - coldReference(moved)).lpNorm<Eigen::Infinity>(), 1e-8) << tl;
+      // Row values against a dense product.
+      const Eigen::VectorXd ax = A * solver->x();
+      EXPECT_LT(((ax.array() - moved.u.array()).max(moved.l.array() - ax.array())).maxCoeff(),
+                1e-8)
+          << tl;
+    }
+  }
+}
+
+TEST(ActiveSet, LargeWorkingSetsUseTheBlockedTriangularSolves) {
+  // n = 220 with most variables clamped by the box: working sets of more than 192 sides (Eigen's
+  // blocked triangular solves with R), a dense P too large for the explicit inverse.
+  const int n = 220;
+  const int m = 8;
+  Problem p = denseQp(n, m, 31);
+  for (int j = 0; j < n; ++j) p.q[j] = 20.0 * std::sin(1.3 * j + 0.2);
+  auto solver = makeActiveSetSolver();
+  Settings s = tight();
+  ASSERT_EQ(solver->setup(p, s), Status::kSolved);
+  ASSERT_EQ(solver->solve(p), Status::kSolved);
+  expectKkt(p, *solver, "cold");
+  int clamped = 0;
+  for (int j = 0; j < n; ++j) clamped += solver->w()[j] != 0.0 ? 1 : 0;
+  EXPECT_GT(clamped, 192);
+  const Eigen::VectorXd q0 = p.q;
+  for (int tick = 1; tick <= 3; ++tick) {
+    for (int j = 0; j < n; ++j) p.q[j] = q0[j] + 0.5 * std::cos(tick + 0.7 * j);
+    const std::string label = "tick " + std::to_string(tick);
+    ASSERT_EQ(solver->solve(p), Status::kSolved) << label;
+    expectKkt(p, *solver, label);
+    EXPECT_LT((solver->x() - coldReference(p)).lpNorm<Eigen::Infinity>(), 1e-8) << label;
+  }
 }
 
 }  // namespace

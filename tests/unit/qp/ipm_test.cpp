@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <random>
 
 #include "alloc_counter.hpp"
 #include "qp/solvers.hpp"
@@ -181,6 +182,93 @@ TEST(Ipm, SolveAllocatesNothingAfterSetup) {
   }
   EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(solved, 20);
+}
+
+// LP-derived problems without a strictly feasible interior (the failure mode of QSC205, QRECIPE, ...): every
+// equality a'x = b is given as the two rows a'x <= b and a'x >= b, variant >= 1 adds the parallel row 2 a'x <= 2 b,
+// x >= 0 with a third of the components of the feasible point x0 at zero, and the cost q = w - A'y0 with w >= 0 is
+// dual feasible, so the optimum is finite. Variant 2 adds a small quadratic part on every fifth variable. The
+// multipliers of each pair are unbounded along (1, 1): exact Newton directions stall, the regularised mode solves.
+Problem implicitEqualityQp(int n, unsigned seed, int variant) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const int me = n / 3;
+  const int m = 2 * me + (variant > 0 ? me : 0);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, n);
+  Eigen::VectorXd x0(n);
+  for (int j = 0; j < n; ++j) x0[j] = j % 3 == 0 ? 0.0 : 1.0 + U(rng);
+  Problem p;
+  p.n = n;
+  p.m = m;
+  p.l.resize(m);
+  p.u.resize(m);
+  for (int i = 0; i < me; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (U(rng) > 0.3) A(i, j) = U(rng);
+    }
+    A.row(me + i) = A.row(i);
+    const double b = A.row(i).dot(x0);
+    p.l[i] = -kInf;
+    p.u[i] = b;
+    p.l[me + i] = b;
+    p.u[me + i] = kInf;
+    if (variant > 0) {
+      A.row(2 * me + i) = 2.0 * A.row(i);
+      p.l[2 * me + i] = -kInf;
+      p.u[2 * me + i] = 2.0 * b;
+    }
+  }
+  p.A = A.sparseView();
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n, n);
+  if (variant == 2) {
+    for (int j = 0; j < n; j += 5) P(j, j) = 1e-3;
+  }
+  p.P = P.sparseView();
+  Eigen::VectorXd y0(me);
+  for (int i = 0; i < me; ++i) y0[i] = U(rng);
+  p.q.resize(n);
+  for (int j = 0; j < n; ++j) p.q[j] = (j % 2 == 0 ? 0.0 : 1.0 + U(rng)) - A.topRows(me).col(j).dot(y0);
+  p.xl = Eigen::VectorXd::Zero(n);
+  p.xu = Eigen::VectorXd::Constant(n, kInf);
+  p.P.makeCompressed();
+  p.A.makeCompressed();
+  return p;
+}
+
+TEST(Ipm, ImplicitEqualitiesWithoutInteriorAreSolved) {
+  for (int variant = 0; variant < 3; ++variant) {
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+      for (int n : {8, 20, 40}) {
+        const Problem p = implicitEqualityQp(n, seed, variant);
+        ASSERT_TRUE(p.check().empty());
+        auto solver = makeIpmSolver();
+        ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
+        (void)solver->solve(p);
+        expectKkt(p, *solver,
+                  "variant " + std::to_string(variant) + " seed " + std::to_string(seed) + " n " + std::to_string(n));
+      }
+    }
+  }
+}
+
+TEST(Ipm, RegularisedModeAllocatesNothing) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "malloc counting unavailable under ASan";
+  Problem p = implicitEqualityQp(40, 2, 1);  // stalls in the exact mode, solved in the regularised one
+  auto solver = makeIpmSolver();
+  ASSERT_EQ(solver->setup(p, Settings{}), Status::kSolved);
+  ASSERT_EQ(solver->solve(p), Status::kSolved);
+  std::size_t allocations = 0;
+  int solved = 0;
+  {
+    testing::ScopedAllocationCount count;
+    for (int k = 0; k < 10; ++k) {
+      p.q[(2 * k) % p.n] += 0.01;  // raises w_j: the cost stays dual feasible
+      solved += solver->solve(p) == Status::kSolved ? 1 : 0;
+    }
+    allocations = count.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(solved, 10);
 }
 
 }  // namespace
