@@ -32,7 +32,7 @@ struct IsmpcQp {
   double delta = 0.01, eta = std::sqrt(9.81 / 0.53), dz = 0.05, beta = 1e4;
   // Sets the data of one tick for the LIP state (x_c, xdot_c, x_z) per axis.
   void setState(const double com[2], const double com_vel[2], const double zmp0[2]) {
-    const int first_switch = 20, step = 60;
+    const int first_switch = 20;
     const double step_length[2] = {0.12, 0.0}, lateral = 0.16;
     const double current_foot[2] = {zmp0[0], zmp0[1]};
     problem.beginCost();
@@ -70,7 +70,6 @@ struct IsmpcQp {
       Eigen::VectorXd bb(1);
       bb[0] = b;
       problem.setBounds(stability[axis], bb, bb);
-      (void)step;
     }
   }
 };

@@ -1,5 +1,7 @@
 #include "locoman/gait/footstep_planner.hpp"
 
+#include "gait/kinematic_box.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -119,18 +121,7 @@ void FootstepPlanner::configure(const FootstepPlannerSettings& settings) {
     std::vector<int> grad(2 * J);
     for (int j = 0; j < 2 * J; ++j) grad[j] = j;
     qp2_cost_ = b.addCostTerm("displacement_tracking", hess, grad);
-    std::vector<qp::Entry> rows;
-    for (int j = 0; j < J; ++j) {
-      for (int r = 0; r < 2; ++r) {
-        rows.emplace_back(2 * j + r, px.offset + j);
-        rows.emplace_back(2 * j + r, py.offset + j);
-        if (j > 0) {
-          rows.emplace_back(2 * j + r, px.offset + j - 1);
-          rows.emplace_back(2 * j + r, py.offset + j - 1);
-        }
-      }
-    }
-    qp2_rows_ = b.addConstraintTerm("kinematic_box", 2 * J, rows);
+    qp2_rows_ = b.addConstraintTerm("kinematic_box", 2 * J, detail::kinematicBoxPattern(px, py, J));
     qp2_ = b.build();
   }
   qp::Settings s;
@@ -267,28 +258,12 @@ PlanInfo FootstepPlanner::plan(const CommandSchedule& commands, const PlannedFoo
       }
     }
   }
-  int k = 0;
+  int e = 0;
   side = support.side;
   for (int j = 0; j < J; ++j) {
+    side = other(side);
     const double th = j == 0 ? support.theta : out[std::min(j, n) - 1].theta;
-    const double cs = std::cos(th), sn = std::sin(th);
-    const Side this_side = other(side);
-    side = this_side;
-    for (int r = 0; r < 2; ++r) {
-      const double ax = r == 0 ? cs : -sn;  // row r of R(theta)'
-      const double ay = r == 0 ? sn : cs;
-      a2_[k++] = ax;
-      a2_[k++] = ay;
-      if (j > 0) {
-        a2_[k++] = -ax;
-        a2_[k++] = -ay;
-      }
-      const double centre = r == 0 ? 0.0 : lateralSign(this_side) * s.lateral_distance;
-      const double half = 0.5 * (r == 0 ? s.kinematic_box_x : s.kinematic_box_y);
-      const double offset = j == 0 ? ax * support.position.x() + ay * support.position.y() : 0.0;
-      l2_[2 * j + r] = j < n ? offset + centre - half : -qp::kInf;
-      u2_[2 * j + r] = j < n ? offset + centre + half : qp::kInf;
-    }
+    detail::kinematicBoxRows(j, j < n, side, th, j == 0, support.position, s, a2_, e, l2_, u2_);
   }
   qp2_.beginCost();
   qp2_.addCost(qp2_cost_, h2_, g2_);

@@ -1,5 +1,7 @@
 #include "locoman/gait/gait_generator.hpp"
 
+#include "gait/kinematic_box.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -132,7 +134,6 @@ struct GaitGenerator::Impl {
   std::unique_ptr<qp::Solver> solver;
   Eigen::VectorXd h, g, a_zmp, l_zmp, u_zmp, a_kin, l_kin, u_kin, a_stab, bound1;
   Eigen::VectorXd u_prev_x, u_prev_y, tail_x, tail_y;
-  int num_variables_used = 0;
   bool have_previous = false;
 
   void buildTimeline(double t, const std::vector<Footstep>& feet, const GaitSettings& s) noexcept;
@@ -201,17 +202,7 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
     }
   }
   d.zmp_rows = b.addConstraintTerm("zmp_in_support", 2 * C_, zmp);
-  std::vector<qp::Entry> kin;
-  for (int k = 0; k < F; ++k) {
-    for (int r = 0; r < 2; ++r) {
-      kin.emplace_back(2 * k + r, fx.offset + k);
-      kin.emplace_back(2 * k + r, fy.offset + k);
-      if (k > 0) {
-        kin.emplace_back(2 * k + r, fx.offset + k - 1);
-        kin.emplace_back(2 * k + r, fy.offset + k - 1);
-      }
-    }
-  }
+  const std::vector<qp::Entry> kin = detail::kinematicBoxPattern(fx, fy, F);
   d.kinematic_rows = b.addConstraintTerm("kinematic_box", 2 * F, kin);
   for (int axis = 0; axis < 2; ++axis) {
     std::vector<qp::Entry> st;
@@ -547,22 +538,8 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
   e = 0;
   for (int k = 0; k < F; ++k) {
     const auto& v = d.vars[k];
-    const double cs = std::cos(v.prev_theta), sn = std::sin(v.prev_theta);
-    for (int r = 0; r < 2; ++r) {
-      const double ax = r == 0 ? cs : -sn;
-      const double ay = r == 0 ? sn : cs;
-      d.a_kin[e++] = ax;
-      d.a_kin[e++] = ay;
-      if (k > 0) {
-        d.a_kin[e++] = v.prev_fixed ? 0.0 : -ax;
-        d.a_kin[e++] = v.prev_fixed ? 0.0 : -ay;
-      }
-      const double centre = r == 0 ? 0.0 : lateralSign(v.side) * s.footsteps.lateral_distance;
-      const double half = 0.5 * (r == 0 ? s.footsteps.kinematic_box_x : s.footsteps.kinematic_box_y);
-      const double offset = v.prev_fixed ? ax * v.prev_position.x() + ay * v.prev_position.y() : 0.0;
-      d.l_kin[2 * k + r] = v.used ? offset + centre - half : -qp::kInf;
-      d.u_kin[2 * k + r] = v.used ? offset + centre + half : qp::kInf;
-    }
+    detail::kinematicBoxRows(k, v.used, v.side, v.prev_theta, v.prev_fixed, v.prev_position, s.footsteps, d.a_kin, e,
+                             d.l_kin, d.u_kin);
   }
   d.mpc.setConstraint(d.kinematic_rows, d.a_kin, d.l_kin, d.u_kin);
   // Stability with the selected tail; the anticipative one uses the conjectured ZMP (box centres of the candidates).

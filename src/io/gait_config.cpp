@@ -18,8 +18,7 @@ namespace fs = std::filesystem;
 GaitConfig loadGaitConfig(const std::string& path) {
   const YAML::Node node = loadYamlFile(path);
   MapReader root(node, path, "");
-  const int version = root.integer("schema_version");
-  if (version != 1) throw root.error("schema_version", "unsupported schema version " + std::to_string(version));
+  requireSchemaVersion(root, 1);
   GaitConfig c;
   c.source_file = path;
   const fs::path robot_rel = root.string("robot");

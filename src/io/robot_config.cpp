@@ -23,14 +23,6 @@ std::string resolve(const std::string& yaml_path, const std::string& relative) {
   return (fs::path(yaml_path).parent_path() / p).lexically_normal().string();
 }
 
-void checkSchema(MapReader& root) {
-  const int version = root.integer("schema_version");
-  if (version != kRobotSchemaVersion) {
-    throw root.error("schema_version", "unsupported schema version " + std::to_string(version) + " (this build reads " +
-                                           std::to_string(kRobotSchemaVersion) + ")");
-  }
-}
-
 // Where each name came from, so that checks against the URDF can point at the YAML line.
 struct NameSite {
   std::string key_path;
@@ -49,7 +41,7 @@ struct ParsedRobot {
 ParsedRobot parse(const std::string& yaml_path) {
   const YAML::Node node = loadYamlFile(yaml_path);
   MapReader root(node, yaml_path, "");
-  checkSchema(root);
+  requireSchemaVersion(root, kRobotSchemaVersion);
   ParsedRobot out;
   auto& d = out.description;
   d.source_file = yaml_path;
@@ -201,7 +193,7 @@ Robot loadRobot(const std::string& yaml_path) {
 model::HomePosture readHomePosture(const std::string& path, const model::RobotModel& m) {
   const YAML::Node node = loadYamlFile(path);
   MapReader root(node, path, "");
-  checkSchema(root);
+  requireSchemaVersion(root, kRobotSchemaVersion);
   model::HomePosture hp;
   hp.q = m.zeroConfiguration();
   {

@@ -50,6 +50,14 @@ double toNumber(const YAML::Node& node, const std::string& file, const std::stri
   return v;
 }
 
+void requireSchemaVersion(MapReader& root, int supported) {
+  const int version = root.integer("schema_version");
+  if (version != supported) {
+    throw root.error("schema_version", "unsupported schema version " + std::to_string(version) + " (this build reads " +
+                                           std::to_string(supported) + ")");
+  }
+}
+
 MapReader::MapReader(YAML::Node node, std::string file, std::string path, int key_line)
     : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)), key_line_(key_line) {
   if (!node_.IsMap()) {

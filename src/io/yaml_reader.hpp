@@ -62,6 +62,9 @@ class MapReader {
   mutable std::set<std::string> known_;  // every key this reader asked for
 };
 
+/// \brief Reads `schema_version` and throws unless it equals `supported`.
+void requireSchemaVersion(MapReader& root, int supported);
+
 /// \brief Converts a scalar node to a finite double, or throws a ConfigError at that node.
 double toNumber(const YAML::Node& node, const std::string& file, const std::string& key_path);
 std::string describe(const YAML::Node& node);

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "locoman/core/error.hpp"
+#include "model/skew.hpp"
 
 namespace locoman::model {
 
@@ -12,11 +13,7 @@ namespace {
 
 constexpr int kNumConstraints = 15;
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
+using detail::skew;
 
 // Left Jacobian of SO(3): d/dt exp(r) = [J_l(r) rdot]x exp(r).
 Eigen::Matrix3d leftJacobian(const Eigen::Vector3d& r) {

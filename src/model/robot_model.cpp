@@ -13,6 +13,7 @@
 #include <set>
 
 #include "locoman/core/error.hpp"
+#include "model/skew.hpp"
 #include "locoman/core/strings.hpp"
 #include "model/robot_model_impl.hpp"
 #include "model/urdf_check.hpp"
@@ -21,11 +22,7 @@ namespace locoman::model {
 
 namespace {
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
+using detail::skew;
 
 }  // namespace
 

@@ -105,7 +105,7 @@ class FootstepPlanner {
   qp::CostTermId qp1_cost_, qp2_cost_;
   qp::ConstraintTermId qp1_rows_, qp2_rows_;
   std::unique_ptr<qp::Solver> solver1_, solver2_;
-  Eigen::VectorXd h1_, g1_, a1_, l1_, u1_, h2_, g2_, a2_, l2_, u2_, box_lo_, box_hi_;
+  Eigen::VectorXd h1_, g1_, a1_, l1_, u1_, h2_, g2_, a2_, l2_, u2_;
   Eigen::VectorXd omega_int_, times_, durations_;
   Eigen::Matrix2Xd delta_;
 };
