@@ -26,6 +26,15 @@ locoman_add_module(gait
   SOURCES gait/stability.cpp gait/footstep_planner.cpp gait/swing.cpp gait/gait_generator.cpp
   PUBLIC_DEPS locoman::qp)
 
+locoman_add_module(wbc
+  SOURCES wbc/whole_body_controller.cpp
+  PUBLIC_DEPS locoman::model locoman::qp)
+
+locoman_add_module(sim
+  SOURCES sim/simulator.cpp sim/walking.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc
+  PRIVATE_DEPS dart)
+
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp
   PUBLIC_DEPS locoman::model locoman::gait

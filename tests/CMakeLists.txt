@@ -62,3 +62,10 @@ add_dependencies(gait_files_test locoman)
 add_test(NAME notebooks.gait COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_test.cmake)
 set_tests_properties(notebooks.gait PROPERTIES LABELS integration TIMEOUT 300)
+
+# ---- wbc module ----
+locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp LIBS locoman::wbc locoman::io)
+
+# ---- sim module ----
+locoman_add_test(sim_test unit SOURCES unit/sim/simulator_test.cpp LIBS locoman::sim locoman::io)
+locoman_add_test(standing_sim_test integration SOURCES integration/standing_sim_test.cpp LIBS locoman::sim locoman::io)

@@ -160,7 +160,7 @@ def main(src, dst):
             side = 1.0 if name == "l_foot" else -1.0
             sole = name[0] + "_sole"
             size = [0.195, 0.095, 0.020]
-            sole_centre = [0.0315, side * 0.004, -0.0105 - size[2] / 2.0]
+            sole_centre = [0.0315, side * 0.004, -0.0105 + size[2] / 2.0]  # bottom face 10.5 mm below the sole
             link_T_sole = link_T_root * root_T[sole]
             add_shape(link, Pose(link_T_sole.rot, link_T_sole.apply(sole_centre)), "box", {"size": fmt(size)}, color)
         elif name in ("l_hand", "r_hand"):

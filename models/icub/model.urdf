@@ -568,7 +568,7 @@
       <inertia ixx="0.00120946" ixy="3.74585e-07" ixz="-5.78759e-05" iyy="0.00141439" iyz="-7.80325e-06" izz="0.000273599" />
     </inertial>
     <visual>
-      <origin xyz="0.035 0.004 0.0245" rpy="-3.14159265 -0 0" />
+      <origin xyz="0.035 0.004 0.0045" rpy="-3.14159265 -0 0" />
       <geometry>
         <box size="0.195 0.095 0.02" />
       </geometry>
@@ -577,7 +577,7 @@
       </material>
     </visual>
     <collision>
-      <origin xyz="0.035 0.004 0.0245" rpy="-3.14159265 -0 0" />
+      <origin xyz="0.035 0.004 0.0045" rpy="-3.14159265 -0 0" />
       <geometry>
         <box size="0.195 0.095 0.02" />
       </geometry>
@@ -2139,7 +2139,7 @@
       <inertia ixx="0.00121242" ixy="-3.69533e-07" ixz="5.79273e-05" iyy="0.00141712" iyz="-7.64972e-06" izz="0.000273846" />
     </inertial>
     <visual>
-      <origin xyz="0.035 -0.004 0.0245" rpy="-3.14159265 -0 0" />
+      <origin xyz="0.035 -0.004 0.0045" rpy="-3.14159265 -0 0" />
       <geometry>
         <box size="0.195 0.095 0.02" />
       </geometry>
@@ -2148,7 +2148,7 @@
       </material>
     </visual>
     <collision>
-      <origin xyz="0.035 -0.004 0.0245" rpy="-3.14159265 -0 0" />
+      <origin xyz="0.035 -0.004 0.0045" rpy="-3.14159265 -0 0" />
       <geometry>
         <box size="0.195 0.095 0.02" />
       </geometry>

@@ -1,0 +1,147 @@
+// The whole-body controller at iCub size (38 variables, walking tasks, single support): the QP solve alone
+// (active set, warm), one controller step (task kinematics, QP assembly, solve, torque prediction), and one full
+// control tick of the high-level mode (kinematics update, gait-generator tick, controller step) on a kinematic loop.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+#include "bench_stats.hpp"
+#include "locoman/gait/gait_generator.hpp"
+#include "locoman/io/gait_config.hpp"
+#include "locoman/io/robot_config.hpp"
+#include "locoman/qp/solver.hpp"
+#include "locoman/wbc/whole_body_controller.hpp"
+
+namespace {
+
+using namespace locoman;
+
+const io::Robot& robot() {
+  static const io::Robot r = io::loadRobot(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/robot.yaml");
+  return r;
+}
+
+wbc::ControllerSettings walkingTasks() {
+  auto task = [](const char* name, wbc::TaskType type, const char* frame, double gain, double weight) {
+    wbc::TaskSettings t;
+    t.name = name;
+    t.type = type;
+    t.frame = frame;
+    t.gain = gain;
+    t.weight = weight;
+    return t;
+  };
+  wbc::ControllerSettings s;
+  s.tasks = {task("com", wbc::TaskType::kCom, "", 10, 10), task("left_foot", wbc::TaskType::kPose, "l_sole", 10, 10),
+             task("right_foot", wbc::TaskType::kPose, "r_sole", 10, 10),
+             task("waist", wbc::TaskType::kOrientation, "root_link", 5, 1),
+             task("torso", wbc::TaskType::kOrientation, "chest", 5, 1),
+             task("head", wbc::TaskType::kOrientation, "head", 5, 0.1),
+             task("posture", wbc::TaskType::kPosture, "", 5, 0.01)};
+  return s;
+}
+
+// A controller in single support on the left foot, its right foot and CoM moving along slow sinusoids.
+struct Scenario {
+  const model::RobotModel& m = *robot().model;
+  wbc::WholeBodyController c{m, walkingTasks()};
+  model::KinematicsData kin = m.createData();
+  Eigen::VectorXd q = robot().description.home->q, v = Eigen::VectorXd::Zero(m.nv());
+  Eigen::Isometry3d L, R;
+  Eigen::Vector3d com0;
+  double t = 0.0;
+  Scenario() {
+    kin.update(m, q, v);
+    L = kin.framePose(m, m.frameId("l_sole"));
+    R = kin.framePose(m, m.frameId("r_sole"));
+    com0 = kin.com();
+    c.setContacts(true, L, false, R);
+    c.setEnabled(c.taskIndex("left_foot"), false);
+    c.setPostureTarget(c.taskIndex("posture"), q.tail(m.nj()));
+    for (const char* name : {"waist", "torso", "head"}) {
+      const int i = c.taskIndex(name);
+      c.setPoseTarget(i, kin.framePose(m, m.frameId(c.task(i).frame)), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    }
+  }
+  void setTargets() noexcept {
+    t += 0.01;
+    Eigen::Isometry3d swing = R;
+    swing.translation() += Eigen::Vector3d(0.05 * std::sin(t), 0.0, 0.02 * (1.0 - std::cos(2.0 * t)));
+    c.setPoseTarget(c.taskIndex("right_foot"), swing, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    c.setComTarget(c.taskIndex("com"), com0 + Eigen::Vector3d(0.01 * std::sin(t), 0.05, 0.0), Eigen::Vector3d::Zero());
+  }
+  const wbc::Command& step() noexcept {
+    const wbc::Command& cmd = c.step(q, v);
+    q = cmd.q_next;
+    return cmd;
+  }
+};
+
+void BM_WbcQpSolveWarm(benchmark::State& state) {
+  Scenario s;
+  for (int k = 0; k < 50; ++k) {
+    s.setTargets();
+    (void)s.step();
+  }
+  auto solver = qp::makeSolver("active_set");
+  if (solver->setup(s.c.levelProblem(0), qp::Settings{}) != qp::Status::kSolved) state.SkipWithError("setup");
+  bench::LatencyRecorder rec;
+  int failures = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    s.setTargets();
+    (void)s.step();  // the controller moves on; its QP has new values
+    state.ResumeTiming();
+    rec.start();
+    const qp::Status st = solver->solve(s.c.levelProblem(0));
+    rec.stop();
+    if (st != qp::Status::kSolved) ++failures;
+  }
+  rec.report(state);
+  state.counters["failures"] = failures;
+}
+BENCHMARK(BM_WbcQpSolveWarm)->Iterations(5000);
+
+void BM_WbcStep(benchmark::State& state) {
+  Scenario s;
+  bench::LatencyRecorder rec;
+  int held = 0;
+  for (auto _ : state) {
+    s.setTargets();
+    rec.start();
+    const auto& cmd = s.step();
+    rec.stop();
+    if (cmd.held) ++held;
+  }
+  rec.report(state);
+  state.counters["held"] = held;
+}
+BENCHMARK(BM_WbcStep)->Iterations(5000);
+
+// Kinematics update + gait tick + controller step, the controller tracking the gait while walking at 0.15 m/s.
+void BM_ControlTick(benchmark::State& state) {
+  Scenario s;
+  const auto config = io::loadGaitConfig(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/ismpc.yaml");
+  gait::GaitGenerator gen;
+  gen.configure(config.settings, config.left_foot, config.right_foot, 1 << 16);
+  const gait::CommandSchedule cmd({{0.0, 0.15, 0.0, 0.0}});
+  for (int k = 0; k < 300; ++k) (void)gen.step(cmd);
+  s.c.setContacts(true, s.L, true, s.R);
+  bench::LatencyRecorder rec;
+  for (auto _ : state) {
+    rec.start();
+    s.kin.update(s.m, s.q, s.v);
+    const auto& g = gen.step(cmd);
+    s.c.setComTarget(s.c.taskIndex("com"), Eigen::Vector3d(g.com.x(), g.com.y(), s.com0.z()),
+                     Eigen::Vector3d(g.com_velocity.x(), g.com_velocity.y(), 0.0));
+    const auto& out = s.step();
+    rec.stop();
+    benchmark::DoNotOptimize(out.v.data());
+  }
+  rec.report(state);
+}
+BENCHMARK(BM_ControlTick)->Iterations(5000);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,87 @@
+#pragma once
+/// \file
+/// \brief A DART physics world for a locoman robot: a ground plane, the robot with a free floating base, contacts
+/// on its collision shapes, and joints driven by velocity servos within the URDF effort limits.
+///
+/// The robot is DART's skeleton of the URDF with every fixed joint merged into its parent (one body per movable
+/// joint, masses, centres of mass, inertias and collision shapes combined exactly), so the dynamics runs on
+/// 33 bodies instead of iCub's 213. States use locoman's conventions (model/robot_model.hpp):
+/// q = [p_base (m), quaternion xyzw, joints (rad)], v = [v_base (world, m/s), omega_base (world, rad/s), qdot].
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "locoman/model/robot_model.hpp"
+
+namespace locoman::sim {
+
+struct SimulatorSettings {
+  double time_step = 0.001;             ///< s, physics step
+  double gravity = 9.81;                ///< m/s^2
+  double friction = 1.0;                ///< Coulomb coefficient, robot shapes and ground
+  std::string left_foot_link = "l_foot";   ///< URDF links whose segments may touch the ground
+  std::string right_foot_link = "r_foot";
+  std::string left_sole_frame = "l_sole";  ///< contact frames (x forward, z up)
+  std::string right_sole_frame = "r_sole";
+  double contact_force_threshold = 10.0;   ///< N: a foot is in contact above this normal force
+  double default_effort_limit = 40.0;      ///< N m for joints whose URDF gives none
+  double default_velocity_limit = 3.0;     ///< rad/s for joints whose URDF gives none
+  double servo_bandwidth = 1000.0;          ///< rad/s, joint position-velocity servo (critically damped)
+  double joint_damping = 0.0;              ///< N m s/rad added to every joint (the URDF's own damping is kept)
+  void validate() const;  ///< throws std::invalid_argument naming the bad field
+};
+
+/// \brief The contact state after a physics step, from the contact forces of the constraint solver.
+struct ContactState {
+  bool foot_contact[2] = {false, false};  ///< left, right: normal force above the threshold
+  double foot_force[2] = {0.0, 0.0};      ///< N, normal force on each foot
+  Eigen::Vector2d foot_cop[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};  ///< m, world
+  double total_force = 0.0;               ///< N, over both feet
+  Eigen::Vector2d zmp = Eigen::Vector2d::Zero();  ///< m, world: centre of pressure of every ground contact
+  int num_contacts = 0;                   ///< contact points with the ground
+  bool other_contact = false;             ///< a link other than the feet touches the ground
+  std::string other_link;                 ///< its name (setup-reserved; the first one found)
+};
+
+class Simulator {
+ public:
+  Simulator(const model::RobotModel& model, const SimulatorSettings& settings);
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  /// \brief Sets the robot's state (q: nq, v: nv) and zeroes the commands.
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v);
+  /// \brief Joint velocity commands (rad/s, nj, configuration order), held until changed; clamped to the limits.
+  void setJointVelocityCommand(const Eigen::Ref<const Eigen::VectorXd>& qdot) noexcept;
+  /// \brief Position references (rad) and feed-forward velocities (rad/s) for the servos, held until changed;
+  /// the references then move on with the velocities.
+  void setJointReference(const Eigen::Ref<const Eigen::VectorXd>& q_ref,
+                         const Eigen::Ref<const Eigen::VectorXd>& qdot) noexcept;
+  /// \brief One physics step; updates contacts().
+  void step() noexcept;
+  /// \brief The current state in locoman's conventions.
+  void state(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v) const noexcept;
+  [[nodiscard]] const ContactState& contacts() const noexcept;
+  [[nodiscard]] double time() const noexcept;
+  /// \brief Joint efforts (N m) the servos applied in the last step.
+  [[nodiscard]] const Eigen::VectorXd& jointEfforts() const noexcept;
+  [[nodiscard]] const Eigen::VectorXd& effortLimit() const noexcept;
+  [[nodiscard]] const Eigen::VectorXd& velocityLimit() const noexcept;
+  /// \brief Bodies of the merged skeleton (for tests): total mass (kg) and CoM (world) at the current state.
+  [[nodiscard]] int numBodies() const noexcept;
+  [[nodiscard]] double totalMass() const noexcept;
+  [[nodiscard]] Eigen::Vector3d com() const noexcept;
+  [[nodiscard]] double kineticEnergy() const noexcept;  ///< J, of the merged skeleton
+  /// \brief World pose of a URDF link or frame of the model, from the simulated skeleton.
+  [[nodiscard]] Eigen::Isometry3d framePose(const std::string& name) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace locoman::sim

@@ -1,0 +1,369 @@
+#include "locoman/sim/simulator.hpp"
+
+#include <dart/collision/CollisionObject.hpp>
+#include <dart/collision/fcl/FCLCollisionDetector.hpp>
+#include <dart/constraint/ConstraintSolver.hpp>
+#include <dart/dynamics/BodyNode.hpp>
+#include <dart/dynamics/BoxShape.hpp>
+#include <dart/dynamics/FreeJoint.hpp>
+#include <dart/dynamics/RevoluteJoint.hpp>
+#include <dart/dynamics/ShapeNode.hpp>
+#include <dart/dynamics/Skeleton.hpp>
+#include <dart/dynamics/WeldJoint.hpp>
+#include <dart/simulation/World.hpp>
+
+#include <cmath>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "../model/robot_model_impl.hpp"
+
+namespace locoman::sim {
+
+namespace dd = dart::dynamics;
+
+void SimulatorSettings::validate() const {
+  auto positive = [](double value, const char* what) {
+    if (!(value > 0.0) || !std::isfinite(value)) {
+      throw std::invalid_argument(std::string("sim: ") + what + " must be positive and finite, got " +
+                                  std::to_string(value));
+    }
+  };
+  positive(time_step, "time_step");
+  positive(gravity, "gravity");
+  positive(friction, "friction");
+  positive(contact_force_threshold, "contact_force_threshold");
+  positive(default_effort_limit, "default_effort_limit");
+  positive(default_velocity_limit, "default_velocity_limit");
+  positive(servo_bandwidth, "servo_bandwidth");
+  if (!(joint_damping >= 0.0)) throw std::invalid_argument("sim: joint_damping must be >= 0");
+}
+
+struct Simulator::Impl {
+  const model::RobotModel& model;
+  SimulatorSettings s;
+  dart::simulation::WorldPtr world;
+  dd::SkeletonPtr robot, ground;
+  dd::FreeJoint* root = nullptr;
+  std::vector<dd::Joint*> joints;  // configuration order
+  std::vector<std::size_t> dof;    // configuration order -> DART DOF of the merged skeleton
+  // Every URDF link: the merged body it belongs to and its pose in it.
+  std::unordered_map<std::string, std::pair<dd::BodyNode*, Eigen::Isometry3d>> links;
+  dd::BodyNode* foot_body[2] = {nullptr, nullptr};
+  Eigen::VectorXd command, effort, vmax, efforts;
+  std::vector<double> urdf_damping;
+  Eigen::VectorXd q_ref, kp, kd;  // servo reference (rad) and gains (N m/rad, N m s/rad)
+  ContactState contacts;
+  Impl(const model::RobotModel& m, const SimulatorSettings& settings) : model(m), s(settings) {}
+  void build();
+  void updateContacts() noexcept;
+};
+
+void Simulator::Impl::build() {
+  const dd::SkeletonPtr& full = model.impl().skeleton;
+  robot = dd::Skeleton::create(model.name());
+  const std::size_t nb = full->getNumBodyNodes();
+  std::vector<dd::BodyNode*> seg(nb, nullptr);
+  std::vector<Eigen::Isometry3d> seg_T_body(nb, Eigen::Isometry3d::Identity());
+  for (std::size_t i = 0; i < nb; ++i) {
+    dd::BodyNode* b = full->getBodyNode(i);
+    dd::Joint* j = b->getParentJoint();
+    dd::BodyNode* parent = b->getParentBodyNode();
+    if (parent == nullptr) {
+      dd::FreeJoint::Properties jp;
+      jp.mName = j->getName();
+      dd::BodyNode::Properties bp;
+      bp.mName = b->getName();
+      seg[i] = robot->createJointAndBodyNodePair<dd::FreeJoint>(nullptr, jp, bp).second;
+      continue;
+    }
+    const std::size_t p = parent->getIndexInSkeleton();
+    if (j->getNumDofs() == 0) {
+      seg[i] = seg[p];
+      seg_T_body[i] = seg_T_body[p] * j->getTransformFromParentBodyNode() *
+                      j->getTransformFromChildBodyNode().inverse();
+      continue;
+    }
+    auto* rj = dynamic_cast<dd::RevoluteJoint*>(j);
+    if (rj == nullptr) {
+      throw std::runtime_error("sim: joint '" + j->getName() + "' is a " + j->getType() +
+                               "; only revolute and fixed joints are supported");
+    }
+    dd::RevoluteJoint::Properties jp = rj->getRevoluteJointProperties();
+    jp.mT_ParentBodyToJoint = seg_T_body[p] * jp.mT_ParentBodyToJoint;
+    dd::BodyNode::Properties bp;
+    bp.mName = b->getName();
+    seg[i] = robot->createJointAndBodyNodePair<dd::RevoluteJoint>(seg[p], jp, bp).second;
+  }
+  // Inertias: every body's mass, CoM and rotational inertia expressed in its segment, summed exactly.
+  struct Acc {
+    double m = 0.0;
+    Eigen::Vector3d mc = Eigen::Vector3d::Zero();
+  };
+  std::unordered_map<dd::BodyNode*, Acc> acc;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const dd::BodyNode* b = full->getBodyNode(i);
+    Acc& a = acc[seg[i]];
+    a.m += b->getMass();
+    a.mc += b->getMass() * (seg_T_body[i] * b->getLocalCOM());
+  }
+  std::unordered_map<dd::BodyNode*, Eigen::Matrix3d> inertia;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const dd::BodyNode* b = full->getBodyNode(i);
+    const Acc& a = acc[seg[i]];
+    const Eigen::Vector3d com = a.mc / a.m;
+    const Eigen::Matrix3d R = seg_T_body[i].linear();
+    const Eigen::Vector3d d = seg_T_body[i] * b->getLocalCOM() - com;
+    const Eigen::Matrix3d I = R * b->getInertia().getMoment() * R.transpose() +
+                              b->getMass() * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+    auto it = inertia.find(seg[i]);
+    if (it == inertia.end()) {
+      inertia.emplace(seg[i], I);
+    } else {
+      it->second += I;
+    }
+  }
+  for (auto& [body, a] : acc) {
+    const Eigen::Matrix3d& I = inertia[body];
+    body->setInertia(dd::Inertia(a.m, a.mc / a.m, I));
+  }
+  // Collision shapes, and the link table.
+  for (std::size_t i = 0; i < nb; ++i) {
+    dd::BodyNode* b = full->getBodyNode(i);
+    links.emplace(b->getName(), std::make_pair(seg[i], seg_T_body[i]));
+    for (dd::ShapeNode* sn : b->getShapeNodesWith<dd::CollisionAspect>()) {
+      dd::ShapeNode* copy = seg[i]->createShapeNodeWith<dd::CollisionAspect, dd::DynamicsAspect>(sn->getShape());
+      copy->setRelativeTransform(seg_T_body[i] * sn->getRelativeTransform());
+      copy->getDynamicsAspect()->setFrictionCoeff(s.friction);
+      copy->getDynamicsAspect()->setRestitutionCoeff(0.0);
+    }
+  }
+  root = dynamic_cast<dd::FreeJoint*>(robot->getRootJoint());
+
+  // Joints in configuration order, servoed within the limits.
+  const int nj = model.nj();
+  const auto& lim = model.limits();
+  effort = lim.effort;
+  vmax = lim.velocity;
+  for (int j = 0; j < nj; ++j) {
+    if (!std::isfinite(effort[j])) effort[j] = s.default_effort_limit;
+    if (!std::isfinite(vmax[j])) vmax[j] = s.default_velocity_limit;
+    dd::Joint* joint = robot->getJoint(model.jointNames()[j]);
+    if (joint == nullptr || joint->getNumDofs() != 1) {
+      throw std::runtime_error("sim: joint '" + model.jointNames()[j] + "' is not a 1-DOF joint of the skeleton");
+    }
+    joints.push_back(joint);
+    dof.push_back(joint->getDof(0)->getIndexInSkeleton());
+    joint->setActuatorType(dd::Joint::FORCE);
+    joint->setForceLowerLimit(0, -effort[j]);
+    joint->setForceUpperLimit(0, effort[j]);
+    joint->setVelocityLowerLimit(0, -vmax[j]);
+    joint->setVelocityUpperLimit(0, vmax[j]);
+    joint->setPositionLowerLimit(0, lim.lower[j]);
+    joint->setPositionUpperLimit(0, lim.upper[j]);
+    joint->setLimitEnforcement(true);
+    urdf_damping.push_back(joint->getDampingCoefficient(0) + s.joint_damping);
+  }
+  robot->setSelfCollisionCheck(false);
+
+  for (int side = 0; side < 2; ++side) {
+    const std::string& link = side == 0 ? s.left_foot_link : s.right_foot_link;
+    auto it = links.find(link);
+    if (it == links.end()) throw std::runtime_error("sim: unknown foot link '" + link + "'");
+    foot_body[side] = it->second.first;
+    for (const std::string& frame : {s.left_sole_frame, s.right_sole_frame}) {
+      if (links.find(frame) == links.end()) throw std::runtime_error("sim: unknown sole frame '" + frame + "'");
+    }
+  }
+
+  // The ground: a 20 m x 20 m x 0.1 m box whose top face is z = 0.
+  ground = dd::Skeleton::create("ground");
+  auto* gb = ground->createJointAndBodyNodePair<dd::WeldJoint>().second;
+  auto* gs = gb->createShapeNodeWith<dd::CollisionAspect, dd::DynamicsAspect>(
+      std::make_shared<dd::BoxShape>(Eigen::Vector3d(20.0, 20.0, 0.1)));
+  Eigen::Isometry3d ground_T = Eigen::Isometry3d::Identity();
+  ground_T.translation().z() = -0.05;
+  gs->setRelativeTransform(ground_T);
+  gs->getDynamicsAspect()->setFrictionCoeff(s.friction);
+  gs->getDynamicsAspect()->setRestitutionCoeff(0.0);
+
+  world = dart::simulation::World::create("locoman");
+  world->setTimeStep(s.time_step);
+  world->setGravity(Eigen::Vector3d(0.0, 0.0, -s.gravity));
+  // FCL on the primitive shapes with DART's contact points: box-box gives the four corners of a flat foot
+  // (meshes give dozens of points and are 3x slower here; DART's own detector is 5x slower).
+  auto detector = dart::collision::FCLCollisionDetector::create();
+  detector->setPrimitiveShapeType(dart::collision::FCLCollisionDetector::PRIMITIVE);
+  detector->setContactPointComputationMethod(dart::collision::FCLCollisionDetector::DART);
+  world->getConstraintSolver()->setCollisionDetector(detector);
+  world->addSkeleton(robot);
+  world->addSkeleton(ground);
+
+  command = Eigen::VectorXd::Zero(nj);
+  efforts = Eigen::VectorXd::Zero(nj);
+  q_ref = Eigen::VectorXd::Zero(nj);
+  kp = Eigen::VectorXd::Zero(nj);
+  kd = Eigen::VectorXd::Zero(nj);
+  contacts.other_link.reserve(128);
+}
+
+Simulator::Simulator(const model::RobotModel& model, const SimulatorSettings& settings)
+    : impl_(std::make_unique<Impl>(model, settings)) {
+  settings.validate();
+  impl_->build();
+}
+
+Simulator::~Simulator() = default;
+
+void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v) {
+  Impl& d = *impl_;
+  const int nj = d.model.nj();
+  if (q.size() != d.model.nq() || v.size() != d.model.nv() || !q.allFinite() || !v.allFinite()) {
+    throw std::invalid_argument("sim: reset needs a finite q of size " + std::to_string(d.model.nq()) +
+                                " and v of size " + std::to_string(d.model.nv()));
+  }
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).normalized().toRotationMatrix();
+  T.translation() = q.head<3>();
+  d.root->setPositions(dd::FreeJoint::convertToPositions(T));
+  Eigen::Vector6d V;
+  V.head<3>() = T.linear().transpose() * v.segment<3>(3);
+  V.tail<3>() = T.linear().transpose() * v.head<3>();
+  d.root->setVelocities(V);
+  for (int j = 0; j < nj; ++j) {
+    d.robot->setPosition(d.dof[j], q[7 + j]);
+    d.robot->setVelocity(d.dof[j], v[6 + j]);
+  }
+  d.command.setZero();
+  // Servo gains from each joint's effective inertia 1 / (M^-1)_jj at this state: a critically damped PD of
+  // bandwidth servo_bandwidth, integrated implicitly by DART (stable for any bandwidth).
+  const Eigen::MatrixXd Minv = d.robot->getInvMassMatrix();
+  const double w = d.s.servo_bandwidth;
+  for (int j = 0; j < nj; ++j) {
+    const double inertia = 1.0 / Minv(static_cast<Eigen::Index>(d.dof[j]), static_cast<Eigen::Index>(d.dof[j]));
+    d.kp[j] = inertia * w * w;
+    d.kd[j] = 2.0 * inertia * w;
+    d.q_ref[j] = q[7 + j];
+    d.joints[j]->setSpringStiffness(0, d.kp[j]);
+    d.joints[j]->setDampingCoefficient(0, d.kd[j] + d.urdf_damping[j]);
+    d.joints[j]->setRestPosition(0, d.q_ref[j]);
+  }
+  d.world->reset();
+  d.world->setTime(0.0);
+  d.contacts = ContactState{};
+}
+
+void Simulator::setJointVelocityCommand(const Eigen::Ref<const Eigen::VectorXd>& qdot) noexcept {
+  Impl& d = *impl_;
+  if (qdot.size() != d.command.size()) return;
+  for (int j = 0; j < d.command.size(); ++j) {
+    const double c = std::isfinite(qdot[j]) ? qdot[j] : 0.0;
+    d.command[j] = std::clamp(c, -d.vmax[j], d.vmax[j]);
+  }
+}
+
+void Simulator::setJointReference(const Eigen::Ref<const Eigen::VectorXd>& q_ref,
+                                  const Eigen::Ref<const Eigen::VectorXd>& qdot) noexcept {
+  Impl& d = *impl_;
+  if (q_ref.size() != d.q_ref.size() || !q_ref.allFinite()) return;
+  setJointVelocityCommand(qdot);
+  d.q_ref = q_ref;
+}
+
+void Simulator::step() noexcept {
+  Impl& d = *impl_;
+  const double dt = d.s.time_step;
+  for (std::size_t i = 0; i < d.joints.size(); ++i) {
+    const int j = static_cast<int>(i);
+    dd::Joint* joint = d.joints[i];
+    const double q = d.robot->getPosition(d.dof[i]);
+    const double qd = d.robot->getVelocity(d.dof[i]);
+    // The reference integrates the velocity command; it stays within what the effort limit can reach.
+    const double reach = d.effort[j] / d.kp[j];
+    d.q_ref[j] = std::clamp(d.q_ref[j] + dt * d.command[j], q - reach, q + reach);
+    // tau = kp (q_ref - q) + kd (qdot_cmd - qdot): DART integrates the spring -kp (q - q_ref) and the damper
+    // -kd qdot implicitly; the feed-forward kd qdot_cmd is an applied force, limited so the sum stays within
+    // the effort limit at the current state.
+    const double spring_damper = d.kp[j] * (d.q_ref[j] - q) - d.kd[j] * qd;
+    const double ff = std::clamp(d.kd[j] * d.command[j], -d.effort[j] - spring_damper, d.effort[j] - spring_damper);
+    joint->setRestPosition(0, d.q_ref[j]);
+    joint->setForce(0, ff);
+    d.efforts[j] = spring_damper + ff;
+  }
+  d.world->step();
+  d.updateContacts();
+}
+
+void Simulator::Impl::updateContacts() noexcept {
+  ContactState& c = contacts;
+  c.foot_force[0] = c.foot_force[1] = 0.0;
+  Eigen::Vector2d moment[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  Eigen::Vector2d total_moment = Eigen::Vector2d::Zero();
+  c.total_force = 0.0;
+  c.other_contact = false;
+  c.other_link.clear();
+  c.num_contacts = 0;
+  const auto& result = world->getLastCollisionResult();
+  for (std::size_t i = 0; i < result.getNumContacts(); ++i) {
+    const auto& contact = result.getContact(i);
+    const dd::BodyNode* b1 = contact.collisionObject1->getShapeFrame()->asShapeNode()->getBodyNodePtr().get();
+    const dd::BodyNode* b2 = contact.collisionObject2->getShapeFrame()->asShapeNode()->getBodyNodePtr().get();
+    const dd::BodyNode* body = b1->getSkeleton() == robot ? b1 : b2;
+    const dd::BodyNode* other = body == b1 ? b2 : b1;
+    if (other->getSkeleton() != ground || body->getSkeleton() != robot) continue;
+    const double fz = std::abs(contact.force.z());
+    const Eigen::Vector2d p = contact.point.head<2>();
+    ++c.num_contacts;
+    c.total_force += fz;
+    total_moment += fz * p;
+    if (body == foot_body[0] || body == foot_body[1]) {
+      const int side = body == foot_body[0] ? 0 : 1;
+      c.foot_force[side] += fz;
+      moment[side] += fz * p;
+    } else if (!c.other_contact) {
+      c.other_contact = true;
+      c.other_link.append(body->getName());
+    }
+  }
+  for (int side = 0; side < 2; ++side) {
+    c.foot_contact[side] = c.foot_force[side] > s.contact_force_threshold;
+    if (c.foot_force[side] > 0.0) c.foot_cop[side] = moment[side] / c.foot_force[side];
+  }
+  if (c.total_force > 0.0) c.zmp = total_moment / c.total_force;
+}
+
+void Simulator::state(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v) const noexcept {
+  const Impl& d = *impl_;
+  const dd::BodyNode* base = d.robot->getRootBodyNode();
+  const Eigen::Isometry3d& T = base->getWorldTransform();
+  q.head<3>() = T.translation();
+  const Eigen::Quaterniond quat(T.linear());
+  q[3] = quat.x();
+  q[4] = quat.y();
+  q[5] = quat.z();
+  q[6] = quat.w();
+  v.head<3>() = base->getLinearVelocity();
+  v.segment<3>(3) = base->getAngularVelocity();
+  for (std::size_t j = 0; j < d.dof.size(); ++j) {
+    q[7 + static_cast<int>(j)] = d.robot->getPosition(d.dof[j]);
+    v[6 + static_cast<int>(j)] = d.robot->getVelocity(d.dof[j]);
+  }
+}
+
+const ContactState& Simulator::contacts() const noexcept { return impl_->contacts; }
+double Simulator::time() const noexcept { return impl_->world->getTime(); }
+const Eigen::VectorXd& Simulator::jointEfforts() const noexcept { return impl_->efforts; }
+const Eigen::VectorXd& Simulator::effortLimit() const noexcept { return impl_->effort; }
+const Eigen::VectorXd& Simulator::velocityLimit() const noexcept { return impl_->vmax; }
+int Simulator::numBodies() const noexcept { return static_cast<int>(impl_->robot->getNumBodyNodes()); }
+double Simulator::totalMass() const noexcept { return impl_->robot->getMass(); }
+Eigen::Vector3d Simulator::com() const noexcept { return impl_->robot->getCOM(); }
+double Simulator::kineticEnergy() const noexcept { return impl_->robot->computeKineticEnergy(); }
+
+Eigen::Isometry3d Simulator::framePose(const std::string& name) const {
+  auto it = impl_->links.find(name);
+  if (it == impl_->links.end()) throw std::invalid_argument("sim: unknown link or frame '" + name + "'");
+  return it->second.first->getWorldTransform() * it->second.second;
+}
+
+}  // namespace locoman::sim

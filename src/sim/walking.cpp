@@ -1,0 +1,484 @@
+#include "locoman/sim/walking.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace locoman::sim {
+
+namespace {
+
+Eigen::Matrix3d yawRotation(double yaw) { return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+
+double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+// A flat pose on the ground: the yaw of `pose`, z = height.
+Eigen::Isometry3d flatten(const Eigen::Isometry3d& pose, double height) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = yawRotation(yawOf(pose.linear()));
+  out.translation() << pose.translation().x(), pose.translation().y(), height;
+  return out;
+}
+
+double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double pos = p * static_cast<double>(values.size() - 1);
+  const auto i = static_cast<std::size_t>(pos);
+  const double f = pos - static_cast<double>(i);
+  return i + 1 < values.size() ? values[i] * (1.0 - f) + values[i + 1] * f : values[i];
+}
+
+}  // namespace
+
+bool insideSupport(const Eigen::Vector2d& point, const model::SoleGeometry& sole, bool left,
+                   const Eigen::Isometry3d& world_T_left, bool right, const Eigen::Isometry3d& world_T_right,
+                   double tolerance) noexcept {
+  std::array<Eigen::Vector2d, 8> pts;
+  int n = 0;
+  const bool in[2] = {left, right};
+  const Eigen::Isometry3d* T[2] = {&world_T_left, &world_T_right};
+  for (int side = 0; side < 2; ++side) {
+    if (!in[side]) continue;
+    const Eigen::Vector2d c = sole.centreFor(side == 0);
+    for (double sx : {-0.5, 0.5}) {
+      for (double sy : {-0.5, 0.5}) {
+        const Eigen::Vector3d corner(c.x() + sx * sole.length, c.y() + sy * sole.width, 0.0);
+        pts[n++] = (*T[side] * corner).head<2>();
+      }
+    }
+  }
+  if (n == 0) return false;
+  // Andrew's monotone chain, then the point against every edge (counter-clockwise hull).
+  for (int i = 1; i < n; ++i) {  // insertion sort by (x, y): at most 8 points
+    const Eigen::Vector2d key = pts[i];
+    int j = i - 1;
+    while (j >= 0 && (pts[j].x() > key.x() || (pts[j].x() == key.x() && pts[j].y() > key.y()))) {
+      pts[j + 1] = pts[j];
+      --j;
+    }
+    pts[j + 1] = key;
+  }
+  std::array<Eigen::Vector2d, 16> hull;
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  for (int i = n - 2, t = k + 1; i >= 0; --i) {
+    while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  const int m = k - 1;
+  for (int i = 0; i < m; ++i) {
+    const Eigen::Vector2d e = hull[i + 1] - hull[i];
+    const double len = e.norm();
+    if (len <= 0.0) continue;
+    if (cross(hull[i], hull[i + 1], point) / len < -tolerance) return false;
+  }
+  return true;
+}
+
+void WalkSettings::validate(const model::RobotModel& model) const {
+  gait.validate();
+  wbc.validate();
+  sim.validate();
+  if (home.size() != model.nq() || !home.allFinite()) {
+    throw std::invalid_argument("walk: the home posture must be a finite vector of size " +
+                                std::to_string(model.nq()));
+  }
+  const double ratio = wbc.dt / sim.time_step;
+  if (std::abs(ratio - std::round(ratio)) > 1e-9 || std::round(ratio) < 1) {
+    throw std::invalid_argument("walk: the control period (" + std::to_string(wbc.dt) +
+                                " s) must be a whole number of physics steps (" + std::to_string(sim.time_step) +
+                                " s)");
+  }
+  const double gait_ratio = gait.dt / wbc.dt;
+  if (std::abs(gait_ratio - std::round(gait_ratio)) > 1e-9 || std::round(gait_ratio) < 1) {
+    throw std::invalid_argument("walk: the gait period (" + std::to_string(gait.dt) +
+                                " s) must be a whole number of control periods (" + std::to_string(wbc.dt) + " s)");
+  }
+  if (!(fall.min_base_height > 0.0) || !(fall.max_base_tilt > 0.0)) {
+    throw std::invalid_argument("walk: fall thresholds must be positive");
+  }
+}
+
+std::string WalkSummary::text() const {
+  std::ostringstream o;
+  o.precision(6);
+  o << "duration_s: " << duration << "\n"
+    << "distance_walked_m: " << distance << "\n"
+    << "displacement_m: [" << displacement.x() << ", " << displacement.y() << "]\n"
+    << "commanded_unicycle_end: [" << unicycle_end.x() << ", " << unicycle_end.y() << ", " << unicycle_end.z()
+    << "]\n"
+    << "commanded_path_m: " << unicycle_path << "\n"
+    << "end_error_m: " << end_error << "\n"
+    << "fell: " << (fell ? "yes" : "no") << "\n";
+  if (fell) o << "fall_time_s: " << fall_time << "\n" << "fall_reason: " << fall_reason << "\n";
+  o << "com_rms_error_m: " << com_rms_error << "\n"
+    << "com_max_error_m: " << com_max_error << "\n"
+    << "zmp_in_support_share: " << zmp_in_support_share << "\n"
+    << "worst_joint_limit_margin_rad: " << worst_position_margin << "\n"
+    << "worst_torque_margin_Nm: " << worst_torque_margin << "\n"
+    << "worst_servo_effort_ratio: " << worst_servo_effort_ratio << "\n"
+    << "controller_time_median_us: " << controller_median * 1e6 << "\n"
+    << "controller_time_p99_us: " << controller_p99 * 1e6 << "\n"
+    << "controller_time_max_us: " << controller_max * 1e6 << "\n"
+    << "real_time_factor: " << real_time_factor << "\n"
+    << "controller_failures: " << controller_failures << "\n"
+    << "gait_qp_failures: " << gait_failures << "\n"
+    << "gait_saturations: " << gait_saturations << "\n";
+  return o.str();
+}
+
+struct WalkingSimulation::Impl {
+  const model::RobotModel& model;
+  WalkSettings s;
+  gait::CommandSchedule commands;
+  gait::GaitGenerator gait;
+  std::unique_ptr<wbc::WholeBodyController> wbc;
+  std::unique_ptr<Simulator> sim;
+  model::KinematicsData kin;
+  int nq = 0, nv = 0, nj = 0;
+  int steps_per_tick = 10;
+  int ticks_per_gait = 1;
+  int tick_count = 0;
+  double z0 = 0.0;             // sole frame height above the ground when flat on it
+  double com_z_offset = 0.0;   // world CoM z - gait CoM z
+  model::FrameId sole[2] = {-1, -1};
+  int task_com = -1, task_foot[2] = {-1, -1}, task_posture = -1;
+  struct FrameTask {
+    int task;
+    model::FrameId frame;
+    Eigen::Isometry3d walk_T_frame;  // home pose in the walking frame
+  };
+  std::vector<FrameTask> frame_tasks;
+  gait::GaitSample ref;        // the gait reference at the current time
+  bool planned_contact[2] = {true, true};
+  Eigen::Isometry3d contact_pose[2];
+  Eigen::VectorXd q, v, q_des, v_des;
+  WalkSample sample;
+  bool fallen = false;
+  double fall_time = -1.0;
+  std::string fall_reason;
+  // Statistics.
+  Eigen::Vector2d start_xy = Eigen::Vector2d::Zero(), last_xy = Eigen::Vector2d::Zero();
+  double start_heading = 0.0;
+  double distance = 0.0;
+  double com_sq = 0.0, com_max = 0.0;
+  long com_n = 0;
+  long zmp_steps = 0, zmp_inside = 0;
+  double worst_position = 1e9, worst_torque = 1e9, worst_effort = 0.0;
+  std::vector<double> controller_times;
+  double wall = 0.0;
+
+  Impl(const model::RobotModel& m, const WalkSettings& settings, gait::CommandSchedule c)
+      : model(m), s(settings), commands(std::move(c)) {}
+
+  [[nodiscard]] double footYaw(int side) const {
+    const gait::Side want = side == 0 ? gait::Side::kLeft : gait::Side::kRight;
+    if (ref.swinging && ref.swing_side == want) return ref.swing.yaw;
+    const auto& steps = gait.footsteps();
+    for (auto it = steps.rbegin(); it != steps.rend(); ++it) {
+      if (it->side == want && it->t_start <= ref.t + 1e-9) return it->theta;
+    }
+    return side == 0 ? s.left_foot.z() : s.right_foot.z();
+  }
+
+  [[nodiscard]] Eigen::Isometry3d walkingFrame() const {
+    Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
+    const double yl = footYaw(0), yr = footYaw(1);
+    const double yaw = yl + 0.5 * std::remainder(yr - yl, 2.0 * M_PI);
+    W.linear() = yawRotation(yaw);
+    W.translation() << ref.com.x(), ref.com.y(), 0.0;
+    return W;
+  }
+};
+
+WalkingSimulation::WalkingSimulation(const model::RobotModel& model, const WalkSettings& settings,
+                                     gait::CommandSchedule commands)
+    : impl_(std::make_unique<Impl>(model, settings, std::move(commands))) {
+  settings.validate(model);
+  Impl& d = *impl_;
+  d.nq = model.nq();
+  d.nv = model.nv();
+  d.nj = model.nj();
+  d.steps_per_tick = static_cast<int>(std::lround(settings.wbc.dt / settings.sim.time_step));
+  d.ticks_per_gait = static_cast<int>(std::lround(settings.gait.dt / settings.wbc.dt));
+  d.z0 = settings.sole.face_below_frame;
+  d.kin = model.createData();
+  d.sole[0] = model.frameId(settings.frames.left_sole);
+  d.sole[1] = model.frameId(settings.frames.right_sole);
+
+  // The home posture placed on the ground: soles z0 above it.
+  d.q = settings.home;
+  d.v = Eigen::VectorXd::Zero(d.nv);
+  d.kin.update(model, d.q, d.v);
+  const double sole_z = 0.5 * (d.kin.framePose(model, d.sole[0]).translation().z() +
+                               d.kin.framePose(model, d.sole[1]).translation().z());
+  d.q[2] += d.z0 - sole_z;
+  d.kin.update(model, d.q, d.v);
+
+  d.gait.configure(settings.gait, settings.left_foot, settings.right_foot);
+  d.com_z_offset = d.kin.com().z() - settings.gait.com_height;
+  d.ref = gait::GaitSample{};
+  d.ref.t = 0.0;
+  d.ref.com = Eigen::Vector3d(d.gait.stateX().com, d.gait.stateY().com, settings.gait.com_height);
+  d.ref.com_velocity = Eigen::Vector3d(d.gait.stateX().com_velocity, d.gait.stateY().com_velocity, 0.0);
+  d.ref.zmp = Eigen::Vector2d(d.gait.stateX().zmp, d.gait.stateY().zmp);
+  d.ref.support = gait::Support::kDouble;
+
+  d.wbc = std::make_unique<wbc::WholeBodyController>(model, settings.wbc);
+  d.task_com = d.wbc->taskIndex("com");
+  d.task_foot[0] = d.wbc->taskIndex("left_foot");
+  d.task_foot[1] = d.wbc->taskIndex("right_foot");
+  d.task_posture = d.wbc->taskIndex("posture");
+  if (d.wbc->task(d.task_com).type != wbc::TaskType::kCom) throw std::invalid_argument("walk: task 'com' must be of type com");
+  if (d.wbc->task(d.task_posture).type != wbc::TaskType::kPosture) {
+    throw std::invalid_argument("walk: task 'posture' must be of type posture");
+  }
+  for (int side = 0; side < 2; ++side) {
+    const auto& t = d.wbc->task(d.task_foot[side]);
+    const std::string& want = side == 0 ? settings.frames.left_sole : settings.frames.right_sole;
+    if (t.type != wbc::TaskType::kPose || t.frame != want) {
+      throw std::invalid_argument("walk: task '" + t.name + "' must be a pose task on frame '" + want + "'");
+    }
+  }
+  // Home poses of the other frame tasks in the walking frame at home.
+  const Eigen::Isometry3d W_home = d.walkingFrame();
+  for (int i = 0; i < d.wbc->numTasks(); ++i) {
+    const auto& t = d.wbc->task(i);
+    if (i == d.task_foot[0] || i == d.task_foot[1] || t.frame.empty()) continue;
+    const model::FrameId f = model.frameId(t.frame);
+    d.frame_tasks.push_back({i, f, W_home.inverse() * d.kin.framePose(model, f)});
+  }
+  d.wbc->setPostureTarget(d.task_posture, d.q.tail(d.nj));
+  d.wbc->setEnabled(d.task_foot[0], false);
+  d.wbc->setEnabled(d.task_foot[1], false);
+
+  d.sim = std::make_unique<Simulator>(model, settings.sim);
+  d.sim->reset(d.q, d.v);
+  for (int side = 0; side < 2; ++side) {
+    d.contact_pose[side] = flatten(d.kin.framePose(model, d.sole[side]), d.z0);
+  }
+  d.start_xy = d.q.head<2>();
+  d.last_xy = d.start_xy;
+  d.start_heading = 0.5 * (settings.left_foot.z() + settings.right_foot.z());
+  d.controller_times.reserve(1 << 16);
+}
+
+WalkingSimulation::~WalkingSimulation() = default;
+
+bool WalkingSimulation::tick() {
+  Impl& d = *impl_;
+  if (d.fallen) return false;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const model::RobotModel& model = d.model;
+  d.sim->state(d.q, d.v);
+
+  // --- controller: the gait reference of the current time -> whole-body QP.
+  const auto c0 = std::chrono::steady_clock::now();
+  d.kin.update(model, d.q, d.v);
+  const gait::GaitSample& r = d.ref;
+  // Planned contacts: kLeft is the left foot's single support (the right foot swings), and so on.
+  const bool plan_contact[2] = {r.support != gait::Support::kRight, r.support != gait::Support::kLeft};
+  for (int side = 0; side < 2; ++side) {
+    if (plan_contact[side] && !d.planned_contact[side]) {
+      // Touch-down: the foot keeps the pose where it landed, flat on the ground.
+      d.contact_pose[side] = flatten(d.kin.framePose(model, d.sole[side]), d.z0);
+    }
+    d.planned_contact[side] = plan_contact[side];
+    d.wbc->setEnabled(d.task_foot[side], !plan_contact[side]);
+  }
+  d.wbc->setContacts(plan_contact[0], d.contact_pose[0], plan_contact[1], d.contact_pose[1]);
+  if (r.swinging) {
+    const int side = r.swing_side == gait::Side::kLeft ? 0 : 1;
+    Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+    target.linear() = yawRotation(r.swing.yaw);
+    target.translation() = r.swing.position + Eigen::Vector3d(0.0, 0.0, d.z0);
+    d.wbc->setPoseTarget(d.task_foot[side], target, r.swing.velocity, Eigen::Vector3d(0.0, 0.0, r.swing.yaw_rate));
+  }
+  const Eigen::Vector3d com_ref = r.com + Eigen::Vector3d(0.0, 0.0, d.com_z_offset);
+  d.wbc->setComTarget(d.task_com, com_ref, Eigen::Vector3d(r.com_velocity.x(), r.com_velocity.y(), 0.0));
+  const Eigen::Isometry3d W = d.walkingFrame();
+  const Eigen::Vector3d w_vel(r.com_velocity.x(), r.com_velocity.y(), 0.0);
+  for (const auto& ft : d.frame_tasks) {
+    const Eigen::Isometry3d target = W * ft.walk_T_frame;
+    switch (d.wbc->task(ft.task).type) {
+      case wbc::TaskType::kHeight:
+        d.wbc->setHeightTarget(ft.task, target.translation().z(), 0.0);
+        break;
+      default:
+        d.wbc->setPoseTarget(ft.task, target, w_vel, Eigen::Vector3d::Zero());
+        break;
+    }
+  }
+  if (d.tick_count == 0) {
+    d.q_des = d.q;
+    d.v_des = d.v;
+  }
+  // Reference-state mode (default): the controller integrates its own configuration, the servos track it (the
+  // kinematic controller of a position-controlled robot); state-feedback mode: it runs on the measured state.
+  const wbc::Command& cmd = d.s.state_feedback ? d.wbc->step(d.q, d.v) : d.wbc->step(d.q_des, d.v_des);
+  if (d.s.state_feedback) {
+    d.sim->setJointVelocityCommand(cmd.v.tail(d.nj));
+  } else {
+    // The servo reference starts the period at the current reference and moves on with the velocity.
+    d.sim->setJointReference(d.q_des.tail(d.nj), cmd.v.tail(d.nj));
+    d.q_des = cmd.q_next;
+    d.v_des = cmd.v;
+  }
+  double controller_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+
+  // --- physics over the control period.
+  Eigen::Vector2d moment = Eigen::Vector2d::Zero();
+  double force = 0.0, effort_ratio = 0.0;
+  bool all_inside = true;
+  std::string reason;
+  for (int k = 0; k < d.steps_per_tick; ++k) {
+    d.sim->step();
+    const ContactState& c = d.sim->contacts();
+    moment += c.total_force * c.zmp;
+    force += c.total_force;
+    for (int j = 0; j < d.nj; ++j) {
+      effort_ratio = std::max(effort_ratio, std::abs(d.sim->jointEfforts()[j]) / d.sim->effortLimit()[j]);
+    }
+    if (c.foot_contact[0] || c.foot_contact[1]) {
+      const bool inside = insideSupport(c.zmp, d.s.sole, c.foot_contact[0], d.sim->framePose(d.s.frames.left_sole),
+                                        c.foot_contact[1], d.sim->framePose(d.s.frames.right_sole), 1e-6);
+      ++d.zmp_steps;
+      if (inside) ++d.zmp_inside;
+      all_inside = all_inside && inside;
+    }
+    if (c.other_contact && reason.empty()) reason = "link '" + c.other_link + "' touches the ground";
+  }
+
+  // --- the gait generator advances to the next reference.
+  const auto g0 = std::chrono::steady_clock::now();
+  ++d.tick_count;
+  if (d.tick_count % d.ticks_per_gait == 0) d.ref = d.gait.step(d.commands);
+  controller_time += std::chrono::duration<double>(std::chrono::steady_clock::now() - g0).count();
+
+  // --- log and fall checks on the state after the period.
+  d.sim->state(d.q, d.v);
+  d.kin.update(model, d.q, d.v);
+  WalkSample& s = d.sample;
+  s.t = d.sim->time();
+  s.base_position = d.q.head<3>();
+  const Eigen::Matrix3d Rb = Eigen::Quaterniond(d.q[6], d.q[3], d.q[4], d.q[5]).normalized().toRotationMatrix();
+  s.base_rpy = Eigen::Vector3d(std::atan2(Rb(2, 1), Rb(2, 2)), std::asin(std::clamp(-Rb(2, 0), -1.0, 1.0)),
+                               std::atan2(Rb(1, 0), Rb(0, 0)));
+  s.com_ref = com_ref;
+  s.com = d.kin.com();
+  s.zmp_ref = r.zmp;
+  s.zmp = force > 0.0 ? Eigen::Vector2d(moment / force) : Eigen::Vector2d(s.com.head<2>());
+  s.contact[0] = d.sim->contacts().foot_contact[0];
+  s.contact[1] = d.sim->contacts().foot_contact[1];
+  s.zmp_in_support = all_inside;
+  s.controller_time = controller_time;
+  s.torque_margin = cmd.torque_margin;
+  s.servo_effort_ratio = effort_ratio;
+  double margin = 1e9;
+  const auto& lim = model.limits();
+  for (int j = 0; j < d.nj; ++j) {
+    if (std::isfinite(lim.lower[j])) margin = std::min(margin, d.q[7 + j] - lim.lower[j]);
+    if (std::isfinite(lim.upper[j])) margin = std::min(margin, lim.upper[j] - d.q[7 + j]);
+  }
+  s.position_margin = margin;
+  const double tilt = std::acos(std::clamp(Rb(2, 2), -1.0, 1.0));
+  if (reason.empty() && s.base_position.z() < d.s.fall.min_base_height) {
+    reason = "base height " + std::to_string(s.base_position.z()) + " m below " +
+             std::to_string(d.s.fall.min_base_height) + " m";
+  }
+  if (reason.empty() && tilt > d.s.fall.max_base_tilt) {
+    reason = "base tilt " + std::to_string(tilt) + " rad above " + std::to_string(d.s.fall.max_base_tilt) + " rad";
+  }
+  s.fallen = !reason.empty();
+  if (s.fallen) {
+    d.fallen = true;
+    d.fall_time = s.t;
+    d.fall_reason = reason;
+  }
+
+  // --- statistics.
+  const Eigen::Vector2d xy = s.base_position.head<2>();
+  d.distance += (xy - d.last_xy).norm();
+  d.last_xy = xy;
+  const double e = (s.com - s.com_ref).norm();
+  d.com_sq += e * e;
+  d.com_max = std::max(d.com_max, e);
+  ++d.com_n;
+  d.worst_position = std::min(d.worst_position, margin);
+  d.worst_torque = std::min(d.worst_torque, cmd.torque_margin);
+  d.worst_effort = std::max(d.worst_effort, effort_ratio);
+  d.controller_times.push_back(controller_time);
+  d.wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return !d.fallen;
+}
+
+void WalkingSimulation::run(double duration, const std::function<void(const WalkSample&)>& on_sample) {
+  const double dt = impl_->s.wbc.dt;
+  while (impl_->sim->time() + 0.5 * dt < duration) {
+    const bool ok = tick();
+    if (on_sample) on_sample(impl_->sample);
+    if (!ok) break;
+  }
+}
+
+const WalkSample& WalkingSimulation::sample() const noexcept { return impl_->sample; }
+const gait::GaitGenerator& WalkingSimulation::gait() const noexcept { return impl_->gait; }
+const wbc::WholeBodyController& WalkingSimulation::controller() const noexcept { return *impl_->wbc; }
+const Simulator& WalkingSimulation::simulator() const noexcept { return *impl_->sim; }
+void WalkingSimulation::state(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v) const noexcept {
+  impl_->sim->state(q, v);
+}
+
+WalkSummary WalkingSimulation::summary() const {
+  const Impl& d = *impl_;
+  WalkSummary out;
+  out.duration = d.sim->time();
+  out.distance = d.distance;
+  out.displacement = d.last_xy - d.start_xy;
+  // The commanded unicycle from the initial base position and the feet's heading.
+  double x = d.start_xy.x(), y = d.start_xy.y(), th = d.start_heading, path = 0.0;
+  const double h = 1e-3;
+  for (double t = 0.0; t < out.duration - 0.5 * h; t += h) {
+    const auto& c = d.commands.at(t);
+    x += (c.vx * std::cos(th) - c.vy * std::sin(th)) * h;
+    y += (c.vx * std::sin(th) + c.vy * std::cos(th)) * h;
+    th += c.omega * h;
+    path += std::hypot(c.vx, c.vy) * h;
+  }
+  out.unicycle_end = Eigen::Vector3d(x, y, th);
+  out.unicycle_path = path;
+  out.end_error = (d.last_xy - Eigen::Vector2d(x, y)).norm();
+  out.fell = d.fallen;
+  out.fall_time = d.fall_time;
+  out.fall_reason = d.fall_reason;
+  out.com_rms_error = d.com_n > 0 ? std::sqrt(d.com_sq / static_cast<double>(d.com_n)) : 0.0;
+  out.com_max_error = d.com_max;
+  out.zmp_in_support_share =
+      d.zmp_steps > 0 ? static_cast<double>(d.zmp_inside) / static_cast<double>(d.zmp_steps) : 0.0;
+  out.worst_position_margin = d.worst_position;
+  out.worst_torque_margin = d.worst_torque;
+  out.worst_servo_effort_ratio = d.worst_effort;
+  out.controller_median = percentile(d.controller_times, 0.5);
+  out.controller_p99 = percentile(d.controller_times, 0.99);
+  out.controller_max = d.controller_times.empty()
+                           ? 0.0
+                           : *std::max_element(d.controller_times.begin(), d.controller_times.end());
+  out.real_time_factor = d.wall > 0.0 ? out.duration / d.wall : 0.0;
+  out.controller_failures = d.wbc->failures();
+  out.gait_failures = d.gait.qpFailures();
+  out.gait_saturations = d.gait.saturations();
+  return out;
+}
+
+}  // namespace locoman::sim

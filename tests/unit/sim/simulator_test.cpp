@@ -1,0 +1,148 @@
+#include "locoman/sim/simulator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "locoman/io/robot_config.hpp"
+#include "locoman/model/robot_dynamics.hpp"
+#include "locoman/sim/walking.hpp"
+#include "../../support/test_paths.hpp"
+
+namespace locoman::sim {
+namespace {
+
+class SimTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { robot_ = new io::Robot(io::loadRobot(locoman::testing::icubRobotYaml())); }
+  static void TearDownTestSuite() {
+    delete robot_;
+    robot_ = nullptr;
+  }
+  const model::RobotModel& model() const { return *robot_->model; }
+  // The home posture with the sole faces on the ground (z = 0).
+  Eigen::VectorXd homeOnGround() const {
+    const auto& m = model();
+    Eigen::VectorXd q = robot_->description.home->q;
+    auto kin = m.createData();
+    kin.update(m, q, Eigen::VectorXd::Zero(m.nv()));
+    q[2] += robot_->description.sole.face_below_frame - kin.framePose(m, m.frameId("l_sole")).translation().z();
+    return q;
+  }
+  static io::Robot* robot_;
+};
+io::Robot* SimTest::robot_ = nullptr;
+
+// The merged 33-body skeleton has the URDF's mass, CoM and inertia: its CoM and kinetic energy at random states
+// equal locoman's kinematics and DART's dynamics of the full 213-link skeleton.
+TEST_F(SimTest, MergedSkeletonHasTheFullModelsMassCentreAndInertia) {
+  const auto& m = model();
+  Simulator sim(m, SimulatorSettings{});
+  EXPECT_EQ(sim.numBodies(), m.nj() + 1);
+  // DART also counts the 1e-9 kg given to each of the 174 massless frame links.
+  EXPECT_NEAR(sim.totalMass(), m.totalMass(), 1e-6);
+  model::RobotDynamics dyn(m);
+  auto kin = m.createData();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n01;
+  for (int trial = 0; trial < 5; ++trial) {
+    Eigen::VectorXd q = m.neutralConfiguration(), v(m.nv());
+    q.head<3>() = Eigen::Vector3d(n01(rng), n01(rng), 1.0 + n01(rng));
+    Eigen::Quaterniond quat(n01(rng), n01(rng), n01(rng), n01(rng));
+    quat.normalize();
+    q.segment<4>(3) << quat.x(), quat.y(), quat.z(), quat.w();
+    const auto& lim = m.limits();
+    for (int j = 0; j < m.nj(); ++j) {
+      const double u = std::uniform_real_distribution<double>(0.1, 0.9)(rng);
+      q[7 + j] = lim.lower[j] + u * (lim.upper[j] - lim.lower[j]);
+    }
+    for (int k = 0; k < m.nv(); ++k) v[k] = n01(rng);
+    sim.reset(q, v);
+    kin.update(m, q, v);
+    EXPECT_LT((sim.com() - kin.com()).norm(), 1e-9);
+    dyn.setState(q, v);
+    EXPECT_NEAR(sim.kineticEnergy(), dyn.kineticEnergy(), 1e-8 * std::max(1.0, dyn.kineticEnergy()));
+    // The state comes back in locoman's conventions.
+    Eigen::VectorXd q2(m.nq()), v2(m.nv());
+    sim.state(q2, v2);
+    Eigen::VectorXd dq(m.nv());
+    m.difference(q, q2, dq);
+    EXPECT_LT(dq.norm(), 1e-9);
+    EXPECT_LT((v2 - v).norm(), 1e-9);
+    // Frames: a sole frame from the simulated skeleton equals locoman's kinematics.
+    const Eigen::Isometry3d a = sim.framePose("l_sole"), b = kin.framePose(m, m.frameId("l_sole"));
+    EXPECT_LT((a.matrix() - b.matrix()).norm(), 1e-9);
+  }
+}
+
+// In the air the robot falls freely: the CoM follows z0 - g t^2 / 2 and nothing touches the ground.
+TEST_F(SimTest, FreeFallFollowsTheClosedForm) {
+  const auto& m = model();
+  SimulatorSettings s;
+  Simulator sim(m, s);
+  Eigen::VectorXd q = homeOnGround();
+  q[2] += 1.0;
+  sim.reset(q, Eigen::VectorXd::Zero(m.nv()));
+  const Eigen::Vector3d c0 = sim.com();
+  for (int k = 0; k < 200; ++k) sim.step();
+  const double t = sim.time();
+  EXPECT_NEAR(t, 0.2, 1e-12);
+  // Semi-implicit Euler: z_n = z0 - g dt^2 n (n + 1) / 2.
+  const double n = 200.0, dt = s.time_step;
+  EXPECT_NEAR(sim.com().z(), c0.z() - s.gravity * dt * dt * n * (n + 1.0) / 2.0, 1e-6);
+  EXPECT_NEAR(sim.com().z(), c0.z() - 0.5 * s.gravity * t * t, 2e-3);
+  EXPECT_LT((sim.com().head<2>() - c0.head<2>()).norm(), 1e-6);
+  EXPECT_EQ(sim.contacts().num_contacts, 0);
+}
+
+// Standing at the home posture with the joints held: the ground carries the weight, the centre of pressure is the
+// CoM's ground projection, and only the feet touch.
+TEST_F(SimTest, StandingStillCarriesTheWeightUnderTheCom) {
+  const auto& m = model();
+  SimulatorSettings s;
+  Simulator sim(m, s);
+  const Eigen::VectorXd q = homeOnGround();
+  sim.reset(q, Eigen::VectorXd::Zero(m.nv()));
+  Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.nj());
+  sim.setJointVelocityCommand(zero);
+  for (int k = 0; k < 1000; ++k) sim.step();
+  const ContactState& c = sim.contacts();
+  EXPECT_NEAR(c.total_force, m.totalMass() * s.gravity, 0.01 * m.totalMass() * s.gravity);
+  EXPECT_TRUE(c.foot_contact[0]);
+  EXPECT_TRUE(c.foot_contact[1]);
+  EXPECT_FALSE(c.other_contact);
+  EXPECT_NEAR(c.foot_force[0], c.foot_force[1], 0.02 * c.total_force);
+  EXPECT_LT((c.zmp - sim.com().head<2>()).norm(), 0.01);
+  Eigen::VectorXd q2(m.nq()), v2(m.nv());
+  sim.state(q2, v2);
+  EXPECT_LT((q2.head<3>() - q.head<3>()).norm(), 0.005);
+  EXPECT_LT(v2.norm(), 0.05);
+  // The servos hold the weight within their effort limits.
+  for (int j = 0; j < m.nj(); ++j) EXPECT_LE(std::abs(sim.jointEfforts()[j]), sim.effortLimit()[j] + 1e-9);
+}
+
+TEST_F(SimTest, SupportPolygonTest) {
+  model::SoleGeometry sole;
+  sole.length = 0.2;
+  sole.width = 0.1;
+  sole.centre = Eigen::Vector2d(0.03, 0.0);
+  Eigen::Isometry3d L = Eigen::Isometry3d::Identity(), R = Eigen::Isometry3d::Identity();
+  L.translation() << 0.0, 0.07, 0.0;
+  R.translation() << 0.0, -0.07, 0.0;
+  // One foot: the rectangle x in [-0.07, 0.13], y in [0.02, 0.12].
+  EXPECT_TRUE(insideSupport({0.0, 0.07}, sole, true, L, false, R));
+  EXPECT_TRUE(insideSupport({0.129, 0.119}, sole, true, L, false, R));
+  EXPECT_FALSE(insideSupport({0.131, 0.07}, sole, true, L, false, R));
+  EXPECT_FALSE(insideSupport({0.0, 0.0}, sole, true, L, false, R));
+  // Both feet: the hull includes the gap between them.
+  EXPECT_TRUE(insideSupport({0.0, 0.0}, sole, true, L, true, R));
+  EXPECT_FALSE(insideSupport({0.0, 0.125}, sole, true, L, true, R));
+  // A rotated foot: 90 degrees about z puts the long side along y.
+  L.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  EXPECT_TRUE(insideSupport({0.0, 0.07 + 0.12}, sole, true, L, false, R));
+  EXPECT_FALSE(insideSupport({0.06, 0.07}, sole, true, L, false, R));
+  EXPECT_FALSE(insideSupport({0.0, 0.0}, sole, false, L, false, R));
+}
+
+}  // namespace
+}  // namespace locoman::sim
