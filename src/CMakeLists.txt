@@ -26,9 +26,18 @@ locoman_add_module(gait
   SOURCES gait/stability.cpp gait/footstep_planner.cpp gait/swing.cpp gait/gait_generator.cpp
   PUBLIC_DEPS locoman::qp)
 
+locoman_add_module(stabilizer
+  SOURCES stabilizer/support_polygon.cpp stabilizer/com_stabilizer.cpp
+  PUBLIC_DEPS locoman::qp)
+
+# Retargeting consumes mocap::HumanSample (include/locoman/mocap/human_motion.hpp, header-only for it).
+locoman_add_module(retarget
+  SOURCES retarget/joint_map.cpp retarget/retargeter.cpp
+  PUBLIC_DEPS locoman::model)
+
 locoman_add_module(io
-  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait
+  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget
   PRIVATE_DEPS yaml-cpp)
 
 add_subdirectory(apps)

@@ -62,3 +62,12 @@ add_dependencies(gait_files_test locoman)
 add_test(NAME notebooks.gait COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_test.cmake)
 set_tests_properties(notebooks.gait PROPERTIES LABELS integration TIMEOUT 300)
+
+# ---- stabilizer module ----
+locoman_add_test(stabilizer_test unit SOURCES unit/stabilizer/support_polygon_test.cpp
+                 unit/stabilizer/com_stabilizer_test.cpp LIBS locoman::stabilizer)
+
+# ---- retarget module (and its YAML reader in io) ----
+locoman_add_test(retarget_test unit SOURCES unit/retarget/joint_map_test.cpp unit/retarget/retargeter_test.cpp
+                 unit/retarget/recordings_test.cpp unit/retarget/retarget_config_test.cpp
+                 LIBS locoman::retarget locoman::io)
