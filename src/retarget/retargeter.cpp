@@ -198,6 +198,8 @@ void Retargeter::configure(const RetargetSettings& settings, const model::RobotM
   ratio_ = {settings.ratios.head, settings.ratios.hands, settings.ratios.hands, settings.ratios.feet,
             settings.ratios.feet};
 
+  mapped_.assign(static_cast<size_t>(nj_), false);
+  for (const Entry& e : entries_) mapped_[static_cast<size_t>(e.robot)] = true;
   const auto ne = static_cast<Eigen::Index>(entries_.size());
   human0_ = Eigen::VectorXd::Zero(ne);
   accepted_ = Eigen::VectorXd::Zero(ne);
@@ -291,11 +293,8 @@ void Retargeter::useSample(double t, const mocap::HumanSample& s) noexcept {
   }
   if (first) {
     // Unmapped joints: the home posture, within the limits.
-    target_ = target_.cwiseMax(lower_).cwiseMin(upper_);
     for (int j = 0; j < nj_; ++j) {
-      bool mapped = false;
-      for (const Entry& e : entries_) mapped = mapped || e.robot == j;
-      if (!mapped) target_[j] = std::clamp(q_home_[j], lower_[j], upper_[j]);
+      if (!mapped_[static_cast<size_t>(j)]) target_[j] = std::clamp(q_home_[j], lower_[j], upper_[j]);
     }
   }
   latched_ = true;

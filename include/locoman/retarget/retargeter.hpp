@@ -6,7 +6,8 @@
 ///
 /// ## Joints
 /// Each mapped robot joint j has a human value h_j = sum of signed MVN components (JointMap). Modes:
-/// - delta (the paper's): q_j = q0_j + (h_j - h0_j), h0 latched at the first valid sample, q0 the home posture;
+/// - delta (the paper's): q_j = q0_j + (h_j - h0_j), q0 the home posture, h0 latched at the first valid sample
+///   after reset() and kept through timeouts (the operator's neutral posture; reset() re-latches);
 /// - absolute: q_j = h_j;
 /// - hybrid: delta except the joints listed in `absolute_joints` (default: the wrists), absolute.
 /// Unmapped joints keep the home posture. Then, per joint: spike rejection (a jump above `spike_threshold` from
@@ -15,7 +16,7 @@
 ///
 /// ## Cartesian targets
 /// Human vectors from the waist w = (Pelvis + L5) / 2 to Head, LeftHand, RightHand, LeftFoot, RightFoot; their
-/// deltas from the first valid sample, expressed in the operator's heading frame (x forward = perpendicular to
+/// deltas from the first valid sample (with segment poses) after reset(), expressed in the operator's heading frame (x forward = perpendicular to
 /// the line from the left to the right foot at the first sample, z up), are scaled by the limb ratios and added to
 /// the robot's home-posture vectors from its waist frame to its head, hand and sole frames (world axes of the
 /// home posture, whose feet face +x). The waist height delta, scaled by `base_z`, is added to the home waist
@@ -176,6 +177,7 @@ class Retargeter {
   RetargetSettings settings_;
   int nj_ = 0;
   std::vector<Entry> entries_;
+  std::vector<bool> mapped_;  // per robot joint
   Eigen::VectorXd lower_, upper_;  // limits shrunk by the margin
   Eigen::VectorXd q_home_;         // nj
   std::array<Eigen::Vector3d, kNumVec> home_vec_{};

@@ -68,8 +68,11 @@ struct StabilizerSettings {
   Eigen::Vector2d regularisation = Eigen::Vector2d(1e-4, 2e-4);
   /// lambda_v (x, y) of the ZMP-velocity variant, dimensionless; compare with (T^2 g / h)^2 = 3.4e-6 at 0.01 s.
   Eigen::Vector2d velocity_regularisation = Eigen::Vector2d(1e-8, 2e-8);
-  /// Optional CoM position feedback (1/s): xdot_ref <- xdot_ref + gain (x_ref - x). 0 is the paper's law.
-  double position_gain = 0.0;
+  /// CoM position feedback (1/s): xdot_ref <- xdot_ref + gain (x_ref - x). 0 is the paper's law, which tracks
+  /// velocity only: the regularisation and every saturated tick leave a position error that nothing removes
+  /// (2.2 cm after 600 s of a slow sway in ComStabilizer.PositionFeedbackRemovesTheDriftOfTheVelocityOnlyLaw,
+  /// 3.5 mm with 1/s), and a CoM that drifts to the support's edge diverges.
+  double position_gain = 1.0;
   std::string solver = "active_set";  ///< any qp::makeSolver() name
   int max_iterations = 50;            ///< of the QP solver
   /// A QP solution farther than this outside the polygon (m) is rejected: the closed form is used instead.

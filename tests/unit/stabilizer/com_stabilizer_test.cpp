@@ -35,6 +35,11 @@ StabilizerInput randomInput(std::mt19937& rng, double velocity_scale) {
   return in;
 }
 
+// The velocity reference with the position feedback: xdot_ref + gain (x_ref - x).
+double vref(const StabilizerSettings& s, const StabilizerInput& in, int i) {
+  return in.reference_com_velocity[i] + s.position_gain * (in.reference_com[i] - in.measured_com[i]);
+}
+
 // The paper's per-axis closed form, written out: z_i = clamp(argmin (xdot_ref - xdot - T k (x - z))^2 +
 // lambda (z - c)^2, lo, hi) = clamp((b^2 zreq + lambda c) / (b^2 + lambda), lo, hi), b = T g / h.
 Eigen::Vector2d perAxisClamp(const StabilizerSettings& s, const StabilizerInput& in, const SupportPolygon& p) {
@@ -45,7 +50,7 @@ Eigen::Vector2d perAxisClamp(const StabilizerSettings& s, const StabilizerInput&
   const Eigen::Vector2d c = p.centroid();
   Eigen::Vector2d z;
   for (int i = 0; i < 2; ++i) {
-    const double zreq = in.measured_com[i] - (in.reference_com_velocity[i] - in.measured_com_velocity[i]) / b;
+    const double zreq = in.measured_com[i] - (vref(s, in, i) - in.measured_com_velocity[i]) / b;
     const double lambda = s.regularisation[i];
     z[i] = std::clamp((b * b * zreq + lambda * c[i]) / (b * b + lambda), lo[i], hi[i]);
   }
@@ -59,7 +64,7 @@ double tickCost(const StabilizerSettings& s, const StabilizerInput& in, const Su
   double cost = 0.0;
   for (int i = 0; i < 2; ++i) {
     const double next = in.measured_com_velocity[i] + b * (in.measured_com[i] - z[i]);
-    const double e = in.reference_com_velocity[i] - next;
+    const double e = vref(s, in, i) - next;
     cost += e * e + s.regularisation[i] * (z[i] - c[i]) * (z[i] - c[i]);
   }
   return cost;
@@ -70,6 +75,7 @@ TEST(ComStabilizer, BoundingBoxFormAgreesWithThePerAxisClamp) {
   s.dt = kDt;
   s.constraint = SupportConstraint::kBoundingBox;
   s.regularisation = {1e-2, 2e-2};  // large enough to matter in the comparison
+  s.position_gain = 0.1;  // small: the random reference positions are up to 0.25 m away
   ComStabilizer st;
   st.configure(s);
   const SupportPolygon p = doubleSupport();
@@ -103,6 +109,7 @@ TEST(ComStabilizer, BoundingBoxFormAgreesWithThePerAxisClamp) {
 TEST(ComStabilizer, UnconstrainedWithoutRegularisationTracksTheReferenceExactly) {
   StabilizerSettings s;
   s.regularisation.setZero();
+  s.position_gain = 0.0;
   ComStabilizer st;
   st.configure(s);
   const SupportPolygon p = doubleSupport();
@@ -123,6 +130,7 @@ TEST(ComStabilizer, PolygonFormAgreesWithClosedFormSecondSolverAndBruteForce) {
     StabilizerSettings s;
     s.solver = solver;
     s.regularisation = {1e-2, 2e-2};
+    s.position_gain = 0.1;
     ComStabilizer st;
     st.configure(s);
     std::mt19937 rng(3);
@@ -178,7 +186,7 @@ TEST(ComStabilizer, ZmpVelocityVariantAgreesWithItsClosedForm) {
         p.boundingBox(lo, hi);
         const double b = kDt * kDt * k;
         for (int i = 0; i < 2; ++i) {
-          const double a = in.reference_com_velocity[i] - in.measured_com_velocity[i] -
+          const double a = vref(s, in, i) - in.measured_com_velocity[i] -
                            kDt * k * (in.measured_com[i] - previous[i]);
           const double zdot = -(a * b) / (b * b + s.velocity_regularisation[i]);
           EXPECT_NEAR(out.zmp[i], std::clamp(previous[i] + kDt * zdot, lo[i], hi[i]), 1e-8);
@@ -313,11 +321,42 @@ TEST(ComStabilizer, SolverFailureFallsBackToTheClosedFormAndIsCounted) {
   EXPECT_EQ(st.counters().fallbacks, 20);
 }
 
+TEST(ComStabilizer, PositionFeedbackRemovesTheDriftOfTheVelocityOnlyLaw) {
+  // Closed loop with a perfect robot (measured = stabilised): 600 s of a slow sway inside the support.
+  auto maxError = [](double gain) {
+    StabilizerSettings s;
+    s.position_gain = gain;
+    ComStabilizer st;
+    st.configure(s);
+    const SupportPolygon p = doubleSupport();
+    StabilizerInput in;
+    StabilizerOutput out;
+    double err = 0.0;
+    for (int k = 0; k < 60000; ++k) {
+      const double t = 0.01 * k;
+      in.reference_com = {0.01 + 0.02 * std::sin(0.5 * t), 0.05 * std::sin(0.4 * t)};
+      in.reference_com_velocity = {0.01 * std::cos(0.5 * t), 0.02 * std::cos(0.4 * t)};
+      in.reference_com_acceleration = {-0.005 * std::sin(0.5 * t), -0.008 * std::sin(0.4 * t)};
+      st.step(in, p, out);
+      EXPECT_TRUE(p.contains(out.zmp, 1e-7));
+      in.measured_com = out.com;
+      in.measured_com_velocity = out.com_velocity;
+      if (k > 100) err = std::max(err, (out.com - in.reference_com).norm());
+    }
+    EXPECT_EQ(st.counters().fallbacks, 0);
+    return err;
+  };
+  EXPECT_GT(maxError(0.0), 0.01);   // the paper's law: the regularisation's bias integrates
+  EXPECT_LT(maxError(1.0), 0.005);  // the default
+}
+
 TEST(ComStabilizer, UsesTheMeasuredCoMOnBothAxes) {
   // Regression for the authors' y-axis bug (the desired CoM in the LIP update): with no position feedback the
   // reference position must not change the chosen ZMP or the stabilised velocity, on either axis.
   ComStabilizer st;
-  st.configure(StabilizerSettings{});
+  StabilizerSettings paper;
+  paper.position_gain = 0.0;
+  st.configure(paper);
   const SupportPolygon p = doubleSupport();
   StabilizerInput in;
   in.measured_com = {0.01, 0.03};
