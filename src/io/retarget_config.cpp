@@ -35,6 +35,9 @@ RetargetConfig loadRetargetConfig(const std::string& path, const model::RobotMod
                           "unknown robot joint '" + joint + "'; did you mean '" + closestName(joint, robot_joints) +
                               "'?");
       }
+      const bool duplicate = std::any_of(s.joint_map.entries.begin(), s.joint_map.entries.end(),
+                                         [&](const auto& other) { return other.robot_joint == joint; });
+      if (duplicate) throw m.error(joint, "robot joint '" + joint + "' is mapped twice");
       retarget::JointMapEntry e;
       e.robot_joint = joint;
       const std::string expression = m.string(joint);

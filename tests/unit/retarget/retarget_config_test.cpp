@@ -135,6 +135,14 @@ TEST_F(RetargetConfigTest, UnknownAndMissingKeys) {
               "'r_wrist_yaw': it is not in joint_map");
 }
 
+TEST_F(RetargetConfigTest, DuplicatedRobotJointAndWrongType) {
+  int line = 0;
+  auto p = variant("duplicate", "  neck_yaw: \"+jC1Head.y\"", "  neck_yaw: \"+jC1Head.y\"\n  neck_yaw: \"-jC1Head.y\"");
+  expectError(p, lineOf(readFile(p), "  neck_yaw:"), "joint_map.neck_yaw", "mapped twice");
+  p = variant("list", "  neck_roll: \"+jC1Head.x\"", "  neck_roll: [jC1Head.x]", &line);
+  expectError(p, line, "joint_map.neck_roll", "expected a string");
+}
+
 TEST_F(RetargetConfigTest, MalformedYamlAndMissingFile) {
   int line = 0;
   const auto p = variant("malformed", "joint_map:\n", "joint_map:\n  torso_pitch: [\n", &line);
