@@ -69,3 +69,12 @@ locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp L
 # ---- sim module ----
 locoman_add_test(sim_test unit SOURCES unit/sim/simulator_test.cpp LIBS locoman::sim locoman::io)
 locoman_add_test(standing_sim_test integration SOURCES integration/standing_sim_test.cpp LIBS locoman::sim locoman::io)
+
+# ---- stabilizer module ----
+locoman_add_test(stabilizer_test unit SOURCES unit/stabilizer/support_polygon_test.cpp
+                 unit/stabilizer/com_stabilizer_test.cpp LIBS locoman::stabilizer)
+
+# ---- retarget module (and its YAML reader in io) ----
+locoman_add_test(retarget_test unit SOURCES unit/retarget/joint_map_test.cpp unit/retarget/retargeter_test.cpp
+                 unit/retarget/recordings_test.cpp unit/retarget/retarget_config_test.cpp
+                 LIBS locoman::retarget locoman::io)
