@@ -31,4 +31,9 @@ locoman_add_module(io
   PUBLIC_DEPS locoman::model locoman::gait
   PRIVATE_DEPS yaml-cpp)
 
+locoman_add_module(mocap
+  SOURCES mocap/recording.cpp mocap/mvnx_reader.cpp mocap/bvh_reader.cpp mocap/mxtp.cpp mocap/mxtp_network.cpp
+  PUBLIC_DEPS locoman::core Eigen3::Eigen
+  PRIVATE_DEPS PkgConfig::TINYXML2)
+
 add_subdirectory(apps)

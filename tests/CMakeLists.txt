@@ -62,3 +62,9 @@ add_dependencies(gait_files_test locoman)
 add_test(NAME notebooks.gait COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_test.cmake)
 set_tests_properties(notebooks.gait PROPERTIES LABELS integration TIMEOUT 300)
+
+# ---- mocap module ----
+locoman_add_test(mocap_test unit
+  SOURCES unit/mocap/recording_test.cpp unit/mocap/mvnx_test.cpp unit/mocap/bvh_test.cpp unit/mocap/mxtp_test.cpp
+          unit/mocap/network_test.cpp
+  LIBS locoman::mocap)

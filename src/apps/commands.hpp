@@ -16,5 +16,6 @@ using Job = std::function<int()>;
 void addModelCommands(CLI::App& app, Job& job);
 void addQpCommands(CLI::App& app, Job& job);
 void addGaitCommands(CLI::App& app, Job& job);
+void addMocapCommands(CLI::App& app, Job& job);
 
 }  // namespace locoman::apps

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   addModelCommands(app, job);
   addQpCommands(app, job);
   addGaitCommands(app, job);
+  addMocapCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
