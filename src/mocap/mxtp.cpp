@@ -372,6 +372,12 @@ Assembler::FeedResult Assembler::feed(const std::uint8_t* data, std::size_t size
   }
   // Ordering.
   const std::uint32_t c = h.sample_counter;
+  if (have_delivered_ && counterDiff(c, delivered_counter_) < -kRestartGap) {
+    for (auto& s : slots_) s.used = false;
+    have_delivered_ = false;
+    have_seen_ = false;
+    ++stats_.restarts;
+  }
   if (have_delivered_ && counterDiff(c, delivered_counter_) <= 0) {
     if (c == delivered_counter_) {
       ++stats_.duplicates;

@@ -108,6 +108,7 @@ struct ReceiverStatistics {
   std::uint64_t late = 0;               ///< datagrams of samples already delivered or given up (dropped)
   std::uint64_t incomplete_samples = 0; ///< samples given up before all their datagrams arrived
   std::uint64_t lost_samples = 0;       ///< sample counters skipped between consecutive delivered samples
+  std::uint64_t restarts = 0;           ///< stream restarts: a sample counter far behind the last delivered one
   std::uint64_t timeouts = 0;           ///< receiver polls that ended without a sample
 };
 
@@ -125,6 +126,9 @@ struct AssemblerSettings {
 class Assembler {
  public:
   static constexpr int kSlots = 4;
+  /// A datagram more than this many samples older than the last delivered sample means that the sender
+  /// restarted its counter (MVN restarted, a new replay): the assembler starts over instead of dropping it as late.
+  static constexpr std::int32_t kRestartGap = 256;
   enum class FeedResult {
     kSampleReady,  ///< this datagram completed a sample: read it with sample()
     kAccepted,     ///< stored (or a known type skipped on purpose); no sample yet
