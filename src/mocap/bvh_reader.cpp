@@ -394,8 +394,10 @@ std::vector<HumanSample> toHumanSamples(const BvhMotion& m, const BvhConversion&
   const BvhMvnMap map = mapBvhToMvn(m);
   Eigen::Matrix3d C = Eigen::Matrix3d::Identity();
   if (conv.y_up) C << 0, 0, 1, 1, 0, 0, 0, 1, 0;
+  // Joint-angle axes in the Z-up segment frame: x back, y up, z left (so that z is flexion, positive forward).
+  Eigen::Matrix3d P;
+  P << -1, 0, 0, 0, 0, 1, 0, 1, 0;
   const bool all_segments = map.segmentsMapped() == kNumSegments;
-  const bool all_joints = map.jointsMapped() == kNumJoints;
   std::vector<HumanSample> out;
   out.reserve(static_cast<std::size_t>(m.numFrames() - conv.first_frame));
   BvhPose pose;
@@ -418,9 +420,9 @@ std::vector<HumanSample> toHumanSamples(const BvhMotion& m, const BvhConversion&
       const auto bp = static_cast<std::size_t>(map.segment[static_cast<std::size_t>(parent)]);
       const auto bc = static_cast<std::size_t>(map.segment[static_cast<std::size_t>(child)]);
       const Eigen::Matrix3d rel = pose.rotation[bp].transpose() * pose.rotation[bc];
-      s.joint_angles[static_cast<std::size_t>(k)] = eulerZXY(C * rel * C.transpose());
+      s.joint_angles[static_cast<std::size_t>(k)] = eulerZXY(P * C * rel * C.transpose() * P.transpose());
     }
-    s.has_joint_angles = all_joints;
+    s.has_joint_angles = false;  // not MVN's definition for every joint: see the header
     out.push_back(s);
   }
   return out;

@@ -92,12 +92,13 @@ struct BvhMvnMap {
 ///   identity in the BVH rest pose. has_segment_poses is set only if all 23 segments are mapped (the Xsens
 ///   export); for other skeletons the mapped ones are filled and the others stay at zero / identity.
 /// - joint_angles: for each MVN joint whose parent and child segments are both mapped, the rotation between the
-///   two mapped BVH joints' world frames (parent^T child, axes changed to Z up; for a direct parent-child pair
-///   that is the child's local rotation) decomposed as MVN's ZXY Euler angles (x, y, z as in HumanSample). They are
-///   relative to the BVH rest pose, which equals MVN's zero pose only where the rest pose has the limb straight
-///   and aligned with its parent (spine, neck, elbow and knee flexion); the BVH rest pose is a T-pose, MVN's
-///   shoulder zero is arms down, so shoulder angles differ by the T-pose abduction. has_joint_angles is set
-///   only if all 22 joints are mapped.
+///   two mapped BVH joints' frames (parent^T child), expressed in joint axes x back, y up, z left of the Z-up
+///   segment frame and decomposed as ZXY Euler angles (z flexion, x lateral bending / abduction, y axial
+///   rotation). Checked on the shared take exported both as MVNX and as BVH: the segment poses agree to 2 mm and
+///   0.1 deg, the trunk joints (jL5S1..jT9T8) agree with MVN's jointAngle to 2.5 deg and the neck and head to 5 deg,
+///   but the shoulders, elbows and wrists do not (MVN measures them from anatomical zero poses, e.g. arms down
+///   and forearm pronated 90 deg, that a BVH file does not carry). has_joint_angles therefore stays false: use the
+///   segment orientations, or these values only for the trunk.
 /// - com and foot contacts: not available in BVH (flags false).
 [[nodiscard]] std::vector<HumanSample> toHumanSamples(const BvhMotion& motion, const BvhConversion& conversion = {});
 
