@@ -26,6 +26,7 @@ struct MocapOptions {
   std::string to = "127.0.0.1:9763";
   double rate = 1.0;
   int loops = 1;
+  double bvh_unit = 0.01;
 };
 
 std::string extensionOf(const fs::path& p) {
@@ -104,7 +105,9 @@ std::vector<mocap::HumanSample> load(const MocapOptions& o, bool verbose) {
                   map.segmentsMapped(), map.jointsMapped(), map.segmentsMapped() == 23 ? "yes" : "no",
                   map.jointsMapped() == 22 ? "yes" : "no");
     }
-    return mocap::toHumanSamples(m);
+    mocap::BvhConversion conv;
+    conv.unit_to_m = o.bvh_unit;
+    return mocap::toHumanSamples(m, conv);
   }
   throw ParseError(path.string(), 0, "unknown recording kind: expected a folder of Xsens YARP logs, a .mvnx or a .bvh file");
 }
@@ -160,6 +163,9 @@ void addMocapCommands(CLI::App& app, Job& job) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   replay->add_option("--loops", opt->loops, "Times to play the recording")->capture_default_str()->check(CLI::PositiveNumber);
+  replay->add_option("--bvh-unit", opt->bvh_unit, "Length unit of a BVH file in m (0.01: cm; CMU ASF units: 0.05644)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   replay->callback([&job, opt] { job = [opt] { return runReplay(*opt); }; });
 }
 
