@@ -78,8 +78,7 @@ Receiver::Receiver(const ReceiverSettings& settings) {
   const sockaddr_in addr = toSockaddr(settings.bind, "mxtp::Receiver");
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw Error("mxtp::Receiver: cannot open a UDP socket: " + errnoText(errno));
-  const int one = 1;
-  ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  // No SO_REUSEADDR: a second receiver on the same port is an error, not a silent split of the stream.
   if (settings.receive_buffer_bytes > 0) {
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &settings.receive_buffer_bytes, sizeof settings.receive_buffer_bytes);
   }

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <numbers>
 #include <random>
 
@@ -238,6 +240,52 @@ TEST(Bvh, BadInputGivesFileLineExpectedFound) {
   expectBvhError(replaced("    }\n  }\n}", "    }\n  }\n"), 16, "expected 'JOINT', 'End Site' or '}', found 'MOTION'");
   expectBvhError("HIERARCHY\nROOT", 2, "found the end of the file");
   EXPECT_THROW((void)readBvh("/nonexistent.bvh"), ParseError);
+}
+
+}  // namespace
+}  // namespace locoman::mocap
+
+// Robustness: the files cut at random places or with random bytes changed either read or throw ParseError.
+namespace locoman::mocap {
+namespace {
+
+template <typename Reader>
+void fuzzFile(const std::filesystem::path& source, const std::string& ext, Reader read, int cases) {
+  std::ifstream in(source, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  testing::ScratchDir dir("locoman_mocap_fuzz");
+  std::mt19937 rng(11);
+  int errors = 0;
+  for (int c = 0; c < cases; ++c) {
+    std::string t = text;
+    if (c % 2 == 0) {
+      t.resize(std::uniform_int_distribution<std::size_t>(0, text.size() - 1)(rng));
+    } else {
+      for (int k = 0; k < 3; ++k) {
+        t[std::uniform_int_distribution<std::size_t>(0, t.size() - 1)(rng)] =
+            "0123456789 .-+e\n<>/\"{}x"[std::uniform_int_distribution<int>(0, 22)(rng)];
+      }
+    }
+    const auto p = dir.path / ("f" + ext);
+    testing::writeText(p, t);
+    try {
+      read(p);
+    } catch (const ParseError& e) {
+      ++errors;
+      EXPECT_NE(std::string(e.what()).find("f" + ext), std::string::npos);
+    }
+  }
+  EXPECT_GT(errors, cases / 4);  // most cuts break the file
+}
+
+TEST(Bvh, DamagedFilesReadOrThrowParseError) {
+  fuzzFile(testing::mocapDataDir() / "xsens_test_mocap.bvh", ".bvh",
+           [](const std::filesystem::path& p) { (void)toHumanSamples(readBvh(p)); }, 60);
+}
+
+TEST(Mvnx, DamagedFilesReadOrThrowParseError) {
+  fuzzFile(testing::mocapDataDir() / "xsens_Meri-020.mvnx", ".mvnx",
+           [](const std::filesystem::path& p) { (void)readMvnx(p); }, 60);
 }
 
 }  // namespace

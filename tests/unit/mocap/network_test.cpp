@@ -175,6 +175,10 @@ TEST(Network, EndpointsAndBindErrors) {
   foreign.bind.port = 0;
   EXPECT_THROW(Receiver{foreign}, Error);
   EXPECT_THROW(Sender({"nope", 1}), Error);
+  Receiver first(anyPort());
+  ReceiverSettings same = anyPort();
+  same.bind.port = first.port();
+  EXPECT_THROW(Receiver{same}, Error);  // the port is taken
   // The default receiver listens on loopback, port 9763.
   const ReceiverSettings def;
   EXPECT_EQ(def.bind.address, "127.0.0.1");

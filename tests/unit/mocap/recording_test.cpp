@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <numbers>
+#include <random>
 
 #include "locoman/core/error.hpp"
 #include "locoman/mocap/recording.hpp"
@@ -306,6 +309,36 @@ TEST(Recording, BadInputGivesFileLineExpectedFound) {
   testing::ScratchDir empty("locoman_mocap_empty");
   expectParseError(empty.path, "jointAngles/data.log", 0, "missing joint-angle stream");
   expectParseError(empty.path / "nope", "nope", 0, "not a recording folder");
+}
+
+}  // namespace
+}  // namespace locoman::mocap
+
+namespace locoman::mocap {
+namespace {
+
+TEST(Recording, DamagedLogsReadOrThrowParseError) {
+  const fs::path src = recordingsDir() / "T-N";
+  std::ifstream in(src / "jointAngles/data.log", std::ios::binary);
+  const std::string joints((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  SyntheticRecording r;
+  std::mt19937 rng(5);
+  int errors = 0;
+  for (int c = 0; c < 40; ++c) {
+    std::string t = joints.substr(0, joints.find('\n', 20000) + 1);  // about 40 whole lines
+    for (int k = 0; k < 2; ++k) {
+      t[std::uniform_int_distribution<std::size_t>(0, t.size() - 1)(rng)] = "0 .-\nxn+e"[std::uniform_int_distribution<int>(0, 9)(rng)];
+    }
+    r.write(t);
+    try {
+      const Recording rec = readRecording(r.dir.path);
+      for (const auto& s : rec.samples) ASSERT_TRUE(s.joint_angles[0].allFinite());
+    } catch (const ParseError& e) {
+      ++errors;
+      EXPECT_GT(e.line(), 0) << e.what();
+    }
+  }
+  EXPECT_GT(errors, 10);
 }
 
 }  // namespace
