@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 #include <fstream>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 #include <string_view>
 #include <utility>
 
@@ -50,7 +50,8 @@ class Tokens {
     return atEnd() ? kEmpty : tokens_[pos_].first;
   }
   std::string next(const std::string& what) {
-    if (atEnd()) throw ParseError(file_, end_line_, "expected " + what + ", found the end of the file");
+    if (atEnd())
+      throw ParseError(file_, end_line_, "expected " + what + ", found the end of the file");
     return tokens_[pos_++].first;
   }
   void expect(const std::string& word) {
@@ -86,7 +87,8 @@ BvhChannel parseChannel(const std::string& t, const std::string& file, int line)
   if (t == "Xrotation") return BvhChannel::kXrotation;
   if (t == "Yrotation") return BvhChannel::kYrotation;
   if (t == "Zrotation") return BvhChannel::kZrotation;
-  throw ParseError(file, line, "expected a channel name (X/Y/Z position/rotation), found '" + t + "'");
+  throw ParseError(file, line,
+                   "expected a channel name (X/Y/Z position/rotation), found '" + t + "'");
 }
 
 void parseJoint(Tokens& tk, BvhMotion& m, int parent, bool end_site, std::string name, int line) {
@@ -104,7 +106,9 @@ void parseJoint(Tokens& tk, BvhMotion& m, int parent, bool end_site, std::string
     tk.expect("CHANNELS");
     const double n = tk.number("channel count of '" + j.name + "'");
     if (n != 3.0 && n != 6.0) {
-      throw ParseError(tk.file(), l, "channel count of '" + j.name + "': expected 3 or 6, found " + std::to_string(n));
+      throw ParseError(
+          tk.file(), l,
+          "channel count of '" + j.name + "': expected 3 or 6, found " + std::to_string(n));
     }
     j.first_channel = m.num_channels;
     for (int k = 0; k < static_cast<int>(n); ++k) {
@@ -113,11 +117,13 @@ void parseJoint(Tokens& tk, BvhMotion& m, int parent, bool end_site, std::string
     }
     int rotations = 0;
     for (BvhChannel c : j.channels) {
-      if (c == BvhChannel::kXrotation || c == BvhChannel::kYrotation || c == BvhChannel::kZrotation) ++rotations;
+      if (c == BvhChannel::kXrotation || c == BvhChannel::kYrotation || c == BvhChannel::kZrotation)
+        ++rotations;
     }
     if (rotations != 3) {
-      throw ParseError(tk.file(), l, "joint '" + j.name + "': expected 3 rotation channels, found " +
-                                         std::to_string(rotations));
+      throw ParseError(tk.file(), l,
+                       "joint '" + j.name + "': expected 3 rotation channels, found " +
+                           std::to_string(rotations));
     }
     m.num_channels += static_cast<int>(n);
   }
@@ -126,7 +132,10 @@ void parseJoint(Tokens& tk, BvhMotion& m, int parent, bool end_site, std::string
     const int l = tk.line();
     const std::string t = tk.next("'JOINT', 'End' or '}'");
     if (t == "}") break;
-    if (end_site) throw ParseError(tk.file(), l, "End Site of '" + m.joints[static_cast<std::size_t>(parent)].name + "': expected '}', found '" + t + "'");
+    if (end_site)
+      throw ParseError(tk.file(), l,
+                       "End Site of '" + m.joints[static_cast<std::size_t>(parent)].name +
+                           "': expected '}', found '" + t + "'");
     if (t == "JOINT") {
       const int lj = tk.line();
       std::string child = tk.next("a joint name");
@@ -135,18 +144,23 @@ void parseJoint(Tokens& tk, BvhMotion& m, int parent, bool end_site, std::string
       tk.expect("Site");
       parseJoint(tk, m, index, true, m.joints[static_cast<std::size_t>(index)].name + "_End", l);
     } else {
-      throw ParseError(tk.file(), l, "in joint '" + m.joints[static_cast<std::size_t>(index)].name +
-                                         "': expected 'JOINT', 'End Site' or '}', found '" + t + "'");
+      throw ParseError(tk.file(), l,
+                       "in joint '" + m.joints[static_cast<std::size_t>(index)].name +
+                           "': expected 'JOINT', 'End Site' or '}', found '" + t + "'");
     }
   }
 }
 
 Eigen::Matrix3d axisRotation(BvhChannel c, double rad) {
   switch (c) {
-    case BvhChannel::kXrotation: return Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitX()).toRotationMatrix();
-    case BvhChannel::kYrotation: return Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    case BvhChannel::kZrotation: return Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    default: return Eigen::Matrix3d::Identity();
+    case BvhChannel::kXrotation:
+      return Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    case BvhChannel::kYrotation:
+      return Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    case BvhChannel::kZrotation:
+      return Eigen::AngleAxisd(rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    default:
+      return Eigen::Matrix3d::Identity();
   }
 }
 
@@ -155,49 +169,98 @@ struct NamePair {
   Segment segment;
 };
 
-// Xsens MVN export, CMU MotionBuilder-style, Daz/Poser-style: BVH joint -> MVN segment whose frame it is.
+// Xsens MVN export, CMU MotionBuilder-style, Daz/Poser-style: BVH joint -> MVN segment whose frame
+// it is.
 constexpr NamePair kNameMap[] = {
     // Xsens MVN BVH export
-    {"Hips", Segment::kPelvis}, {"Chest", Segment::kL5}, {"Chest2", Segment::kL3}, {"Chest3", Segment::kT12},
-    {"Chest4", Segment::kT8}, {"Neck", Segment::kNeck}, {"Head", Segment::kHead},
-    {"RightCollar", Segment::kRightShoulder}, {"RightShoulder", Segment::kRightUpperArm},
-    {"RightElbow", Segment::kRightForeArm}, {"RightWrist", Segment::kRightHand},
-    {"LeftCollar", Segment::kLeftShoulder}, {"LeftShoulder", Segment::kLeftUpperArm},
-    {"LeftElbow", Segment::kLeftForeArm}, {"LeftWrist", Segment::kLeftHand},
-    {"RightHip", Segment::kRightUpperLeg}, {"RightKnee", Segment::kRightLowerLeg},
-    {"RightAnkle", Segment::kRightFoot}, {"RightToe", Segment::kRightToe},
-    {"LeftHip", Segment::kLeftUpperLeg}, {"LeftKnee", Segment::kLeftLowerLeg},
-    {"LeftAnkle", Segment::kLeftFoot}, {"LeftToe", Segment::kLeftToe},
+    {"Hips", Segment::kPelvis},
+    {"Chest", Segment::kL5},
+    {"Chest2", Segment::kL3},
+    {"Chest3", Segment::kT12},
+    {"Chest4", Segment::kT8},
+    {"Neck", Segment::kNeck},
+    {"Head", Segment::kHead},
+    {"RightCollar", Segment::kRightShoulder},
+    {"RightShoulder", Segment::kRightUpperArm},
+    {"RightElbow", Segment::kRightForeArm},
+    {"RightWrist", Segment::kRightHand},
+    {"LeftCollar", Segment::kLeftShoulder},
+    {"LeftShoulder", Segment::kLeftUpperArm},
+    {"LeftElbow", Segment::kLeftForeArm},
+    {"LeftWrist", Segment::kLeftHand},
+    {"RightHip", Segment::kRightUpperLeg},
+    {"RightKnee", Segment::kRightLowerLeg},
+    {"RightAnkle", Segment::kRightFoot},
+    {"RightToe", Segment::kRightToe},
+    {"LeftHip", Segment::kLeftUpperLeg},
+    {"LeftKnee", Segment::kLeftLowerLeg},
+    {"LeftAnkle", Segment::kLeftFoot},
+    {"LeftToe", Segment::kLeftToe},
     // CMU, MotionBuilder-style (Hips, Neck, Head as above)
-    {"LowerBack", Segment::kL5}, {"Spine", Segment::kL3}, {"Spine1", Segment::kT8},
-    {"RightArm", Segment::kRightUpperArm}, {"RightForeArm", Segment::kRightForeArm},
-    {"RightHand", Segment::kRightHand}, {"LeftArm", Segment::kLeftUpperArm},
-    {"LeftForeArm", Segment::kLeftForeArm}, {"LeftHand", Segment::kLeftHand},
-    {"RightUpLeg", Segment::kRightUpperLeg}, {"RightLeg", Segment::kRightLowerLeg},
-    {"RightFoot", Segment::kRightFoot}, {"RightToeBase", Segment::kRightToe},
-    {"LeftUpLeg", Segment::kLeftUpperLeg}, {"LeftLeg", Segment::kLeftLowerLeg},
-    {"LeftFoot", Segment::kLeftFoot}, {"LeftToeBase", Segment::kLeftToe},
+    {"LowerBack", Segment::kL5},
+    {"Spine", Segment::kL3},
+    {"Spine1", Segment::kT8},
+    {"RightArm", Segment::kRightUpperArm},
+    {"RightForeArm", Segment::kRightForeArm},
+    {"RightHand", Segment::kRightHand},
+    {"LeftArm", Segment::kLeftUpperArm},
+    {"LeftForeArm", Segment::kLeftForeArm},
+    {"LeftHand", Segment::kLeftHand},
+    {"RightUpLeg", Segment::kRightUpperLeg},
+    {"RightLeg", Segment::kRightLowerLeg},
+    {"RightFoot", Segment::kRightFoot},
+    {"RightToeBase", Segment::kRightToe},
+    {"LeftUpLeg", Segment::kLeftUpperLeg},
+    {"LeftLeg", Segment::kLeftLowerLeg},
+    {"LeftFoot", Segment::kLeftFoot},
+    {"LeftToeBase", Segment::kLeftToe},
     // Daz/Poser-style
-    {"hip", Segment::kPelvis}, {"abdomen", Segment::kL5}, {"chest", Segment::kT8}, {"neck", Segment::kNeck},
-    {"head", Segment::kHead}, {"rCollar", Segment::kRightShoulder}, {"rShldr", Segment::kRightUpperArm},
-    {"rForeArm", Segment::kRightForeArm}, {"rHand", Segment::kRightHand}, {"lCollar", Segment::kLeftShoulder},
-    {"lShldr", Segment::kLeftUpperArm}, {"lForeArm", Segment::kLeftForeArm}, {"lHand", Segment::kLeftHand},
-    {"rThigh", Segment::kRightUpperLeg}, {"rShin", Segment::kRightLowerLeg}, {"rFoot", Segment::kRightFoot},
-    {"lThigh", Segment::kLeftUpperLeg}, {"lShin", Segment::kLeftLowerLeg}, {"lFoot", Segment::kLeftFoot},
+    {"hip", Segment::kPelvis},
+    {"abdomen", Segment::kL5},
+    {"chest", Segment::kT8},
+    {"neck", Segment::kNeck},
+    {"head", Segment::kHead},
+    {"rCollar", Segment::kRightShoulder},
+    {"rShldr", Segment::kRightUpperArm},
+    {"rForeArm", Segment::kRightForeArm},
+    {"rHand", Segment::kRightHand},
+    {"lCollar", Segment::kLeftShoulder},
+    {"lShldr", Segment::kLeftUpperArm},
+    {"lForeArm", Segment::kLeftForeArm},
+    {"lHand", Segment::kLeftHand},
+    {"rThigh", Segment::kRightUpperLeg},
+    {"rShin", Segment::kRightLowerLeg},
+    {"rFoot", Segment::kRightFoot},
+    {"lThigh", Segment::kLeftUpperLeg},
+    {"lShin", Segment::kLeftLowerLeg},
+    {"lFoot", Segment::kLeftFoot},
 };
 
-// The parent and child MVN segment of each MVN joint (as in the MVN model; see mxtp::kJointSegments).
+// The parent and child MVN segment of each MVN joint (as in the MVN model; see
+// mxtp::kJointSegments).
 constexpr std::array<std::pair<Segment, Segment>, kNumJoints> kJointParentChild = {{
-    {Segment::kPelvis, Segment::kL5}, {Segment::kL5, Segment::kL3}, {Segment::kL3, Segment::kT12},
-    {Segment::kT12, Segment::kT8}, {Segment::kT8, Segment::kNeck}, {Segment::kNeck, Segment::kHead},
-    {Segment::kT8, Segment::kRightShoulder}, {Segment::kRightShoulder, Segment::kRightUpperArm},
-    {Segment::kRightUpperArm, Segment::kRightForeArm}, {Segment::kRightForeArm, Segment::kRightHand},
-    {Segment::kT8, Segment::kLeftShoulder}, {Segment::kLeftShoulder, Segment::kLeftUpperArm},
-    {Segment::kLeftUpperArm, Segment::kLeftForeArm}, {Segment::kLeftForeArm, Segment::kLeftHand},
-    {Segment::kPelvis, Segment::kRightUpperLeg}, {Segment::kRightUpperLeg, Segment::kRightLowerLeg},
-    {Segment::kRightLowerLeg, Segment::kRightFoot}, {Segment::kRightFoot, Segment::kRightToe},
-    {Segment::kPelvis, Segment::kLeftUpperLeg}, {Segment::kLeftUpperLeg, Segment::kLeftLowerLeg},
-    {Segment::kLeftLowerLeg, Segment::kLeftFoot}, {Segment::kLeftFoot, Segment::kLeftToe},
+    {Segment::kPelvis, Segment::kL5},
+    {Segment::kL5, Segment::kL3},
+    {Segment::kL3, Segment::kT12},
+    {Segment::kT12, Segment::kT8},
+    {Segment::kT8, Segment::kNeck},
+    {Segment::kNeck, Segment::kHead},
+    {Segment::kT8, Segment::kRightShoulder},
+    {Segment::kRightShoulder, Segment::kRightUpperArm},
+    {Segment::kRightUpperArm, Segment::kRightForeArm},
+    {Segment::kRightForeArm, Segment::kRightHand},
+    {Segment::kT8, Segment::kLeftShoulder},
+    {Segment::kLeftShoulder, Segment::kLeftUpperArm},
+    {Segment::kLeftUpperArm, Segment::kLeftForeArm},
+    {Segment::kLeftForeArm, Segment::kLeftHand},
+    {Segment::kPelvis, Segment::kRightUpperLeg},
+    {Segment::kRightUpperLeg, Segment::kRightLowerLeg},
+    {Segment::kRightLowerLeg, Segment::kRightFoot},
+    {Segment::kRightFoot, Segment::kRightToe},
+    {Segment::kPelvis, Segment::kLeftUpperLeg},
+    {Segment::kLeftUpperLeg, Segment::kLeftLowerLeg},
+    {Segment::kLeftLowerLeg, Segment::kLeftFoot},
+    {Segment::kLeftFoot, Segment::kLeftToe},
 }};
 
 }  // namespace
@@ -226,9 +289,10 @@ BvhMotion readBvh(const std::filesystem::path& path) {
     parseJoint(tk, m, -1, false, std::move(name), l);
   }
   if (m.joints.front().channels.size() != 6) {
-    throw ParseError(file, m.joints.front().line, "root '" + m.joints.front().name +
-                                                      "': expected 6 channels (position and rotation), found " +
-                                                      std::to_string(m.joints.front().channels.size()));
+    throw ParseError(file, m.joints.front().line,
+                     "root '" + m.joints.front().name +
+                         "': expected 6 channels (position and rotation), found " +
+                         std::to_string(m.joints.front().channels.size()));
   }
   tk.expect("MOTION");
   // The motion section, line by line.
@@ -249,14 +313,18 @@ BvhMotion readBvh(const std::filesystem::path& path) {
     }
     return false;
   };
-  // The rest of the MOTION line itself (normally empty) is skipped by the first nextLine call when blank.
+  // The rest of the MOTION line itself (normally empty) is skipped by the first nextLine call when
+  // blank.
   --line;
   std::string_view l;
   auto header = [&](std::string_view key) -> std::string_view {
-    if (!nextLine(l)) throw ParseError(file, line, "expected '" + std::string(key) + "', found the end of the file");
+    if (!nextLine(l))
+      throw ParseError(file, line,
+                       "expected '" + std::string(key) + "', found the end of the file");
     const auto b = l.find_first_not_of(" \t");
     if (l.substr(b).rfind(key, 0) != 0) {
-      throw ParseError(file, line, "expected '" + std::string(key) + "', found '" + std::string(l) + "'");
+      throw ParseError(file, line,
+                       "expected '" + std::string(key) + "', found '" + std::string(l) + "'");
     }
     return l.substr(b + key.size());
   };
@@ -265,8 +333,11 @@ BvhMotion readBvh(const std::filesystem::path& path) {
   {
     detail::FieldReader r(frames_text);
     detail::FieldError err;
-    if (r.count() != 1 || !r.next(frames_d, err) || frames_d < 1 || frames_d != std::floor(frames_d)) {
-      throw ParseError(file, line, "Frames: expected a positive integer, found '" + std::string(frames_text) + "'");
+    if (r.count() != 1 || !r.next(frames_d, err) || frames_d < 1 ||
+        frames_d != std::floor(frames_d)) {
+      throw ParseError(
+          file, line,
+          "Frames: expected a positive integer, found '" + std::string(frames_text) + "'");
     }
   }
   const std::string_view dt_text = header("Frame Time:");
@@ -274,32 +345,41 @@ BvhMotion readBvh(const std::filesystem::path& path) {
     detail::FieldReader r(dt_text);
     detail::FieldError err;
     if (r.count() != 1 || !r.next(m.frame_time, err) || !(m.frame_time > 0.0)) {
-      throw ParseError(file, line, "Frame Time: expected a positive number of s, found '" + std::string(dt_text) + "'");
+      throw ParseError(
+          file, line,
+          "Frame Time: expected a positive number of s, found '" + std::string(dt_text) + "'");
     }
   }
   const int n = static_cast<int>(frames_d);
   m.frames.resize(n, m.num_channels);
   for (int f = 0; f < n; ++f) {
     if (!nextLine(l)) {
-      throw ParseError(file, line, "expected " + std::to_string(n) + " frames (\"Frames:\"), found " + std::to_string(f));
+      throw ParseError(
+          file, line,
+          "expected " + std::to_string(n) + " frames (\"Frames:\"), found " + std::to_string(f));
     }
     detail::FieldReader r(l);
     const int found = r.count();
     if (found != m.num_channels) {
-      throw ParseError(file, line, "frame " + std::to_string(f) + ": expected " + std::to_string(m.num_channels) +
-                                       " values (one per channel), found " + std::to_string(found));
+      throw ParseError(file, line,
+                       "frame " + std::to_string(f) + ": expected " +
+                           std::to_string(m.num_channels) + " values (one per channel), found " +
+                           std::to_string(found));
     }
     detail::FieldError err;
     for (int c = 0; c < m.num_channels; ++c) {
       double v = 0.0;
       if (!r.next(v, err)) {
-        throw ParseError(file, line, "frame " + std::to_string(f) + " value " + std::to_string(c + 1) + ": " + err.message);
+        throw ParseError(
+            file, line,
+            "frame " + std::to_string(f) + " value " + std::to_string(c + 1) + ": " + err.message);
       }
       m.frames(f, c) = v;
     }
   }
   if (nextLine(l)) {
-    throw ParseError(file, line, "expected " + std::to_string(n) + " frames (\"Frames:\"), found more");
+    throw ParseError(file, line,
+                     "expected " + std::to_string(n) + " frames (\"Frames:\"), found more");
   }
   return m;
 }
@@ -320,9 +400,15 @@ void bvhForwardKinematics(const BvhMotion& m, int frame, BvhPose& out) {
     for (std::size_t c = 0; c < j.channels.size(); ++c) {
       const double v = row(j.first_channel + static_cast<int>(c));
       switch (j.channels[c]) {
-        case BvhChannel::kXposition: t.x() += v; break;
-        case BvhChannel::kYposition: t.y() += v; break;
-        case BvhChannel::kZposition: t.z() += v; break;
+        case BvhChannel::kXposition:
+          t.x() += v;
+          break;
+        case BvhChannel::kYposition:
+          t.y() += v;
+          break;
+        case BvhChannel::kZposition:
+          t.z() += v;
+          break;
         default:
           R = R * axisRotation(j.channels[c], v * kDegToRad);
           e[r++] = v * kDegToRad;
@@ -385,16 +471,19 @@ Eigen::Vector3d eulerZXY(const Eigen::Matrix3d& R) noexcept {
 
 std::vector<HumanSample> toHumanSamples(const BvhMotion& m, const BvhConversion& conv) {
   if (conv.first_frame < 0 || conv.first_frame >= m.numFrames()) {
-    throw std::invalid_argument("toHumanSamples: first_frame must be in [0, " + std::to_string(m.numFrames() - 1) +
-                                "], got " + std::to_string(conv.first_frame));
+    throw std::invalid_argument("toHumanSamples: first_frame must be in [0, " +
+                                std::to_string(m.numFrames() - 1) + "], got " +
+                                std::to_string(conv.first_frame));
   }
   if (!(conv.unit_to_m > 0.0)) {
-    throw std::invalid_argument("toHumanSamples: unit_to_m must be > 0, got " + std::to_string(conv.unit_to_m));
+    throw std::invalid_argument("toHumanSamples: unit_to_m must be > 0, got " +
+                                std::to_string(conv.unit_to_m));
   }
   const BvhMvnMap map = mapBvhToMvn(m);
   Eigen::Matrix3d C = Eigen::Matrix3d::Identity();
   if (conv.y_up) C << 0, 0, 1, 1, 0, 0, 0, 1, 0;
-  // Joint-angle axes in the Z-up segment frame: x back, y up, z left (so that z is flexion, positive forward).
+  // Joint-angle axes in the Z-up segment frame: x back, y up, z left (so that z is flexion,
+  // positive forward).
   Eigen::Matrix3d P;
   P << -1, 0, 0, 0, 0, 1, 0, 1, 0;
   const bool all_segments = map.segmentsMapped() == kNumSegments;
@@ -420,7 +509,8 @@ std::vector<HumanSample> toHumanSamples(const BvhMotion& m, const BvhConversion&
       const auto bp = static_cast<std::size_t>(map.segment[static_cast<std::size_t>(parent)]);
       const auto bc = static_cast<std::size_t>(map.segment[static_cast<std::size_t>(child)]);
       const Eigen::Matrix3d rel = pose.rotation[bp].transpose() * pose.rotation[bc];
-      s.joint_angles[static_cast<std::size_t>(k)] = eulerZXY(P * C * rel * C.transpose() * P.transpose());
+      s.joint_angles[static_cast<std::size_t>(k)] =
+          eulerZXY(P * C * rel * C.transpose() * P.transpose());
     }
     s.has_joint_angles = false;  // not MVN's definition for every joint: see the header
     out.push_back(s);

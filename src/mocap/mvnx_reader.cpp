@@ -26,7 +26,8 @@ class MvnxParser {
 
   const XMLElement* child(const XMLElement* e, const char* name) const {
     const XMLElement* c = e->FirstChildElement(name);
-    if (c == nullptr) fail(e, "<" + std::string(e->Name()) + ">: missing child element <" + name + ">");
+    if (c == nullptr)
+      fail(e, "<" + std::string(e->Name()) + ">: missing child element <" + name + ">");
     return c;
   }
 
@@ -41,8 +42,8 @@ class MvnxParser {
     double v = 0.0;
     const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
     if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !std::isfinite(v)) {
-      fail(e, "<" + std::string(e->Name()) + "> attribute '" + name + "': expected a finite number, found '" + text +
-                  "'");
+      fail(e, "<" + std::string(e->Name()) + "> attribute '" + name +
+                  "': expected a finite number, found '" + text + "'");
     }
     return v;
   }
@@ -53,18 +54,21 @@ class MvnxParser {
     detail::FieldReader r(text != nullptr ? std::string_view(text) : std::string_view());
     const int found = r.count();
     if (found != n) {
-      fail(e, where + " <" + e->Name() + ">: expected " + std::to_string(n) + " values, found " + std::to_string(found));
+      fail(e, where + " <" + e->Name() + ">: expected " + std::to_string(n) + " values, found " +
+                  std::to_string(found));
     }
     detail::FieldError err;
     for (int i = 0; i < n; ++i) {
-      if (!r.next(out[i], err)) fail(e, where + " <" + e->Name() + "> value " + std::to_string(i + 1) + ": " + err.message);
+      if (!r.next(out[i], err))
+        fail(e, where + " <" + e->Name() + "> value " + std::to_string(i + 1) + ": " + err.message);
     }
   }
 
   MvnxFile parse() {
     tinyxml2::XMLDocument doc;
     const tinyxml2::XMLError rc = doc.LoadFile(file_.c_str());
-    if (rc == tinyxml2::XML_ERROR_FILE_NOT_FOUND || rc == tinyxml2::XML_ERROR_FILE_COULD_NOT_BE_OPENED) {
+    if (rc == tinyxml2::XML_ERROR_FILE_NOT_FOUND ||
+        rc == tinyxml2::XML_ERROR_FILE_COULD_NOT_BE_OPENED) {
       throw ParseError(file_, 0, "cannot open the MVNX file");
     }
     if (rc != tinyxml2::XML_SUCCESS) {
@@ -72,31 +76,36 @@ class MvnxParser {
     }
     const XMLElement* root = doc.RootElement();
     if (root == nullptr || std::string(root->Name()) != "mvnx") {
-      fail(root, "expected the root element <mvnx>, found <" + std::string(root ? root->Name() : "") + ">");
+      fail(root, "expected the root element <mvnx>, found <" +
+                     std::string(root ? root->Name() : "") + ">");
     }
     MvnxFile out;
     out.version = static_cast<int>(number(root, "version"));
     if (out.version != 3 && out.version != 4) {
       fail(root, "<mvnx> version: expected 3 or 4, found " + attribute(root, "version"));
     }
-    if (const XMLElement* mvn = root->FirstChildElement("mvn"); mvn != nullptr && mvn->Attribute("version")) {
+    if (const XMLElement* mvn = root->FirstChildElement("mvn");
+        mvn != nullptr && mvn->Attribute("version")) {
       out.mvn_version = mvn->Attribute("version");
     }
     const XMLElement* subject = child(root, "subject");
     out.frame_rate = number(subject, "frameRate");
-    if (!(out.frame_rate > 0.0)) fail(subject, "<subject> frameRate: expected > 0, found " + attribute(subject, "frameRate"));
+    if (!(out.frame_rate > 0.0))
+      fail(subject, "<subject> frameRate: expected > 0, found " + attribute(subject, "frameRate"));
     if (const char* c = subject->Attribute("configuration")) out.configuration = c;
 
     readSegments(child(subject, "segments"));
     readJoints(child(subject, "joints"));
     if (const XMLElement* fc = subject->FirstChildElement("footContactDefinition")) {
-      for (const XMLElement* d = fc->FirstChildElement("contactDefinition"); d; d = d->NextSiblingElement("contactDefinition")) {
+      for (const XMLElement* d = fc->FirstChildElement("contactDefinition"); d;
+           d = d->NextSiblingElement("contactDefinition")) {
         out.foot_contact_labels.push_back(attribute(d, "label"));
       }
     }
     const XMLElement* frames = child(subject, "frames");
     int n = 0;
-    for (const XMLElement* f = frames->FirstChildElement("frame"); f; f = f->NextSiblingElement("frame")) {
+    for (const XMLElement* f = frames->FirstChildElement("frame"); f;
+         f = f->NextSiblingElement("frame")) {
       const std::string type = attribute(f, "type");
       HumanSample s;
       const std::string where = "frame " + std::to_string(n) + " (type " + type + ")";
@@ -109,8 +118,8 @@ class MvnxParser {
       }
       s.t = 1e-3 * number(f, "time");
       if (!out.frames.empty() && !(s.t > out.frames.back().t)) {
-        fail(f, where + " time: expected > " + std::to_string(out.frames.back().t * 1e3) + " ms, found " +
-                    attribute(f, "time"));
+        fail(f, where + " time: expected > " + std::to_string(out.frames.back().t * 1e3) +
+                    " ms, found " + attribute(f, "time"));
       }
       out.frame_index.push_back(static_cast<int>(number(f, "index")));
       out.frame_ms.push_back(static_cast<std::int64_t>(number(f, "ms")));
@@ -135,16 +144,20 @@ class MvnxParser {
         numbers(fc, m, v.data(), where);
         for (int i = 0; i < m; ++i) {
           const double c = v[static_cast<std::size_t>(i)];
-          if (c != 0.0 && c != 1.0) fail(fc, where + " <footContacts>: expected 0 or 1, found " + std::to_string(c));
+          if (c != 0.0 && c != 1.0)
+            fail(fc, where + " <footContacts>: expected 0 or 1, found " + std::to_string(c));
           const std::string& label = out.foot_contact_labels[static_cast<std::size_t>(i)];
-          if (label.rfind("LeftFoot", 0) == 0) s.left_foot_contact = s.left_foot_contact || c == 1.0;
-          if (label.rfind("RightFoot", 0) == 0) s.right_foot_contact = s.right_foot_contact || c == 1.0;
+          if (label.rfind("LeftFoot", 0) == 0)
+            s.left_foot_contact = s.left_foot_contact || c == 1.0;
+          if (label.rfind("RightFoot", 0) == 0)
+            s.right_foot_contact = s.right_foot_contact || c == 1.0;
         }
         s.has_foot_contacts = true;
       }
       out.frames.push_back(s);
     }
-    if (out.frames.empty()) fail(frames, "<frames>: expected at least one frame of type \"normal\", found none");
+    if (out.frames.empty())
+      fail(frames, "<frames>: expected at least one frame of type \"normal\", found none");
     return out;
   }
 
@@ -153,7 +166,8 @@ class MvnxParser {
     int n = 0;
     segment_slot_.fill(-1);
     std::array<bool, kNumSegments> seen{};
-    for (const XMLElement* s = segments->FirstChildElement("segment"); s; s = s->NextSiblingElement("segment")) {
+    for (const XMLElement* s = segments->FirstChildElement("segment"); s;
+         s = s->NextSiblingElement("segment")) {
       if (n >= kNumSegments) fail(s, "<segments>: expected 23 MVN segments, found more");
       const std::string label = attribute(s, "label");
       int k = -1;
@@ -161,18 +175,21 @@ class MvnxParser {
         if (kSegmentNames[static_cast<std::size_t>(i)] == label) k = i;
       }
       if (k < 0 || seen[static_cast<std::size_t>(k)]) {
-        fail(s, "<segment> label: expected one of the 23 MVN segment names (once each), found '" + label + "'");
+        fail(s, "<segment> label: expected one of the 23 MVN segment names (once each), found '" +
+                    label + "'");
       }
       seen[static_cast<std::size_t>(k)] = true;
       segment_slot_[static_cast<std::size_t>(n++)] = k;
     }
-    if (n != kNumSegments) fail(segments, "<segments>: expected 23 MVN segments, found " + std::to_string(n));
+    if (n != kNumSegments)
+      fail(segments, "<segments>: expected 23 MVN segments, found " + std::to_string(n));
   }
 
   void readJoints(const XMLElement* joints) {
     int n = 0;
     std::array<bool, kNumJoints> seen{};
-    for (const XMLElement* j = joints->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint")) {
+    for (const XMLElement* j = joints->FirstChildElement("joint"); j;
+         j = j->NextSiblingElement("joint")) {
       if (n >= kNumJoints) fail(j, "<joints>: expected 22 MVN joints, found more");
       std::string label = attribute(j, "label");
       if (label == "jRightC7Shoulder") label = "jRightT4Shoulder";  // MVNX 3 name
@@ -182,19 +199,22 @@ class MvnxParser {
         if (kJointNames[static_cast<std::size_t>(i)] == label) k = i;
       }
       if (k < 0 || seen[static_cast<std::size_t>(k)]) {
-        fail(j, "<joint> label: expected one of the 22 MVN joint names (once each), found '" + label + "'");
+        fail(j, "<joint> label: expected one of the 22 MVN joint names (once each), found '" +
+                    label + "'");
       }
       seen[static_cast<std::size_t>(k)] = true;
       joint_slot_[static_cast<std::size_t>(n++)] = k;
     }
-    if (n != kNumJoints) fail(joints, "<joints>: expected 22 MVN joints, found " + std::to_string(n));
+    if (n != kNumJoints)
+      fail(joints, "<joints>: expected 22 MVN joints, found " + std::to_string(n));
   }
 
   void readPose(const XMLElement* f, HumanSample& s, const std::string& where) const {
     const XMLElement* o = f->FirstChildElement("orientation");
     const XMLElement* p = f->FirstChildElement("position");
     if (o == nullptr && p == nullptr) return;
-    if (o == nullptr || p == nullptr) fail(f, where + ": expected both <orientation> and <position>, found one");
+    if (o == nullptr || p == nullptr)
+      fail(f, where + ": expected both <orientation> and <position>, found one");
     std::array<double, 4 * kNumSegments> q{};
     std::array<double, 3 * kNumSegments> x{};
     numbers(o, 4 * kNumSegments, q.data(), where);

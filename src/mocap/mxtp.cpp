@@ -56,20 +56,27 @@ std::uint8_t* putF32(std::uint8_t* p, double v) noexcept {
   return putU32(p, std::bit_cast<std::uint32_t>(static_cast<float>(v)));
 }
 std::uint32_t getU32(const std::uint8_t* p) noexcept {
-  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | std::uint32_t{p[3]};
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+         std::uint32_t{p[3]};
 }
 float getF32(const std::uint8_t* p) noexcept { return std::bit_cast<float>(getU32(p)); }
-std::int32_t getI32(const std::uint8_t* p) noexcept { return std::bit_cast<std::int32_t>(getU32(p)); }
+std::int32_t getI32(const std::uint8_t* p) noexcept {
+  return std::bit_cast<std::int32_t>(getU32(p));
+}
 
 bool sameType(const char a[2], const char b[2]) noexcept { return a[0] == b[0] && a[1] == b[1]; }
 
 /// Signed distance a - b of two wrapping 32-bit counters.
-std::int32_t counterDiff(std::uint32_t a, std::uint32_t b) noexcept { return std::bit_cast<std::int32_t>(a - b); }
+std::int32_t counterDiff(std::uint32_t a, std::uint32_t b) noexcept {
+  return std::bit_cast<std::int32_t>(a - b);
+}
 
 int jointOf(int parent_segment, int child_segment) noexcept {
   for (int j = 0; j < kNumJoints; ++j) {
     const auto& js = kJointSegments[static_cast<std::size_t>(j)];
-    if (static_cast<int>(js.parent) == parent_segment && static_cast<int>(js.child) == child_segment) return j;
+    if (static_cast<int>(js.parent) == parent_segment &&
+        static_cast<int>(js.child) == child_segment)
+      return j;
   }
   return -1;
 }
@@ -77,7 +84,8 @@ int jointOf(int parent_segment, int child_segment) noexcept {
 }  // namespace
 
 bool decodeHeader(const std::uint8_t* data, std::size_t size, Header& out) noexcept {
-  if (size < static_cast<std::size_t>(kHeaderSize) || std::memcmp(data, "MXTP", 4) != 0) return false;
+  if (size < static_cast<std::size_t>(kHeaderSize) || std::memcmp(data, "MXTP", 4) != 0)
+    return false;
   out.type[0] = static_cast<char>(data[4]);
   out.type[1] = static_cast<char>(data[5]);
   out.sample_counter = getU32(data + 6);
@@ -92,7 +100,7 @@ bool decodeHeader(const std::uint8_t* data, std::size_t size, Header& out) noexc
   return true;
 }
 
-// ---------------------------------------------------------------------------------------------------------------
+// -------------------------------------------------------------------------------------------------
 // Encoder
 
 Encoder::Encoder() { configure({}); }
@@ -115,7 +123,8 @@ void Encoder::configure(const EncoderSettings& settings) {
 }
 
 std::uint8_t* Encoder::begin(const char type[2], std::uint32_t counter, std::uint8_t dgram_counter,
-                             std::uint8_t items, std::uint32_t time_code, std::uint16_t payload) noexcept {
+                             std::uint8_t items, std::uint32_t time_code,
+                             std::uint16_t payload) noexcept {
   std::uint8_t* p = storage_.data() + stride_ * static_cast<std::size_t>(count_);
   sizes_[static_cast<std::size_t>(count_)] = static_cast<std::size_t>(kHeaderSize + payload);
   ++count_;
@@ -198,10 +207,11 @@ int Encoder::encode(const HumanSample& s, std::uint32_t counter) noexcept {
 
 std::span<const std::uint8_t> Encoder::datagram(int i) const noexcept {
   if (i < 0 || i >= count_) return {};
-  return {storage_.data() + stride_ * static_cast<std::size_t>(i), sizes_[static_cast<std::size_t>(i)]};
+  return {storage_.data() + stride_ * static_cast<std::size_t>(i),
+          sizes_[static_cast<std::size_t>(i)]};
 }
 
-// ---------------------------------------------------------------------------------------------------------------
+// -------------------------------------------------------------------------------------------------
 // Assembler
 
 void Assembler::configure(const AssemblerSettings& settings) noexcept {
@@ -266,7 +276,8 @@ void Assembler::deliver(Slot& s) noexcept {
   }
   delivered_ = s.sample;
   delivered_.has_segment_poses = s.types[static_cast<std::size_t>(MessageType::kPose)].complete;
-  delivered_.has_joint_angles = s.types[static_cast<std::size_t>(MessageType::kJointAngles)].complete;
+  delivered_.has_joint_angles =
+      s.types[static_cast<std::size_t>(MessageType::kJointAngles)].complete;
   delivered_.has_com = s.types[static_cast<std::size_t>(MessageType::kCenterOfMass)].complete;
   delivered_.has_foot_contacts = false;
   delivered_counter_ = s.counter;
@@ -344,7 +355,8 @@ Assembler::FeedResult Assembler::feed(const std::uint8_t* data, std::size_t size
     ++stats_.wrong_size;
     return FeedResult::kRejected;
   }
-  // Values: all finite, quaternions of unit norm, known segment IDs (checked before anything is stored).
+  // Values: all finite, quaternions of unit norm, known segment IDs (checked before anything is
+  // stored).
   for (std::size_t off = 0; off + 4 <= h.payload_size; off += 4) {
     const bool is_id = (type == MessageType::kPose && off % kPoseItemSize == 0) ||
                        (type == MessageType::kJointAngles && off % kJointItemSize < 8);
@@ -362,7 +374,8 @@ Assembler::FeedResult Assembler::feed(const std::uint8_t* data, std::size_t size
         return FeedResult::kRejected;
       }
       if (id > kNumSegments) continue;  // props and fingers
-      const double w = getF32(item + 16), x = getF32(item + 20), y = getF32(item + 24), z = getF32(item + 28);
+      const double w = getF32(item + 16), x = getF32(item + 20), y = getF32(item + 24),
+                   z = getF32(item + 28);
       const double n2 = w * w + x * x + y * y + z * z;
       if (!(n2 > 0.98 && n2 < 1.02)) {
         ++stats_.invalid_values;
@@ -415,10 +428,11 @@ Assembler::FeedResult Assembler::feed(const std::uint8_t* data, std::size_t size
           continue;
         }
         const auto seg = static_cast<std::size_t>(id - 1);
-        out.segment_position[seg] = Eigen::Vector3d(getF32(item + 4), getF32(item + 8), getF32(item + 12));
-        out.segment_orientation[seg] =
-            Eigen::Quaterniond(getF32(item + 16), getF32(item + 20), getF32(item + 24), getF32(item + 28))
-                .normalized();
+        out.segment_position[seg] =
+            Eigen::Vector3d(getF32(item + 4), getF32(item + 8), getF32(item + 12));
+        out.segment_orientation[seg] = Eigen::Quaterniond(getF32(item + 16), getF32(item + 20),
+                                                          getF32(item + 24), getF32(item + 28))
+                                           .normalized();
         ts.items |= 1u << seg;
       }
       break;
@@ -442,7 +456,8 @@ Assembler::FeedResult Assembler::feed(const std::uint8_t* data, std::size_t size
       break;
   }
   if (ts.last_index >= 0) {
-    const std::uint64_t all = ts.last_index == 63 ? ~std::uint64_t{0} : (std::uint64_t{1} << (ts.last_index + 1)) - 1;
+    const std::uint64_t all =
+        ts.last_index == 63 ? ~std::uint64_t{0} : (std::uint64_t{1} << (ts.last_index + 1)) - 1;
     if ((ts.received & all) == all) {
       if ((ts.received & ~all) != 0) {
         // A datagram index beyond the one flagged last: inconsistent sample.
@@ -452,9 +467,15 @@ Assembler::FeedResult Assembler::feed(const std::uint8_t* data, std::size_t size
         return FeedResult::kRejected;
       }
       switch (type) {
-        case MessageType::kPose: ts.complete = ts.items == kAllSegments; break;
-        case MessageType::kJointAngles: ts.complete = ts.items == kAllJoints; break;
-        case MessageType::kCenterOfMass: ts.complete = true; break;
+        case MessageType::kPose:
+          ts.complete = ts.items == kAllSegments;
+          break;
+        case MessageType::kJointAngles:
+          ts.complete = ts.items == kAllJoints;
+          break;
+        case MessageType::kCenterOfMass:
+          ts.complete = true;
+          break;
       }
     }
   }

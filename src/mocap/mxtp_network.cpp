@@ -33,12 +33,15 @@ sockaddr_in toSockaddr(const Endpoint& e, const char* what) {
   a.sin_family = AF_INET;
   a.sin_port = htons(e.port);
   if (inet_pton(AF_INET, e.address.c_str(), &a.sin_addr) != 1) {
-    throw Error(std::string(what) + ": invalid IPv4 address '" + e.address + "' (expected A.B.C.D)");
+    throw Error(std::string(what) + ": invalid IPv4 address '" + e.address +
+                "' (expected A.B.C.D)");
   }
   return a;
 }
 
-std::string errnoText(int e) { return std::string(std::strerror(e)) + " (errno " + std::to_string(e) + ")"; }
+std::string errnoText(int e) {
+  return std::string(std::strerror(e)) + " (errno " + std::to_string(e) + ")";
+}
 
 }  // namespace
 
@@ -54,20 +57,23 @@ Endpoint parseEndpoint(const std::string& text) {
   }
   in_addr probe{};
   if (e.address.empty() || inet_pton(AF_INET, e.address.c_str(), &probe) != 1) {
-    throw std::invalid_argument("endpoint '" + text + "': expected A.B.C.D[:PORT], the address is not IPv4");
+    throw std::invalid_argument("endpoint '" + text +
+                                "': expected A.B.C.D[:PORT], the address is not IPv4");
   }
   if (colon != std::string::npos) {
     unsigned value = 0;
     const auto r = std::from_chars(port_text.data(), port_text.data() + port_text.size(), value);
-    if (port_text.empty() || r.ec != std::errc() || r.ptr != port_text.data() + port_text.size() || value > 65535) {
-      throw std::invalid_argument("endpoint '" + text + "': expected a port in [0, 65535], found '" + port_text + "'");
+    if (port_text.empty() || r.ec != std::errc() || r.ptr != port_text.data() + port_text.size() ||
+        value > 65535) {
+      throw std::invalid_argument("endpoint '" + text +
+                                  "': expected a port in [0, 65535], found '" + port_text + "'");
     }
     e.port = static_cast<std::uint16_t>(value);
   }
   return e;
 }
 
-// ---------------------------------------------------------------------------------------------------------------
+// -------------------------------------------------------------------------------------------------
 // Receiver
 
 Receiver::Receiver(const ReceiverSettings& settings) {
@@ -78,16 +84,18 @@ Receiver::Receiver(const ReceiverSettings& settings) {
   const sockaddr_in addr = toSockaddr(settings.bind, "mxtp::Receiver");
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw Error("mxtp::Receiver: cannot open a UDP socket: " + errnoText(errno));
-  // No SO_REUSEADDR: a second receiver on the same port is an error, not a silent split of the stream.
+  // No SO_REUSEADDR: a second receiver on the same port is an error, not a silent split of the
+  // stream.
   if (settings.receive_buffer_bytes > 0) {
-    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &settings.receive_buffer_bytes, sizeof settings.receive_buffer_bytes);
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &settings.receive_buffer_bytes,
+                 sizeof settings.receive_buffer_bytes);
   }
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
     const int e = errno;
     ::close(fd_);
     fd_ = -1;
-    throw Error("mxtp::Receiver: cannot bind " + settings.bind.address + ":" + std::to_string(settings.bind.port) +
-                ": " + errnoText(e));
+    throw Error("mxtp::Receiver: cannot bind " + settings.bind.address + ":" +
+                std::to_string(settings.bind.port) + ": " + errnoText(e));
   }
   sockaddr_in bound{};
   socklen_t len = sizeof bound;
@@ -151,7 +159,7 @@ Receiver::PollStatus Receiver::poll(HumanSample& out, int timeout_ms) noexcept {
   }
 }
 
-// ---------------------------------------------------------------------------------------------------------------
+// -------------------------------------------------------------------------------------------------
 // Sender
 
 static_assert(sizeof(sockaddr_in) <= 16, "sockaddr_in storage");
@@ -169,8 +177,8 @@ Sender::~Sender() {
 }
 
 bool Sender::sendRaw(std::span<const std::uint8_t> d) noexcept {
-  const ssize_t n = ::sendto(fd_, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(address_),
-                             sizeof(sockaddr_in));
+  const ssize_t n = ::sendto(fd_, d.data(), d.size(), 0,
+                             reinterpret_cast<const sockaddr*>(address_), sizeof(sockaddr_in));
   if (n != static_cast<ssize_t>(d.size())) {
     ++send_errors_;
     return false;
@@ -186,19 +194,23 @@ bool Sender::send(const HumanSample& sample, std::uint32_t sample_counter) noexc
   return ok;
 }
 
-ReplayResult replay(const std::vector<HumanSample>& samples, Sender& sender, const ReplayOptions& options) {
+ReplayResult replay(const std::vector<HumanSample>& samples, Sender& sender,
+                    const ReplayOptions& options) {
   if (!(options.rate >= 0.0) || !std::isfinite(options.rate)) {
     throw std::invalid_argument("replay: rate must be >= 0 (0 = as fast as possible), got " +
                                 std::to_string(options.rate));
   }
-  if (options.loops < 1) throw std::invalid_argument("replay: loops must be >= 1, got " + std::to_string(options.loops));
+  if (options.loops < 1)
+    throw std::invalid_argument("replay: loops must be >= 1, got " + std::to_string(options.loops));
   ReplayResult result;
   const auto start = std::chrono::steady_clock::now();
   const std::uint64_t errors0 = sender.sendErrors();
   const std::uint64_t sent0 = sender.datagramsSent();
   if (!samples.empty()) {
     const double t0 = samples.front().t;
-    const double period = samples.size() > 1 ? (samples.back().t - t0) / static_cast<double>(samples.size() - 1) : 0.0;
+    const double period = samples.size() > 1
+                              ? (samples.back().t - t0) / static_cast<double>(samples.size() - 1)
+                              : 0.0;
     const double loop_duration = samples.back().t - t0 + period;
     std::uint32_t counter = options.first_counter;
     HumanSample s;
@@ -208,8 +220,9 @@ ReplayResult replay(const std::vector<HumanSample>& samples, Sender& sender, con
         const double t_rel = src.t - t0 + loop * loop_duration;
         s.t = t_rel;
         if (options.rate > 0.0) {
-          std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                    std::chrono::duration<double>(t_rel / options.rate)));
+          std::this_thread::sleep_until(
+              start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                          std::chrono::duration<double>(t_rel / options.rate)));
         }
         sender.send(s, counter++);
         ++result.samples_sent;
@@ -218,7 +231,8 @@ ReplayResult replay(const std::vector<HumanSample>& samples, Sender& sender, con
   }
   result.datagrams_sent = sender.datagramsSent() - sent0;
   result.send_errors = sender.sendErrors() - errors0;
-  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

@@ -43,13 +43,14 @@ StreamInfo infoOf(const std::string& name, const fs::path& file, const RawStream
 
 /// Decides the alignment of a secondary stream against the joint-angle stream.
 StreamAlignment chooseAlignment(const StreamInfo& base, const StreamInfo& other) {
-  const double overlap = std::min(base.t_last, other.t_last) - std::max(base.t_first, other.t_first);
+  const double overlap =
+      std::min(base.t_last, other.t_last) - std::max(base.t_first, other.t_first);
   const double shorter = std::min(base.duration(), other.duration());
   return overlap >= 0.5 * shorter ? StreamAlignment::kTimestamp : StreamAlignment::kStreamStart;
 }
 
-/// Walks a stream's samples at increasing query times: returns the bracketing index i (time[i] <= t <
-/// time[i+1]) and the interpolation weight in [0, 1]; clamps outside the span and counts it.
+/// Walks a stream's samples at increasing query times: returns the bracketing index i (time[i] <= t
+/// < time[i+1]) and the interpolation weight in [0, 1]; clamps outside the span and counts it.
 class Cursor {
  public:
   explicit Cursor(const RawStream& s) : s_(s) {}
@@ -82,7 +83,9 @@ class Cursor {
 
 RawStream readStreamLog(const fs::path& file, int values_per_line) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw ParseError(file.string(), 0, "cannot open the stream log (expected a YARP data-dumper data.log)");
+  if (!in)
+    throw ParseError(file.string(), 0,
+                     "cannot open the stream log (expected a YARP data-dumper data.log)");
   std::stringstream buffer;
   buffer << in.rdbuf();
   const std::string text = buffer.str();
@@ -101,41 +104,47 @@ RawStream readStreamLog(const fs::path& file, int values_per_line) {
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (detail::isBlank(line)) {
       if (pos >= text.size()) break;  // a blank last line is fine
-      throw ParseError(fname, line_no, "empty line (expected '<counter> <timestamp> " +
-                                           std::to_string(values_per_line) + " values')");
+      throw ParseError(fname, line_no,
+                       "empty line (expected '<counter> <timestamp> " +
+                           std::to_string(values_per_line) + " values')");
     }
     detail::FieldReader fields(line);
     const int found = fields.count();
     if (found != values_per_line + 2) {
       throw ParseError(fname, line_no,
                        "wrong number of fields: expected " + std::to_string(values_per_line + 2) +
-                           " (counter, timestamp, " + std::to_string(values_per_line) + " values), found " +
-                           std::to_string(found) + (has_newline ? "" : " (truncated last line?)"));
+                           " (counter, timestamp, " + std::to_string(values_per_line) +
+                           " values), found " + std::to_string(found) +
+                           (has_newline ? "" : " (truncated last line?)"));
     }
     double counter = 0.0;
     double t = 0.0;
     detail::FieldError err;
     if (!fields.next(counter, err) || !fields.next(t, err)) {
-      throw ParseError(fname, line_no, "field " + std::to_string(err.index + 1) + ": " + err.message);
+      throw ParseError(fname, line_no,
+                       "field " + std::to_string(err.index + 1) + ": " + err.message);
     }
     if (!s.time.empty() && !(t > s.time.back())) {
       char buf[160];
-      std::snprintf(buf, sizeof buf, "timestamp does not increase: expected > %.6f, found %.6f", s.time.back(), t);
+      std::snprintf(buf, sizeof buf, "timestamp does not increase: expected > %.6f, found %.6f",
+                    s.time.back(), t);
       throw ParseError(fname, line_no, buf);
     }
     s.time.push_back(t);
     for (int k = 0; k < values_per_line; ++k) {
       double v = 0.0;
       if (!fields.next(v, err)) {
-        throw ParseError(fname, line_no, "field " + std::to_string(err.index + 1) + " (value " +
-                                             std::to_string(k + 1) + " of " + std::to_string(values_per_line) +
-                                             "): " + err.message);
+        throw ParseError(fname, line_no,
+                         "field " + std::to_string(err.index + 1) + " (value " +
+                             std::to_string(k + 1) + " of " + std::to_string(values_per_line) +
+                             "): " + err.message);
       }
       s.values.push_back(v);
     }
   }
   if (s.time.size() < 2) {
-    throw ParseError(fname, line_no, "expected at least 2 samples, found " + std::to_string(s.time.size()));
+    throw ParseError(fname, line_no,
+                     "expected at least 2 samples, found " + std::to_string(s.time.size()));
   }
   return s;
 }
@@ -151,14 +160,15 @@ Recording readRecording(const fs::path& folder, int take) {
     throw ParseError(folder.string(), 0, "take must be in [0, 99999], got " + std::to_string(take));
   }
   if (!fs::is_directory(folder)) {
-    throw ParseError(folder.string(), 0, "not a recording folder (expected a directory with jointAngles/, pos/, COM/)");
+    throw ParseError(folder.string(), 0,
+                     "not a recording folder (expected a directory with jointAngles/, pos/, COM/)");
   }
   const std::string sfx = suffix(take);
   const fs::path joints_file = folder / ("jointAngles" + sfx) / "data.log";
   if (!fs::is_regular_file(joints_file)) {
     throw ParseError(joints_file.string(), 0,
-                     "missing joint-angle stream of take " + std::to_string(take) + " (the folder has " +
-                         std::to_string(countTakes(folder)) + " take(s))");
+                     "missing joint-angle stream of take " + std::to_string(take) +
+                         " (the folder has " + std::to_string(countTakes(folder)) + " take(s))");
   }
   Recording rec;
   rec.folder = folder;
@@ -182,9 +192,10 @@ Recording readRecording(const fs::path& folder, int take) {
         const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
         if (std::abs(norm / kScale - 1.0) > 1e-3) {
           char buf[200];
-          std::snprintf(buf, sizeof buf,
-                        "segment %s: quaternion norm expected 57.2958 (unit quaternion x 180/pi), found %.6g",
-                        std::string(kSegmentNames[static_cast<std::size_t>(seg)]).c_str(), norm);
+          std::snprintf(
+              buf, sizeof buf,
+              "segment %s: quaternion norm expected 57.2958 (unit quaternion x 180/pi), found %.6g",
+              std::string(kSegmentNames[static_cast<std::size_t>(seg)]).c_str(), norm);
           throw ParseError(pose_file.string(), r + 1, buf);
         }
         for (int c = 0; c < 4; ++c) q[c] /= norm;
@@ -216,7 +227,8 @@ Recording readRecording(const fs::path& folder, int take) {
           kDegToRad * Eigen::Vector3d(ja[3 * j], ja[3 * j + 1], ja[3 * j + 2]);
     }
     if (rec.pose.present) {
-      const double tq = rec.pose.alignment == StreamAlignment::kTimestamp ? tj : s.t + pose.time.front();
+      const double tq =
+          rec.pose.alignment == StreamAlignment::kTimestamp ? tj : s.t + pose.time.front();
       int i = 0;
       double w = 0.0;
       pose_cursor.locate(tq, i, w, rec.pose.held_samples);
@@ -226,7 +238,8 @@ Recording readRecording(const fs::path& folder, int take) {
         const double* pa = a + 7 * seg;
         const double* pb = b + 7 * seg;
         const auto us = static_cast<std::size_t>(seg);
-        s.segment_position[us] = (1.0 - w) * Eigen::Vector3d(pa[0], pa[1], pa[2]) + w * Eigen::Vector3d(pb[0], pb[1], pb[2]);
+        s.segment_position[us] = (1.0 - w) * Eigen::Vector3d(pa[0], pa[1], pa[2]) +
+                                 w * Eigen::Vector3d(pb[0], pb[1], pb[2]);
         const Eigen::Quaterniond qa(pa[3], pa[4], pa[5], pa[6]);
         const Eigen::Quaterniond qb(pb[3], pb[4], pb[5], pb[6]);
         s.segment_orientation[us] = qa.slerp(w, qb).normalized();
@@ -234,7 +247,8 @@ Recording readRecording(const fs::path& folder, int take) {
       s.has_segment_poses = true;
     }
     if (rec.com.present) {
-      const double tc = rec.com.alignment == StreamAlignment::kTimestamp ? tj : s.t + com.time.front();
+      const double tc =
+          rec.com.alignment == StreamAlignment::kTimestamp ? tj : s.t + com.time.front();
       int i = 0;
       double w = 0.0;
       com_cursor.locate(tc, i, w, rec.com.held_samples);

@@ -1,5 +1,6 @@
 #pragma once
-// Strict whitespace-separated number parsing shared by the mocap readers (no locale, no silent garbage).
+// Strict whitespace-separated number parsing shared by the mocap readers (no locale, no silent
+// garbage).
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -7,7 +8,9 @@
 
 namespace locoman::mocap::detail {
 
-inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+inline bool isSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+}
 
 inline bool isBlank(std::string_view s) {
   for (char c : s) {

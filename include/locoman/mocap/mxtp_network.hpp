@@ -1,7 +1,8 @@
 #pragma once
 /// \file
-/// \brief UDP transport of the MXTP stream (POSIX sockets): a live receiver for the Xsens MVN network streamer
-/// and a sender / replay tool that streams a recording as MXTP datagrams (to test the receiver end to end).
+/// \brief UDP transport of the MXTP stream (POSIX sockets): a live receiver for the Xsens MVN
+/// network streamer and a sender / replay tool that streams a recording as MXTP datagrams (to test
+/// the receiver end to end).
 
 #include <cstdint>
 #include <span>
@@ -25,13 +26,14 @@ struct Endpoint {
 
 /// \brief Receiver configuration.
 struct ReceiverSettings {
-  Endpoint bind;                          ///< address to bind (loopback by default; "0.0.0.0" for any); port 0 = any
-  AssemblerSettings assembly;             ///< which types make a complete sample
-  int receive_buffer_bytes = 1 << 20;     ///< SO_RCVBUF request (the kernel may cap it)
-  int max_datagram_bytes = 4096;          ///< longer datagrams are counted as oversized and dropped
+  Endpoint bind;  ///< address to bind (loopback by default; "0.0.0.0" for any); port 0 = any
+  AssemblerSettings assembly;          ///< which types make a complete sample
+  int receive_buffer_bytes = 1 << 20;  ///< SO_RCVBUF request (the kernel may cap it)
+  int max_datagram_bytes = 4096;       ///< longer datagrams are counted as oversized and dropped
 };
 
-/// \brief Live MXTP receiver. The constructor binds (and allocates); poll() is noexcept and allocation-free.
+/// \brief Live MXTP receiver. The constructor binds (and allocates); poll() is noexcept and
+/// allocation-free.
 class Receiver {
  public:
   enum class PollStatus {
@@ -49,8 +51,12 @@ class Receiver {
   PollStatus poll(HumanSample& out, int timeout_ms) noexcept;
   /// \brief The port actually bound (useful with port 0).
   [[nodiscard]] std::uint16_t port() const noexcept { return port_; }
-  [[nodiscard]] const ReceiverStatistics& statistics() const noexcept { return assembler_.statistics(); }
-  [[nodiscard]] std::uint32_t lastSampleCounter() const noexcept { return assembler_.sampleCounter(); }
+  [[nodiscard]] const ReceiverStatistics& statistics() const noexcept {
+    return assembler_.statistics();
+  }
+  [[nodiscard]] std::uint32_t lastSampleCounter() const noexcept {
+    return assembler_.sampleCounter();
+  }
   /// \brief Seconds (monotonic clock) since the last delivered sample; infinity before the first.
   [[nodiscard]] double secondsSinceLastSample() const noexcept;
   [[nodiscard]] int lastErrno() const noexcept { return last_errno_; }
@@ -72,7 +78,8 @@ class Sender {
   ~Sender();
   Sender(const Sender&) = delete;
   Sender& operator=(const Sender&) = delete;
-  /// \brief Encodes and sends one sample; false if a datagram could not be sent (counted in sendErrors()).
+  /// \brief Encodes and sends one sample; false if a datagram could not be sent (counted in
+  /// sendErrors()).
   bool send(const HumanSample& sample, std::uint32_t sample_counter) noexcept;
   /// \brief Sends raw bytes as one datagram (tests: garbage, truncated, reordered streams).
   bool sendRaw(std::span<const std::uint8_t> datagram) noexcept;
@@ -90,9 +97,9 @@ class Sender {
 
 /// \brief Replay options.
 struct ReplayOptions {
-  double rate = 1.0;                 ///< playback speed (1 = real time); 0 = as fast as possible
-  std::uint32_t first_counter = 0;   ///< sample counter of the first sample (then +1 per sample)
-  int loops = 1;                     ///< times to play the recording (>= 1)
+  double rate = 1.0;                ///< playback speed (1 = real time); 0 = as fast as possible
+  std::uint32_t first_counter = 0;  ///< sample counter of the first sample (then +1 per sample)
+  int loops = 1;                    ///< times to play the recording (>= 1)
 };
 
 /// \brief What a replay did.
@@ -103,9 +110,10 @@ struct ReplayResult {
   double wall_seconds = 0.0;
 };
 
-/// \brief Sends `samples` in order, sample k at wall time (t_k - t_0) / rate after the start (pacing by
-/// sleep_until on the steady clock). Time codes are t * 1000 ms (plus the recording duration per loop).
-/// \throws std::invalid_argument on a negative rate or loops < 1.
-ReplayResult replay(const std::vector<HumanSample>& samples, Sender& sender, const ReplayOptions& options = {});
+/// \brief Sends `samples` in order, sample k at wall time (t_k - t_0) / rate after the start
+/// (pacing by sleep_until on the steady clock). Time codes are t * 1000 ms (plus the recording
+/// duration per loop). \throws std::invalid_argument on a negative rate or loops < 1.
+ReplayResult replay(const std::vector<HumanSample>& samples, Sender& sender,
+                    const ReplayOptions& options = {});
 
 }  // namespace locoman::mocap::mxtp

@@ -1,5 +1,6 @@
-// The BVH reader and its forward kinematics: hand-computed poses of a synthetic file and of the first frame of
-// the Xsens export, bone lengths on every frame, the MVN mapping, Euler ZXY, and bad input.
+// The BVH reader and its forward kinematics: hand-computed poses of a synthetic file and of the
+// first frame of the Xsens export, bone lengths on every frame, the MVN mapping, Euler ZXY, and bad
+// input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -41,7 +42,8 @@ Frame Time: 0.5
 0 0 0 0 0 0 0 0 0
 )";
 
-fs::path writeBvh(const testing::ScratchDir& dir, const std::string& name, const std::string& text) {
+fs::path writeBvh(const testing::ScratchDir& dir, const std::string& name,
+                  const std::string& text) {
   const fs::path p = dir.path / name;
   testing::writeText(p, text);
   return p;
@@ -83,19 +85,23 @@ TEST(Bvh, FirstFrameOfTheXsensExportByHand) {
   const std::vector<double> v = testing::numbersOfLine(path, 140);
   ASSERT_EQ(v.size(), 72u);
   for (int c = 0; c < 72; ++c) EXPECT_EQ(m.frames(0, c), v[static_cast<std::size_t>(c)]);
-  // Hips: position (0, 86.390162, 0), Yrotation 0, Xrotation -5.826342, Zrotation 0. Chest: X 11.116423.
-  // Chest2: X -5.290081. Every rotation is about x, so the chain is planar and has a closed form.
+  // Hips: position (0, 86.390162, 0), Yrotation 0, Xrotation -5.826342, Zrotation 0. Chest:
+  // X 11.116423. Chest2: X -5.290081. Every rotation is about x, so the chain is planar and has a
+  // closed form.
   ASSERT_EQ(v[3], 0.0);
   ASSERT_EQ(v[5], 0.0);
   ASSERT_EQ(v[6], 0.0);
   ASSERT_EQ(v[8], 0.0);
   auto rotX = [](double deg, double y, double z) {
     const double a = deg * kDeg;
-    return Eigen::Vector3d(0.0, y * std::cos(a) - z * std::sin(a), y * std::sin(a) + z * std::cos(a));
+    return Eigen::Vector3d(0.0, y * std::cos(a) - z * std::sin(a),
+                           y * std::sin(a) + z * std::cos(a));
   };
   const Eigen::Vector3d hips(0, 86.390162, 0);
-  const Eigen::Vector3d chest = hips + rotX(-5.826342, 11.495990, -0.022047);   // Chest OFFSET 0 11.495990 -0.022047
-  const Eigen::Vector3d chest2 = chest + rotX(-5.826342 + 11.116423, 9.325056, 0.040047);  // Chest2 OFFSET
+  const Eigen::Vector3d chest =
+      hips + rotX(-5.826342, 11.495990, -0.022047);  // Chest OFFSET 0 11.495990 -0.022047
+  const Eigen::Vector3d chest2 =
+      chest + rotX(-5.826342 + 11.116423, 9.325056, 0.040047);  // Chest2 OFFSET
   const Eigen::Vector3d chest3 = chest2 + rotX(-5.826342 + 11.116423 - 5.290081, 8.424026, 0.0);
   BvhPose pose;
   bvhForwardKinematics(m, 0, pose);
@@ -117,7 +123,9 @@ TEST(Bvh, BoneLengthsHoldOnEveryFrame) {
         const auto p = static_cast<std::size_t>(m.joints[j].parent);
         const double len = (pose.position[j] - pose.position[p]).norm();
         worst = std::max(worst, std::abs(len - m.joints[j].offset.norm()));
-        worst = std::max(worst, (pose.rotation[j].transpose() * pose.rotation[j] - Eigen::Matrix3d::Identity()).norm());
+        worst = std::max(
+            worst,
+            (pose.rotation[j].transpose() * pose.rotation[j] - Eigen::Matrix3d::Identity()).norm());
       }
     }
     EXPECT_LT(worst, 1e-9) << name;
@@ -131,7 +139,8 @@ TEST(Bvh, EulerZxyRoundTrip) {
     const Eigen::Vector3d e(U(rng), 2 * U(rng), 2 * U(rng));  // x within (-pi/2, pi/2)
     const Eigen::Matrix3d R = (Eigen::AngleAxisd(e.z(), Eigen::Vector3d::UnitZ()) *
                                Eigen::AngleAxisd(e.x(), Eigen::Vector3d::UnitX()) *
-                               Eigen::AngleAxisd(e.y(), Eigen::Vector3d::UnitY())).toRotationMatrix();
+                               Eigen::AngleAxisd(e.y(), Eigen::Vector3d::UnitY()))
+                                  .toRotationMatrix();
     EXPECT_LT((eulerZXY(R) - e).norm(), 1e-9);
   }
 }
@@ -141,7 +150,8 @@ TEST(Bvh, MappingToMvnAndAgreementWithTheMvnxOfTheSameTake) {
   const BvhMvnMap map = mapBvhToMvn(m);
   EXPECT_EQ(map.segmentsMapped(), 23);
   EXPECT_EQ(map.jointsMapped(), 22);
-  EXPECT_EQ(map.segment[static_cast<std::size_t>(Segment::kRightUpperArm)], m.find("RightShoulder"));
+  EXPECT_EQ(map.segment[static_cast<std::size_t>(Segment::kRightUpperArm)],
+            m.find("RightShoulder"));
   const std::vector<HumanSample> bvh = toHumanSamples(m);
   ASSERT_EQ(bvh.size(), 112u);
   EXPECT_TRUE(bvh[0].has_segment_poses);
@@ -152,9 +162,10 @@ TEST(Bvh, MappingToMvnAndAgreementWithTheMvnxOfTheSameTake) {
   const double dz = bvh[0].segment_position[6].z() - bvh[0].segment_position[0].z();
   EXPECT_GT(dz, 0.5);
   EXPECT_LT(dz, 0.8);
-  // The same take exported as MVNX: BVH frame k is MVNX frame k for k >= 1 (BVH frame 0 is the reference pose).
-  // Segment positions relative to the pelvis (the upper-body take's pelvis is at the MVNX origin) and segment
-  // orientations agree; so do the trunk joint angles, but not the arm joint angles (see bvh_reader.hpp).
+  // The same take exported as MVNX: BVH frame k is MVNX frame k for k >= 1 (BVH frame 0 is the
+  // reference pose). Segment positions relative to the pelvis (the upper-body take's pelvis is at
+  // the MVNX origin) and segment orientations agree; so do the trunk joint angles, but not the arm
+  // joint angles (see bvh_reader.hpp).
   const MvnxFile x = readMvnx(testing::mocapDataDir() / "xsens_test_mocap.mvnx");
   ASSERT_EQ(x.frames.size(), bvh.size());
   double worst_pos = 0.0, worst_rot = 0.0, worst_trunk = 0.0, worst_neck = 0.0, worst_arm = 0.0;
@@ -163,20 +174,24 @@ TEST(Bvh, MappingToMvnAndAgreementWithTheMvnxOfTheSameTake) {
       const Eigen::Vector3d rb = bvh[k].segment_position[g] - bvh[k].segment_position[0];
       const Eigen::Vector3d rx = x.frames[k].segment_position[g] - x.frames[k].segment_position[0];
       worst_pos = std::max(worst_pos, (rb - rx).norm());
-      worst_rot = std::max(worst_rot, bvh[k].segment_orientation[g].angularDistance(x.frames[k].segment_orientation[g]));
+      worst_rot = std::max(worst_rot, bvh[k].segment_orientation[g].angularDistance(
+                                          x.frames[k].segment_orientation[g]));
     }
     for (std::size_t j = 0; j < 6; ++j) {
       const double e = (bvh[k].joint_angles[j] - x.frames[k].joint_angles[j]).cwiseAbs().maxCoeff();
       (j < 4 ? worst_trunk : worst_neck) = std::max(j < 4 ? worst_trunk : worst_neck, e);
     }
     const auto elbow = static_cast<std::size_t>(Joint::kLeftElbow);
-    worst_arm = std::max(worst_arm, (bvh[k].joint_angles[elbow] - x.frames[k].joint_angles[elbow]).cwiseAbs().maxCoeff());
+    worst_arm = std::max(
+        worst_arm,
+        (bvh[k].joint_angles[elbow] - x.frames[k].joint_angles[elbow]).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(worst_pos, 0.003);
   EXPECT_LT(worst_rot, 0.1 * kDeg);
   EXPECT_LT(worst_trunk, 2.5 * kDeg);
   EXPECT_LT(worst_neck, 5.0 * kDeg);
-  EXPECT_GT(worst_arm, 45.0 * kDeg);  // the documented limitation: MVN's elbow zero has the forearm pronated
+  EXPECT_GT(worst_arm,
+            45.0 * kDeg);  // the documented limitation: MVN's elbow zero has the forearm pronated
   // The knee flexion of the legs is zero in this upper-body take (legs not tracked), in both files.
   EXPECT_NEAR(bvh[60].joint_angles[static_cast<std::size_t>(Joint::kRightKnee)].norm(), 0.0, 1e-9);
 }
@@ -196,7 +211,8 @@ TEST(Bvh, CmuSkeletonsMapWhereNamesAllow) {
   // Standing hip height of a walking adult: 0.8-1.0 m.
   EXPECT_GT(s[100].segment_position[0].z(), 0.8);
   EXPECT_LT(s[100].segment_position[0].z(), 1.05);
-  // Knee flexion (z) during a walk: 0 to about 70 deg, never hyperextended; the walk covers about 3.9 m.
+  // Knee flexion (z) during a walk: 0 to about 70 deg, never hyperextended; the walk covers
+  // about 3.9 m.
   for (auto jn : {Joint::kLeftKnee, Joint::kRightKnee}) {
     double lo = 1e9, hi = -1e9;
     for (const auto& h : s) {
@@ -207,7 +223,8 @@ TEST(Bvh, CmuSkeletonsMapWhereNamesAllow) {
     EXPECT_GT(hi, 55 * kDeg);
     EXPECT_LT(hi, 85 * kDeg);
   }
-  EXPECT_NEAR((s.back().segment_position[0] - s.front().segment_position[0]).head<2>().norm(), 3.9, 0.2);
+  EXPECT_NEAR((s.back().segment_position[0] - s.front().segment_position[0]).head<2>().norm(), 3.9,
+              0.2);
   EXPECT_THROW((void)toHumanSamples(walk, {1.0, true, 600}), std::invalid_argument);
 }
 
@@ -229,15 +246,21 @@ TEST(Bvh, BadInputGivesFileLineExpectedFound) {
     s.replace(s.find(a), a.size(), b);
     return s;
   };
-  expectBvhError(replaced("CHANNELS 3 Xrotation", "CHANNELS 4 Xrotation"), 9, "expected 3 or 6, found 4");
-  expectBvhError(replaced("Yrotation Zrotation\n", "Yrotation Wrotation\n"), 9, "found 'Wrotation'");
-  expectBvhError(replaced("1 2 3 90 0 0 90 0 0", "1 2 3 90 0 0 90 0"), 19, "frame 0: expected 9 values");
-  expectBvhError(replaced("0 0 0 0 0 0 0 0 0", "0 0 0 0 0 0 0 0 x"), 20, "frame 1 value 9: expected a number, found 'x'");
+  expectBvhError(replaced("CHANNELS 3 Xrotation", "CHANNELS 4 Xrotation"), 9,
+                 "expected 3 or 6, found 4");
+  expectBvhError(replaced("Yrotation Zrotation\n", "Yrotation Wrotation\n"), 9,
+                 "found 'Wrotation'");
+  expectBvhError(replaced("1 2 3 90 0 0 90 0 0", "1 2 3 90 0 0 90 0"), 19,
+                 "frame 0: expected 9 values");
+  expectBvhError(replaced("0 0 0 0 0 0 0 0 0", "0 0 0 0 0 0 0 0 x"), 20,
+                 "frame 1 value 9: expected a number, found 'x'");
   expectBvhError(replaced("0 0 0 0 0 0 0 0 0\n", ""), 19, "expected 2 frames");
   expectBvhError(replaced("Frames: 2", "Frames: 1"), 20, "found more");
   expectBvhError(replaced("Frames: 2", "Frames: two"), 17, "Frames: expected a positive integer");
-  expectBvhError(replaced("OFFSET 10 0 0", "OFFSET 10 0 nan"), 8, "expected a finite number, found 'nan'");
-  expectBvhError(replaced("    }\n  }\n}", "    }\n  }\n"), 16, "expected 'JOINT', 'End Site' or '}', found 'MOTION'");
+  expectBvhError(replaced("OFFSET 10 0 0", "OFFSET 10 0 nan"), 8,
+                 "expected a finite number, found 'nan'");
+  expectBvhError(replaced("    }\n  }\n}", "    }\n  }\n"), 16,
+                 "expected 'JOINT', 'End Site' or '}', found 'MOTION'");
   expectBvhError("HIERARCHY\nROOT", 2, "found the end of the file");
   EXPECT_THROW((void)readBvh("/nonexistent.bvh"), ParseError);
 }
@@ -245,7 +268,8 @@ TEST(Bvh, BadInputGivesFileLineExpectedFound) {
 }  // namespace
 }  // namespace locoman::mocap
 
-// Robustness: the files cut at random places or with random bytes changed either read or throw ParseError.
+// Robustness: the files cut at random places or with random bytes changed either read or throw
+// ParseError.
 namespace locoman::mocap {
 namespace {
 
@@ -279,13 +303,15 @@ void fuzzFile(const std::filesystem::path& source, const std::string& ext, Reade
 }
 
 TEST(Bvh, DamagedFilesReadOrThrowParseError) {
-  fuzzFile(testing::mocapDataDir() / "xsens_test_mocap.bvh", ".bvh",
-           [](const std::filesystem::path& p) { (void)toHumanSamples(readBvh(p)); }, 60);
+  fuzzFile(
+      testing::mocapDataDir() / "xsens_test_mocap.bvh", ".bvh",
+      [](const std::filesystem::path& p) { (void)toHumanSamples(readBvh(p)); }, 60);
 }
 
 TEST(Mvnx, DamagedFilesReadOrThrowParseError) {
-  fuzzFile(testing::mocapDataDir() / "xsens_Meri-020.mvnx", ".mvnx",
-           [](const std::filesystem::path& p) { (void)readMvnx(p); }, 60);
+  fuzzFile(
+      testing::mocapDataDir() / "xsens_Meri-020.mvnx", ".mvnx",
+      [](const std::filesystem::path& p) { (void)readMvnx(p); }, 60);
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 #pragma once
-// Helpers of the mocap tests: an independent, deliberately naive reader of single lines of the data files, and
-// a scratch folder.
+// Helpers of the mocap tests: an independent, deliberately naive reader of single lines of the data
+// files, and a scratch folder.
 #include <unistd.h>
 
 #include <filesystem>

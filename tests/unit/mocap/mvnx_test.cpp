@@ -1,4 +1,5 @@
-// The MVNX reader (versions 3 and 4) against an independent text search of the files, and bad input.
+// The MVNX reader (versions 3 and 4) against an independent text search of the files, and bad
+// input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -24,7 +25,8 @@ std::string readText(const fs::path& p) {
 }
 
 /// Independent: the numbers inside the first <tag>...</tag> after the n-th occurrence of `anchor`.
-std::vector<double> elementAfter(const std::string& text, const std::string& anchor, int n, const std::string& tag) {
+std::vector<double> elementAfter(const std::string& text, const std::string& anchor, int n,
+                                 const std::string& tag) {
   std::size_t pos = 0;
   for (int i = 0; i <= n; ++i) {
     pos = text.find(anchor, i == 0 ? 0 : pos + 1);
@@ -65,18 +67,21 @@ TEST(Mvnx, Version3FileMatchesItsText) {
     ASSERT_TRUE(s.has_joint_angles && s.has_segment_poses && s.has_com);
     EXPECT_FALSE(s.has_foot_contacts);  // MVNX 3 has no footContacts
     for (std::size_t j = 0; j < 22; ++j) {
-      for (int c = 0; c < 3; ++c) EXPECT_NEAR(s.joint_angles[j][c], ja[3 * j + static_cast<std::size_t>(c)] * kDeg, 1e-12);
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(s.joint_angles[j][c], ja[3 * j + static_cast<std::size_t>(c)] * kDeg, 1e-12);
     }
     for (std::size_t g = 0; g < 23; ++g) {
       const Eigen::Quaterniond qf(q[4 * g], q[4 * g + 1], q[4 * g + 2], q[4 * g + 3]);
       EXPECT_NEAR(s.segment_orientation[g].norm(), 1.0, 1e-12);
       EXPECT_NEAR(std::abs(s.segment_orientation[g].dot(qf.normalized())), 1.0, 1e-12);
       EXPECT_NEAR(qf.norm(), 1.0, 1e-5);  // the file's own quaternions are unit to its 6 decimals
-      for (int c = 0; c < 3; ++c) EXPECT_EQ(s.segment_position[g][c], p[3 * g + static_cast<std::size_t>(c)]);
+      for (int c = 0; c < 3; ++c)
+        EXPECT_EQ(s.segment_position[g][c], p[3 * g + static_cast<std::size_t>(c)]);
     }
     for (int c = 0; c < 3; ++c) EXPECT_EQ(s.com[c], com[static_cast<std::size_t>(c)]);
   }
-  // v3 names the shoulder joints jRightC7Shoulder / jLeftC7Shoulder: they land in jRight/LeftT4Shoulder (6, 10).
+  // v3 names the shoulder joints jRightC7Shoulder / jLeftC7Shoulder: they land in
+  // jRight/LeftT4Shoulder (6, 10).
   const std::vector<double> ja0 = elementAfter(text, "type=\"normal\"", 0, "jointAngle");
   EXPECT_NEAR(f.frames[0].joint_angles[6].z(), ja0[3 * 6 + 2] * kDeg, 1e-12);
   EXPECT_NEAR(f.frames[0].joint_angles[10].x(), ja0[3 * 10] * kDeg, 1e-12);
@@ -106,7 +111,8 @@ TEST(Mvnx, Version4FileWithFootContactsAndReferenceFrames) {
     EXPECT_EQ(s.left_foot_contact, fc[0] == 1 || fc[1] == 1);
     EXPECT_EQ(s.right_foot_contact, fc[2] == 1 || fc[3] == 1);
     ++contacts_checked;
-    for (std::size_t j = 0; j < 22; ++j) EXPECT_NEAR(s.joint_angles[j].z(), ja[3 * j + 2] * kDeg, 1e-12);
+    for (std::size_t j = 0; j < 22; ++j)
+      EXPECT_NEAR(s.joint_angles[j].z(), ja[3 * j + 2] * kDeg, 1e-12);
   }
   EXPECT_EQ(contacts_checked, 3);
   // The identity reference frame: all orientations identity; the T-pose: the hands far apart.
@@ -131,11 +137,13 @@ void expectMvnxError(const std::string& xml, int line, const std::string& text) 
 
 /// A minimal valid v4 document with one frame; `frame` replaces the frame's content.
 std::string minimalMvnx(const std::string& frame, const std::string& version = "4") {
-  std::string s = "<?xml version=\"1.0\"?>\n<mvnx version=\"" + version + "\">\n<subject frameRate=\"60\">\n<segments>\n";
+  std::string s = "<?xml version=\"1.0\"?>\n<mvnx version=\"" + version +
+                  "\">\n<subject frameRate=\"60\">\n<segments>\n";
   for (auto n : kSegmentNames) s += "<segment label=\"" + std::string(n) + "\"/>\n";
   s += "</segments>\n<joints>\n";
   for (auto n : kJointNames) s += "<joint label=\"" + std::string(n) + "\"/>\n";
-  s += "</joints>\n<frames>\n<frame time=\"0\" index=\"0\" ms=\"0\" type=\"normal\">\n" + frame + "</frame>\n</frames>\n</subject>\n</mvnx>\n";
+  s += "</joints>\n<frames>\n<frame time=\"0\" index=\"0\" ms=\"0\" type=\"normal\">\n" + frame +
+       "</frame>\n</frames>\n</subject>\n</mvnx>\n";
   return s;
 }
 
@@ -146,27 +154,28 @@ std::string repeat(const std::string& v, int n) {
 }
 
 TEST(Mvnx, BadInputGivesFileLineExpectedFound) {
-  const std::string pose = "<orientation>" + repeat("1 0 0 0", 23) + "</orientation>\n<position>" + repeat("0 0 1", 23) +
-                           "</position>\n";
+  const std::string pose = "<orientation>" + repeat("1 0 0 0", 23) + "</orientation>\n<position>" +
+                           repeat("0 0 1", 23) + "</position>\n";
   // The minimal document is valid.
   {
     testing::ScratchDir dir("locoman_mvnx_ok");
-    testing::writeText(dir.path / "ok.mvnx", minimalMvnx(pose + "<centerOfMass>0 0 1</centerOfMass>\n"));
+    testing::writeText(dir.path / "ok.mvnx",
+                       minimalMvnx(pose + "<centerOfMass>0 0 1</centerOfMass>\n"));
     const MvnxFile f = readMvnx(dir.path / "ok.mvnx");
     ASSERT_EQ(f.frames.size(), 1u);
     EXPECT_TRUE(f.frames[0].has_com);
     EXPECT_FALSE(f.frames[0].has_joint_angles);
   }
-  // Lines: 1 <?xml>, 2 <mvnx>, 3 <subject>, 4 <segments>, 5-27 segments, 28, 29 <joints>, 30-51 joints, 52, 53
-  // <frames>, 54 <frame>, then its children one per line.
+  // Lines: 1 <?xml>, 2 <mvnx>, 3 <subject>, 4 <segments>, 5-27 segments, 28, 29 <joints>, 30-51
+  // joints, 52, 53 <frames>, 54 <frame>, then its children one per line.
   const int frame_line = 54;
-  expectMvnxError(minimalMvnx("<orientation>" + repeat("1 0 0 0", 22) + "</orientation>\n<position>" +
-                              repeat("0 0 1", 23) + "</position>\n"),
+  expectMvnxError(minimalMvnx("<orientation>" + repeat("1 0 0 0", 22) +
+                              "</orientation>\n<position>" + repeat("0 0 1", 23) + "</position>\n"),
                   frame_line + 1, "<orientation>: expected 92 values, found 88");
-  expectMvnxError(minimalMvnx(pose + "<jointAngle>" + repeat("1", 65) + " nan</jointAngle>\n"), frame_line + 3,
-                  "value 66: expected a finite number, found 'nan'");
-  expectMvnxError(minimalMvnx("<orientation>" + repeat("0 0 0 0", 23) + "</orientation>\n<position>" +
-                              repeat("0 0 1", 23) + "</position>\n"),
+  expectMvnxError(minimalMvnx(pose + "<jointAngle>" + repeat("1", 65) + " nan</jointAngle>\n"),
+                  frame_line + 3, "value 66: expected a finite number, found 'nan'");
+  expectMvnxError(minimalMvnx("<orientation>" + repeat("0 0 0 0", 23) +
+                              "</orientation>\n<position>" + repeat("0 0 1", 23) + "</position>\n"),
                   frame_line + 1, "expected a unit quaternion");
   expectMvnxError(minimalMvnx(pose, "5"), 2, "version: expected 3 or 4, found 5");
   expectMvnxError(minimalMvnx(pose + "<centerOfMass>0 0 one</centerOfMass>\n"), frame_line + 3,
@@ -175,7 +184,8 @@ TEST(Mvnx, BadInputGivesFileLineExpectedFound) {
                   "without a <footContactDefinition>");
   std::string renamed = minimalMvnx(pose);
   renamed.replace(renamed.find("\"RightToe\""), 10, "\"RightToes\"");
-  expectMvnxError(renamed, 23, "expected one of the 23 MVN segment names (once each), found 'RightToes'");
+  expectMvnxError(renamed, 23,
+                  "expected one of the 23 MVN segment names (once each), found 'RightToes'");
   std::string broken = minimalMvnx(pose);
   broken.replace(broken.find("</frames>"), 9, "</frame>");
   testing::ScratchDir dir("locoman_mvnx_xml");

@@ -1,5 +1,8 @@
-// MXTP encoding and reassembly: the byte layout against an independent big-endian decode, encode/decode round
-// trips, multi-datagram samples in any order, duplicates, reordering, loss, bad datagrams, and no allocation.
+// MXTP encoding and reassembly: the byte layout against an independent big-endian decode,
+// encode/decode round trips, multi-datagram samples in any order, duplicates, reordering, loss, bad
+// datagrams, and no allocation.
+#include "locoman/mocap/mxtp.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +12,6 @@
 #include <random>
 
 #include "alloc_counter.hpp"
-#include "locoman/mocap/mxtp.hpp"
 #include "locoman/mocap/recording.hpp"
 #include "mocap_test_util.hpp"
 
@@ -20,7 +22,8 @@ using Bytes = std::vector<std::uint8_t>;
 
 // Independent big-endian readers (byte arithmetic, then memcpy into a float).
 std::uint32_t be32(const Bytes& b, std::size_t o) {
-  return static_cast<std::uint32_t>(b[o]) * 16777216u + static_cast<std::uint32_t>(b[o + 1]) * 65536u +
+  return static_cast<std::uint32_t>(b[o]) * 16777216u +
+         static_cast<std::uint32_t>(b[o + 1]) * 65536u +
          static_cast<std::uint32_t>(b[o + 2]) * 256u + static_cast<std::uint32_t>(b[o + 3]);
 }
 float beFloat(const Bytes& b, std::size_t o) {
@@ -36,12 +39,14 @@ HumanSample knownSample(double t, int seed) {
   s.t = t;
   s.has_segment_poses = s.has_joint_angles = s.has_com = true;
   for (int k = 0; k < kNumSegments; ++k) {
-    s.segment_position[static_cast<std::size_t>(k)] = Eigen::Vector3d(0.01 * k + seed, -0.02 * k, 1.0 + 0.03 * k);
-    s.segment_orientation[static_cast<std::size_t>(k)] =
-        Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * k + 0.01 * seed, Eigen::Vector3d(1, 2, 3 + k).normalized()));
+    s.segment_position[static_cast<std::size_t>(k)] =
+        Eigen::Vector3d(0.01 * k + seed, -0.02 * k, 1.0 + 0.03 * k);
+    s.segment_orientation[static_cast<std::size_t>(k)] = Eigen::Quaterniond(
+        Eigen::AngleAxisd(0.1 * k + 0.01 * seed, Eigen::Vector3d(1, 2, 3 + k).normalized()));
   }
   for (int j = 0; j < kNumJoints; ++j) {
-    s.joint_angles[static_cast<std::size_t>(j)] = Eigen::Vector3d(0.01 * j, -0.02 * j + 0.001 * seed, 0.5 - 0.03 * j);
+    s.joint_angles[static_cast<std::size_t>(j)] =
+        Eigen::Vector3d(0.01 * j, -0.02 * j + 0.001 * seed, 0.5 - 0.03 * j);
   }
   s.com = Eigen::Vector3d(0.1 + seed, 0.2, 0.95);
   return s;
@@ -74,10 +79,12 @@ void expectSameSample(const HumanSample& sent, const HumanSample& got) {
     const auto uj = static_cast<std::size_t>(j);
     for (int c = 0; c < 3; ++c) {
       // float32 of the angle in degrees: relative 6e-8.
-      EXPECT_NEAR(got.joint_angles[uj][c], sent.joint_angles[uj][c], 1e-7 * std::max(1.0, std::abs(sent.joint_angles[uj][c])));
+      EXPECT_NEAR(got.joint_angles[uj][c], sent.joint_angles[uj][c],
+                  1e-7 * std::max(1.0, std::abs(sent.joint_angles[uj][c])));
     }
   }
-  for (int c = 0; c < 3; ++c) EXPECT_NEAR(got.com[c], sent.com[c], 1e-7 * std::max(1.0, std::abs(sent.com[c])));
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(got.com[c], sent.com[c], 1e-7 * std::max(1.0, std::abs(sent.com[c])));
 }
 
 TEST(Mxtp, ByteLayoutOfPoseJointAndComDatagrams) {
@@ -160,7 +167,8 @@ TEST(Mxtp, SplitSamplesReassembleInAnyOrder) {
     std::shuffle(d.begin(), d.end(), rng);
     for (std::size_t i = 0; i < d.size(); ++i) {
       const auto r = a.feed(d[i].data(), d[i].size());
-      ASSERT_EQ(r, i + 1 == d.size() ? Assembler::FeedResult::kSampleReady : Assembler::FeedResult::kAccepted);
+      ASSERT_EQ(r, i + 1 == d.size() ? Assembler::FeedResult::kSampleReady
+                                     : Assembler::FeedResult::kAccepted);
     }
     expectSameSample(s, a.sample());
   }
@@ -176,9 +184,10 @@ TEST(Mxtp, ReorderedAndDuplicatedSequence) {
   Encoder e;
   e.configure(es);
   std::vector<std::vector<Bytes>> samples;
-  for (std::uint32_t c = 0; c < 12; ++c) samples.push_back(encodeAll(e, knownSample(0.1 * c, static_cast<int>(c)), c));
-  // Interleave neighbouring samples: all of sample k+1 but its last datagram, then all of sample k, then the rest.
-  // Duplicate every third datagram right away.
+  for (std::uint32_t c = 0; c < 12; ++c)
+    samples.push_back(encodeAll(e, knownSample(0.1 * c, static_cast<int>(c)), c));
+  // Interleave neighbouring samples: all of sample k+1 but its last datagram, then all of sample k,
+  // then the rest. Duplicate every third datagram right away.
   std::vector<Bytes> stream;
   int dups = 0;
   auto push = [&](const Bytes& b) {
@@ -197,14 +206,16 @@ TEST(Mxtp, ReorderedAndDuplicatedSequence) {
   Assembler a;
   std::vector<std::uint32_t> delivered;
   for (const Bytes& b : stream) {
-    if (a.feed(b.data(), b.size()) == Assembler::FeedResult::kSampleReady) delivered.push_back(a.sampleCounter());
+    if (a.feed(b.data(), b.size()) == Assembler::FeedResult::kSampleReady)
+      delivered.push_back(a.sampleCounter());
   }
   // Every sample is delivered, in counter order.
   ASSERT_EQ(delivered.size(), 12u);
   for (std::uint32_t c = 0; c < 12; ++c) EXPECT_EQ(delivered[c], c);
   const ReceiverStatistics& st = a.statistics();
   EXPECT_EQ(st.duplicates, static_cast<std::uint64_t>(dups));
-  EXPECT_EQ(st.reordered, 6u * 5u);  // the 5 datagrams of each even sample arrive after the odd one's
+  EXPECT_EQ(st.reordered,
+            6u * 5u);  // the 5 datagrams of each even sample arrive after the odd one's
   EXPECT_EQ(st.lost_samples, 0u);
   EXPECT_EQ(st.incomplete_samples, 0u);
   // A datagram of an already delivered sample, and of an older one: rejected, counted.
@@ -247,7 +258,8 @@ TEST(Mxtp, BadDatagramsAreRejectedAndCounted) {
   Assembler a;
   using R = Assembler::FeedResult;
   // Garbage and short input.
-  const Bytes junk = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25};
+  const Bytes junk = {1,  2,  3,  4,  5,  6,  7,  8,  9,  10, 11, 12, 13,
+                      14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25};
   EXPECT_EQ(a.feed(junk.data(), junk.size()), R::kRejected);
   EXPECT_EQ(a.feed(junk.data(), 0), R::kRejected);
   EXPECT_EQ(a.feed(nullptr, 100), R::kRejected);
@@ -273,7 +285,8 @@ TEST(Mxtp, BadDatagramsAreRejectedAndCounted) {
   // Invalid values: a NaN position, a non-unit quaternion, segment ID 0.
   Bytes nan = good[0];
   const std::uint32_t qnan = 0x7fc00000u;
-  for (int b = 0; b < 4; ++b) nan[24 + 4 + static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(qnan >> (24 - 8 * b));
+  for (int b = 0; b < 4; ++b)
+    nan[24 + 4 + static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(qnan >> (24 - 8 * b));
   EXPECT_EQ(a.feed(nan.data(), nan.size()), R::kRejected);
   Bytes quat = good[0];
   quat[24 + 16] = 0x40;  // w = 2.x
@@ -318,7 +331,8 @@ TEST(Mxtp, RandomMutationsNeverCrashAndAreAllAccountedFor) {
       } else if (mode == 2) {
         b.resize(static_cast<std::size_t>(byte(rng)) % b.size());
       } else if (mode == 3) {
-        for (int k = 0; k < 8; ++k) b[static_cast<std::size_t>(byte(rng)) % b.size()] = static_cast<std::uint8_t>(byte(rng));
+        for (int k = 0; k < 8; ++k)
+          b[static_cast<std::size_t>(byte(rng)) % b.size()] = static_cast<std::uint8_t>(byte(rng));
       }
       a.feed(b.data(), b.size());
       ++fed;
@@ -334,7 +348,8 @@ TEST(Mxtp, RandomMutationsNeverCrashAndAreAllAccountedFor) {
 }
 
 TEST(Mxtp, EncodeAndFeedDoNotAllocate) {
-  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocation counting unavailable (sanitizer build)";
+  if (!testing::allocationCountingAvailable())
+    GTEST_SKIP() << "allocation counting unavailable (sanitizer build)";
   EncoderSettings es;
   es.segments_per_datagram = 4;
   Encoder e;
@@ -386,7 +401,8 @@ TEST(Mxtp, ACounterThatJumpsBackIsAStreamRestart) {
     for (int i = 0; i < n; ++i) r = a.feed(e.datagram(i).data(), e.datagram(i).size());
     return r;
   };
-  for (std::uint32_t c = 5000; c < 5010; ++c) ASSERT_EQ(sendSample(c), Assembler::FeedResult::kSampleReady);
+  for (std::uint32_t c = 5000; c < 5010; ++c)
+    ASSERT_EQ(sendSample(c), Assembler::FeedResult::kSampleReady);
   // A little older: late. Far older: the sender restarted.
   EXPECT_EQ(sendSample(4990), Assembler::FeedResult::kRejected);
   EXPECT_EQ(sendSample(0), Assembler::FeedResult::kSampleReady);
@@ -399,7 +415,9 @@ TEST(Mxtp, ACounterThatJumpsBackIsAStreamRestart) {
   std::uint64_t ready = 0;
   for (std::uint32_t c = 0xfffffffcu, k = 0; k < 8; ++c, ++k) {
     const int n = e.encode(knownSample(0.0, 0), c);
-    for (int i = 0; i < n; ++i) ready += w.feed(e.datagram(i).data(), e.datagram(i).size()) == Assembler::FeedResult::kSampleReady;
+    for (int i = 0; i < n; ++i)
+      ready +=
+          w.feed(e.datagram(i).data(), e.datagram(i).size()) == Assembler::FeedResult::kSampleReady;
   }
   EXPECT_EQ(ready, 8u);
   EXPECT_EQ(w.statistics().restarts, 0u);

@@ -1,5 +1,5 @@
-// The UDP receiver and sender on loopback, end to end: what is sent is what is received; bad datagrams, a
-// stopped stream, the replay tool, and an allocation-free poll.
+// The UDP receiver and sender on loopback, end to end: what is sent is what is received; bad
+// datagrams, a stopped stream, the replay tool, and an allocation-free poll.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -58,7 +58,8 @@ TEST(Network, SentEqualsReceivedOnLoopback) {
   const ReceiverStatistics& s = rx.statistics();
   EXPECT_EQ(s.samples, samples.size());
   EXPECT_EQ(s.datagrams, 5 * samples.size());
-  EXPECT_EQ(s.lost_samples + s.duplicates + s.garbage + s.truncated + s.oversized + s.wrong_size, 0u);
+  EXPECT_EQ(s.lost_samples + s.duplicates + s.garbage + s.truncated + s.oversized + s.wrong_size,
+            0u);
   EXPECT_EQ(tx.datagramsSent(), 5 * samples.size());
   EXPECT_EQ(tx.sendErrors(), 0u);
 }
@@ -89,7 +90,8 @@ TEST(Network, ReplayToolStreamsARecordingAtItsRate) {
   EXPECT_EQ(r.samples_sent, static_cast<int>(samples.size()));
   EXPECT_EQ(r.datagrams_sent, 3 * samples.size());
   EXPECT_EQ(r.send_errors, 0u);
-  // Paced: the wall time is the recording's duration over the rate (sleep_until never returns early).
+  // Paced: the wall time is the recording's duration over the rate (sleep_until never returns
+  // early).
   EXPECT_GE(r.wall_seconds, samples.back().t / opt.rate - 1e-3);
   ASSERT_EQ(received.size(), samples.size());
   for (std::size_t k = 0; k < samples.size(); ++k) {
@@ -138,7 +140,8 @@ TEST(Network, GarbageTruncatedAndOversizedDatagramsThenAStoppedStream) {
 }
 
 TEST(Network, PollDoesNotAllocate) {
-  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "allocation counting unavailable (sanitizer build)";
+  if (!testing::allocationCountingAvailable())
+    GTEST_SKIP() << "allocation counting unavailable (sanitizer build)";
   Receiver rx(anyPort());
   Sender tx({"127.0.0.1", rx.port()});
   const auto& samples = tn().samples;

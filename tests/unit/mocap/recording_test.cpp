@@ -1,5 +1,7 @@
-// The Xsens YARP-log recording reader, against independent parses of specific lines of the shipped recordings,
-// the MVN joint and segment order checked on known motions, and bad input.
+// The Xsens YARP-log recording reader, against independent parses of specific lines of the shipped
+// recordings, the MVN joint and segment order checked on known motions, and bad input.
+#include "locoman/mocap/recording.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,7 +12,6 @@
 #include <random>
 
 #include "locoman/core/error.hpp"
-#include "locoman/mocap/recording.hpp"
 #include "mocap_test_util.hpp"
 
 namespace locoman::mocap {
@@ -40,8 +41,8 @@ TEST(Recording, JointAnglesEqualTheFileLinesInRadians) {
     EXPECT_TRUE(s.has_joint_angles);
     for (int j = 0; j < kNumJoints; ++j) {
       for (int c = 0; c < 3; ++c) {
-        EXPECT_NEAR(s.joint_angles[static_cast<std::size_t>(j)][c], v[static_cast<std::size_t>(2 + 3 * j + c)] * kDeg,
-                    1e-12);
+        EXPECT_NEAR(s.joint_angles[static_cast<std::size_t>(j)][c],
+                    v[static_cast<std::size_t>(2 + 3 * j + c)] * kDeg, 1e-12);
       }
     }
   }
@@ -75,13 +76,16 @@ TEST(Recording, PoseAndComAreInterpolatedFromTheirOwnLines) {
     for (int sg = 0; sg < kNumSegments; ++sg) {
       const auto o = static_cast<std::size_t>(2 + 7 * sg);
       for (int c = 0; c < 3; ++c) {
-        const double expected = (1 - w) * pose[i][o + static_cast<std::size_t>(c)] + w * pose[i + 1][o + static_cast<std::size_t>(c)];
+        const double expected = (1 - w) * pose[i][o + static_cast<std::size_t>(c)] +
+                                w * pose[i + 1][o + static_cast<std::size_t>(c)];
         EXPECT_NEAR(s.segment_position[static_cast<std::size_t>(sg)][c], expected, 1e-9);
       }
-      // Orientation: between the two neighbours' (unit) quaternions, at the fraction w of the angle.
-      const Eigen::Quaterniond qa(pose[i][o + 3] / scale, pose[i][o + 4] / scale, pose[i][o + 5] / scale, pose[i][o + 6] / scale);
-      const Eigen::Quaterniond qb(pose[i + 1][o + 3] / scale, pose[i + 1][o + 4] / scale, pose[i + 1][o + 5] / scale,
-                                  pose[i + 1][o + 6] / scale);
+      // Orientation: between the two neighbours' (unit) quaternions, at the fraction w of the
+      // angle.
+      const Eigen::Quaterniond qa(pose[i][o + 3] / scale, pose[i][o + 4] / scale,
+                                  pose[i][o + 5] / scale, pose[i][o + 6] / scale);
+      const Eigen::Quaterniond qb(pose[i + 1][o + 3] / scale, pose[i + 1][o + 4] / scale,
+                                  pose[i + 1][o + 5] / scale, pose[i + 1][o + 6] / scale);
       const Eigen::Quaterniond& q = s.segment_orientation[static_cast<std::size_t>(sg)];
       EXPECT_NEAR(q.norm(), 1.0, 1e-12);
       const double total = qa.normalized().angularDistance(qb.normalized());
@@ -100,7 +104,8 @@ TEST(Recording, PoseAndComAreInterpolatedFromTheirOwnLines) {
 }
 
 TEST(Recording, EveryShippedRecordingReadsWithUnitQuaternions) {
-  const char* names[] = {"N-oneFoot", "N-shift", "N-squat", "Ntorso", "Nupperbody", "T-N", "Tbottle"};
+  const char* names[] = {"N-oneFoot",  "N-shift", "N-squat", "Ntorso",
+                         "Nupperbody", "T-N",     "Tbottle"};
   for (const char* name : names) {
     SCOPED_TRACE(name);
     const Recording rec = readRecording(recordingsDir() / name);
@@ -121,8 +126,9 @@ TEST(Recording, EveryShippedRecordingReadsWithUnitQuaternions) {
   }
 }
 
-// In four recordings the streams were dumped in separate sessions: the reader aligns them by their starts. The
-// check that this is right: the squat's lowest COM, lowest pelvis and deepest knee flexion coincide.
+// In four recordings the streams were dumped in separate sessions: the reader aligns them by their
+// starts. The check that this is right: the squat's lowest COM, lowest pelvis and deepest knee
+// flexion coincide.
 TEST(Recording, SeparatelyDumpedStreamsAlignByTheirStarts) {
   for (const char* name : {"N-squat", "Ntorso", "Nupperbody"}) {
     const Recording rec = readRecording(recordingsDir() / name);
@@ -137,36 +143,47 @@ TEST(Recording, SeparatelyDumpedStreamsAlignByTheirStarts) {
   auto argExtreme = [&](auto value, bool max) {
     std::size_t best = 0;
     for (std::size_t k = 0; k < rec.samples.size(); ++k) {
-      if (max ? value(rec.samples[k]) > value(rec.samples[best]) : value(rec.samples[k]) < value(rec.samples[best])) best = k;
+      if (max ? value(rec.samples[k]) > value(rec.samples[best])
+              : value(rec.samples[k]) < value(rec.samples[best]))
+        best = k;
     }
     return rec.samples[best].t;
   };
-  const double t_knee = argExtreme([](const HumanSample& s) { return s.joint_angles[jnt(Joint::kRightKnee)].z(); }, true);
+  const double t_knee = argExtreme(
+      [](const HumanSample& s) { return s.joint_angles[jnt(Joint::kRightKnee)].z(); }, true);
   const double t_com = argExtreme([](const HumanSample& s) { return s.com.z(); }, false);
-  const double t_pelvis = argExtreme([](const HumanSample& s) { return s.segment_position[seg(Segment::kPelvis)].z(); }, false);
+  const double t_pelvis = argExtreme(
+      [](const HumanSample& s) { return s.segment_position[seg(Segment::kPelvis)].z(); }, false);
   EXPECT_NEAR(t_com, t_knee, 0.3);
   EXPECT_NEAR(t_pelvis, t_knee, 0.3);
   // Depth of the squat: the pelvis goes down by more than 0.3 m.
   const double z0 = rec.samples.front().segment_position[seg(Segment::kPelvis)].z();
   double zmin = z0;
-  for (const auto& s : rec.samples) zmin = std::min(zmin, s.segment_position[seg(Segment::kPelvis)].z());
+  for (const auto& s : rec.samples)
+    zmin = std::min(zmin, s.segment_position[seg(Segment::kPelvis)].z());
   EXPECT_GT(z0 - zmin, 0.3);
 }
 
 // What the data say about the MVN joint order (jointAngles/ stream), values in degrees:
-// - N-squat: jRightKnee z and jLeftKnee z reach 114 and 111 (knee flexion); jRightHip z and jLeftHip z reach 68 and
-//   70 (hip flexion); no other joint's z exceeds 50. So the knees are joints 15 and 19, the hips 14 and 18, and z is
-//   flexion.
-// - T-N: jRightShoulder x and jLeftShoulder x are 79 and 78 in the T-pose at the start and 13 in the N-pose at the
+// - N-squat: jRightKnee z and jLeftKnee z reach 114 and 111 (knee flexion); jRightHip z and
+// jLeftHip z reach 68 and
+//   70 (hip flexion); no other joint's z exceeds 50. So the knees are joints 15 and 19, the hips 14
+//   and 18, and z is flexion.
+// - T-N: jRightShoulder x and jLeftShoulder x are 79 and 78 in the T-pose at the start and 13 in
+// the N-pose at the
 //   end (abduction). So the shoulders are joints 7 and 11, and x is abduction.
-// - jRightElbow y and jLeftElbow y stay near 90 in both poses (MVN's forearm pronation angle), jL4L3 and jL1T12
+// - jRightElbow y and jLeftElbow y stay near 90 in both poses (MVN's forearm pronation angle),
+// jL4L3 and jL1T12
 //   carry identical values (MVN spreads the lumbar motion evenly).
 TEST(Recording, MvnJointOrderMatchesTheMotions) {
   const Recording squat = readRecording(recordingsDir() / "N-squat");
   std::array<double, kNumJoints> max_z{};
   max_z.fill(-1e9);
   for (const auto& s : squat.samples) {
-    for (int j = 0; j < kNumJoints; ++j) max_z[static_cast<std::size_t>(j)] = std::max(max_z[static_cast<std::size_t>(j)], s.joint_angles[static_cast<std::size_t>(j)].z() / kDeg);
+    for (int j = 0; j < kNumJoints; ++j)
+      max_z[static_cast<std::size_t>(j)] =
+          std::max(max_z[static_cast<std::size_t>(j)],
+                   s.joint_angles[static_cast<std::size_t>(j)].z() / kDeg);
   }
   EXPECT_GT(max_z[jnt(Joint::kRightKnee)], 100.0);
   EXPECT_GT(max_z[jnt(Joint::kLeftKnee)], 100.0);
@@ -174,7 +191,9 @@ TEST(Recording, MvnJointOrderMatchesTheMotions) {
   EXPECT_GT(max_z[jnt(Joint::kLeftHip)], 60.0);
   for (int j = 0; j < kNumJoints; ++j) {
     const auto J = static_cast<Joint>(j);
-    if (J == Joint::kRightKnee || J == Joint::kLeftKnee || J == Joint::kRightHip || J == Joint::kLeftHip) continue;
+    if (J == Joint::kRightKnee || J == Joint::kLeftKnee || J == Joint::kRightHip ||
+        J == Joint::kLeftHip)
+      continue;
     EXPECT_LT(max_z[static_cast<std::size_t>(j)], 50.0) << kJointNames[static_cast<std::size_t>(j)];
   }
   const Recording tn = readRecording(recordingsDir() / "T-N");
@@ -187,8 +206,9 @@ TEST(Recording, MvnJointOrderMatchesTheMotions) {
   EXPECT_EQ(t_pose.joint_angles[jnt(Joint::kL4L3)], t_pose.joint_angles[jnt(Joint::kL1T12)]);
 }
 
-// The MVN segment order (pos/ stream), checked on the T-N poses: in the T-pose the hands are far apart at shoulder
-// height, in the N-pose they hang below the pelvis-to-shoulder midpoint; each hand is nearer its own upper arm.
+// The MVN segment order (pos/ stream), checked on the T-N poses: in the T-pose the hands are far
+// apart at shoulder height, in the N-pose they hang below the pelvis-to-shoulder midpoint; each
+// hand is nearer its own upper arm.
 TEST(Recording, MvnSegmentOrderMatchesThePoses) {
   const Recording tn = readRecording(recordingsDir() / "T-N");
   auto p = [](const HumanSample& s, Segment sg) { return s.segment_position[seg(sg)]; };
@@ -221,7 +241,8 @@ std::string jointLine(double t, double v = 1.0) {
 }
 std::string poseLine(double t, double quat_scale = 180.0 / std::numbers::pi) {
   std::string s = "-1 " + std::to_string(t);
-  for (int i = 0; i < kNumSegments; ++i) s += " 0.1 0.2 " + std::to_string(0.05 * i) + " " + std::to_string(quat_scale) + " 0 0 0";
+  for (int i = 0; i < kNumSegments; ++i)
+    s += " 0.1 0.2 " + std::to_string(0.05 * i) + " " + std::to_string(quat_scale) + " 0 0 0";
   return s + "\n";
 }
 
@@ -237,8 +258,8 @@ struct SyntheticRecording {
 
 TEST(Recording, SecondTakeAndOptionalStreams) {
   SyntheticRecording r;
-  r.write(jointLine(100.0) + jointLine(100.01) + jointLine(100.02), poseLine(100.0) + poseLine(100.03),
-          "-1 100.0 0 0 1\n-1 100.02 0 0 2\n");
+  r.write(jointLine(100.0) + jointLine(100.01) + jointLine(100.02),
+          poseLine(100.0) + poseLine(100.03), "-1 100.0 0 0 1\n-1 100.02 0 0 2\n");
   r.write(jointLine(200.0, 2.0) + jointLine(200.5, 3.0), "", "", "_00001");
   EXPECT_EQ(countTakes(r.dir.path), 2);
   const Recording t0 = readRecording(r.dir.path, 0);
@@ -257,7 +278,8 @@ TEST(Recording, SecondTakeAndOptionalStreams) {
 }
 
 /// Expects a ParseError whose file ends with `file_end`, at `line`, whose message contains `text`.
-void expectParseError(const fs::path& folder, const std::string& file_end, int line, const std::string& text) {
+void expectParseError(const fs::path& folder, const std::string& file_end, int line,
+                      const std::string& text) {
   try {
     (void)readRecording(folder);
     ADD_FAILURE() << "no error; expected: " << text;
@@ -327,7 +349,8 @@ TEST(Recording, DamagedLogsReadOrThrowParseError) {
   for (int c = 0; c < 40; ++c) {
     std::string t = joints.substr(0, joints.find('\n', 20000) + 1);  // about 40 whole lines
     for (int k = 0; k < 2; ++k) {
-      t[std::uniform_int_distribution<std::size_t>(0, t.size() - 1)(rng)] = "0 .-\nxn+e"[std::uniform_int_distribution<int>(0, 9)(rng)];
+      t[std::uniform_int_distribution<std::size_t>(0, t.size() - 1)(rng)] =
+          "0 .-\nxn+e"[std::uniform_int_distribution<int>(0, 9)(rng)];
     }
     r.write(t);
     try {
