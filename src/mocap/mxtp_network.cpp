@@ -102,6 +102,7 @@ Receiver::Receiver(const ReceiverSettings& settings) {
   ::getsockname(fd_, reinterpret_cast<sockaddr*>(&bound), &len);
   port_ = ntohs(bound.sin_port);
   assembler_.configure(settings.assembly);
+  skip_to_latest_ = settings.skip_to_latest;
   // One byte more than accepted, so that a longer datagram is seen as such (with MSG_TRUNC).
   buffer_.assign(static_cast<std::size_t>(settings.max_datagram_bytes) + 1, 0);
 }
@@ -118,6 +119,7 @@ double Receiver::secondsSinceLastSample() const noexcept {
 Receiver::PollStatus Receiver::poll(HumanSample& out, int timeout_ms) noexcept {
   const double deadline = monotonicSeconds() + 1e-3 * std::max(timeout_ms, 0);
   const std::size_t limit = buffer_.size() - 1;
+  bool have = false;  // with skip_to_latest: a sample is in `out`, newer ones may still be queued
   for (;;) {
     // Drain what is queued.
     for (;;) {
@@ -126,7 +128,7 @@ Receiver::PollStatus Receiver::poll(HumanSample& out, int timeout_ms) noexcept {
         if (errno == EAGAIN || errno == EWOULDBLOCK) break;
         if (errno == EINTR) continue;
         last_errno_ = errno;
-        return PollStatus::kError;
+        return have ? PollStatus::kSample : PollStatus::kError;
       }
       const auto size = static_cast<std::size_t>(n);
       if (size > limit) {
@@ -137,11 +139,14 @@ Receiver::PollStatus Receiver::poll(HumanSample& out, int timeout_ms) noexcept {
         continue;
       }
       if (assembler_.feed(buffer_.data(), size) == Assembler::FeedResult::kSampleReady) {
+        if (have) ++assembler_.statistics().superseded;
         out = assembler_.sample();
         last_sample_time_ = monotonicSeconds();
-        return PollStatus::kSample;
+        if (!skip_to_latest_) return PollStatus::kSample;
+        have = true;
       }
     }
+    if (have) return PollStatus::kSample;
     const double remaining = deadline - monotonicSeconds();
     if (remaining <= 0.0) {
       ++assembler_.statistics().timeouts;

@@ -139,6 +139,29 @@ TEST(Network, GarbageTruncatedAndOversizedDatagramsThenAStoppedStream) {
   EXPECT_EQ(rx.poll(got, 0), Receiver::PollStatus::kTimeout);
 }
 
+TEST(Network, SkipToLatestReturnsTheNewestQueuedSample) {
+  ReceiverSettings rs = anyPort();
+  rs.skip_to_latest = true;
+  Receiver rx(rs);
+  Sender tx({"127.0.0.1", rx.port()});
+  const auto& samples = tn().samples;
+  for (std::uint32_t k = 0; k < 10; ++k) ASSERT_TRUE(tx.send(samples[k], k));
+  // Loopback queues the datagrams at once in practice; on a slow machine they may come in bursts, so the
+  // newest is reached within a few polls, and every sample is either returned or superseded.
+  HumanSample got;
+  int returned = 0;
+  while (returned < 10 && rx.poll(got, 500) == Receiver::PollStatus::kSample) {
+    ++returned;
+    if (rx.lastSampleCounter() == 9u) break;
+  }
+  EXPECT_EQ(rx.lastSampleCounter(), 9u);
+  EXPECT_LT(returned, 10);
+  expectSameSample(samples[9], got);
+  EXPECT_EQ(rx.statistics().samples, 10u);
+  EXPECT_EQ(rx.statistics().superseded + static_cast<std::uint64_t>(returned), 10u);
+  EXPECT_EQ(rx.poll(got, 20), Receiver::PollStatus::kTimeout);
+}
+
 TEST(Network, PollDoesNotAllocate) {
   if (!testing::allocationCountingAvailable())
     GTEST_SKIP() << "allocation counting unavailable (sanitizer build)";
