@@ -120,7 +120,7 @@ struct ReceiverStatistics {
       0;  ///< sample counters skipped between consecutive delivered samples
   std::uint64_t restarts =
       0;  ///< stream restarts: a sample counter far behind the last delivered one
-  std::uint64_t timeouts = 0;  ///< receiver polls that ended without a sample
+  std::uint64_t timeouts = 0;    ///< receiver polls that ended without a sample
   std::uint64_t superseded = 0;  ///< complete samples skipped by a receiver set to skip_to_latest
 };
 

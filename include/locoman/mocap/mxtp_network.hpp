@@ -30,8 +30,9 @@ struct ReceiverSettings {
   AssemblerSettings assembly;          ///< which types make a complete sample
   int receive_buffer_bytes = 1 << 20;  ///< SO_RCVBUF request (the kernel may cap it)
   int max_datagram_bytes = 4096;       ///< longer datagrams are counted as oversized and dropped
-  /// false: poll() returns every complete sample in order. true: poll() drains the socket and returns the newest
-  /// complete sample (older ones are counted as superseded), for a consumer that must not lag behind the stream.
+  /// false: poll() returns every complete sample in order. true: poll() drains the socket and
+  /// returns the newest complete sample (older ones are counted as superseded), for a consumer that
+  /// must not lag behind the stream.
   bool skip_to_latest = false;
 };
 

@@ -146,8 +146,8 @@ TEST(Network, SkipToLatestReturnsTheNewestQueuedSample) {
   Sender tx({"127.0.0.1", rx.port()});
   const auto& samples = tn().samples;
   for (std::uint32_t k = 0; k < 10; ++k) ASSERT_TRUE(tx.send(samples[k], k));
-  // Loopback queues the datagrams at once in practice; on a slow machine they may come in bursts, so the
-  // newest is reached within a few polls, and every sample is either returned or superseded.
+  // Loopback queues the datagrams at once in practice; on a slow machine they may come in bursts,
+  // so the newest is reached within a few polls, and every sample is either returned or superseded.
   HumanSample got;
   int returned = 0;
   while (returned < 10 && rx.poll(got, 500) == Receiver::PollStatus::kSample) {
