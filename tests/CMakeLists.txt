@@ -78,3 +78,9 @@ locoman_add_test(stabilizer_test unit SOURCES unit/stabilizer/support_polygon_te
 locoman_add_test(retarget_test unit SOURCES unit/retarget/joint_map_test.cpp unit/retarget/retargeter_test.cpp
                  unit/retarget/recordings_test.cpp unit/retarget/retarget_config_test.cpp
                  LIBS locoman::retarget locoman::io)
+
+# ---- mocap module ----
+locoman_add_test(mocap_test unit
+  SOURCES unit/mocap/recording_test.cpp unit/mocap/mvnx_test.cpp unit/mocap/bvh_test.cpp unit/mocap/mxtp_test.cpp
+          unit/mocap/network_test.cpp
+  LIBS locoman::mocap)
