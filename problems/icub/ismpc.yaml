@@ -10,7 +10,9 @@ lip:
 
 mpc:
   control_horizon: 1.0            # T_c (C = 100)
-  tail: anticipative              # truncated | periodic | anticipative (recursive feasibility proven, T-RO Prop. 5)
+  tail: anticipative              # truncated | periodic | anticipative: the ZMP after T_c is the centre of the
+                                  # support box of the planned footsteps (the MPC's footstep variables inside T_c),
+                                  # so the tail is what the next ticks see (recursive feasibility, T-RO Prop. 5)
   beta: 1.0e4                     # footstep weight (T-RO)
   max_zmp_velocity: 0.5           # m/s, for the feasibility bound on the preview (T-RO eq. 28)
   solver: active_set
@@ -27,7 +29,7 @@ timing:                           # T_s = T_bar (alpha + v_bar) / (alpha + |v|),
   max_step_duration: 2.0
   double_support_fraction: 0.4    # T-RO: 60 % single, 40 % double support
   initial_double_support: 1.0     # the first double support from standing
-  preview: 1.5                    # T_p >= T_c + log(2 v_max / (eta d_zx)) / eta = 1.31 s
+  preview: 1.5                    # T_p >= T_c + log(2 v_max / (eta min(d_zx, d_zy))) / eta = 1.41 s
 
 footsteps:
   theta_max: 0.39269908169872414  # pi/8 per step

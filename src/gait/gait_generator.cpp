@@ -47,7 +47,13 @@ struct BoxAt {
   double w0 = 0.0, w1 = 0.0;
   double theta = 0.0;
   Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // with the candidates for the variables
+  bool standing = false;  // the box of a standing phase (it does not move any more)
 };
+
+// The same support box (same footsteps, weights and orientation).
+bool sameBox(const BoxAt& a, const BoxAt& b) noexcept {
+  return a.k0 == b.k0 && a.k1 == b.k1 && a.w0 == b.w0 && a.w1 == b.w1 && a.theta == b.theta && a.fixed == b.fixed;
+}
 
 }  // namespace
 
@@ -93,7 +99,9 @@ void GaitSettings::validate() const {
 
 double GaitSettings::previewBound() const {
   const double eta = std::sqrt(gravity / com_height);
-  return control_horizon + std::max(0.0, std::log(2.0 * max_zmp_velocity / (eta * zmp_box_x)) / eta);
+  // Per axis; the smaller box side gives the longer bound.
+  const double d_z = std::min(zmp_box_x, zmp_box_y);
+  return control_horizon + std::max(0.0, std::log(2.0 * max_zmp_velocity / (eta * d_z)) / eta);
 }
 
 struct GaitGenerator::Impl {
@@ -126,23 +134,60 @@ struct GaitGenerator::Impl {
   // Timeline.
   std::vector<Segment> segments;
   int num_segments = 0;
-  // QP.
+  // QP: [z_x (C), z_y (C), f_x (F), f_y (F)]. z holds the ZMP positions of the horizon samples k+1..k+C in ring
+  // order (sample s in slot s mod C), so a row or variable keeps its index while its sample stays in the horizon and
+  // the solver's warm-started working set refers to the same samples from one tick to the next.
   int F = 0;
+  long tick = 0;  // k: t = k delta
   qp::StructuredProblem mpc;
   qp::CostTermId cost;
   qp::ConstraintTermId zmp_rows, kinematic_rows, stability_rows[2];
   std::unique_ptr<qp::Solver> solver;
+  std::unique_ptr<qp::Solver> cold_solver;  // retried from scratch when the warm-started solve fails
+  const qp::Solver* last_solver = nullptr;
+  Eigen::VectorXd decay;  // exp(-i eta delta), i = 0..P
   Eigen::VectorXd h, g, a_zmp, l_zmp, u_zmp, a_kin, l_kin, u_kin, a_stab, bound1;
-  Eigen::VectorXd u_prev_x, u_prev_y, tail_x, tail_y;
+  Eigen::VectorXd z_plan_x, z_plan_y, tail_x, tail_y;  // the last solved ZMP positions (ring order)
+  long plan_end = -1;  // absolute index of the last sample of the last solved horizon
   bool have_previous = false;
 
   void buildTimeline(double t, const std::vector<Footstep>& feet, const GaitSettings& s) noexcept;
   BoxAt boxAt(double tau) const noexcept;
+  // The ring slot of absolute sample index s.
+  [[nodiscard]] static int slot(long s, int C) noexcept { return static_cast<int>(s % C); }
+  // Hessian values and the ZMP part of the gradient for tick k (current ZMP z0x, z0y).
+  void setCostValues(int C, const GaitSettings& s, long k, double z0x, double z0y) noexcept;
+  // Stability coefficients on the ring for tick k.
+  void setStabilityValues(int C, long k, double dt) noexcept;
 };
+
+void GaitGenerator::Impl::setCostValues(int C, const GaitSettings& s, long k, double z0x, double z0y) noexcept {
+  const double w = 2.0 / (s.dt * s.dt);
+  const int newest = slot(k + C, C), oldest = slot(k + 1, C);
+  int e = 0;
+  for (int axis = 0; axis < 2; ++axis) {
+    for (int j = 0; j < C; ++j) h[e++] = j == newest ? w : 2.0 * w;
+    // The link from slot j to slot j+1 (mod C) exists unless j is the newest sample (the ring's open end).
+    for (int j = 0; j + 1 < C; ++j) h[e++] = (j != newest || C == 2) ? -w : 0.0;
+    if (C >= 3) h[e++] = newest != C - 1 ? -w : 0.0;
+  }
+  for (int j = 0; j < 2 * F; ++j) h[e++] = 2.0 * s.beta;
+  g.head(2 * C).setZero();
+  g[oldest] = -w * z0x;
+  g[C + oldest] = -w * z0y;
+}
+
+void GaitGenerator::Impl::setStabilityValues(int C, long k, double dt) noexcept {
+  // sum_i c_i (z_{k+i+1} - z_{k+i}) / delta by parts: (c_{i-1} - c_i) / delta on z_{k+i}, i < C,
+  // c_{C-1} / delta on z_{k+C}; the term -c_0 z_k / delta of the current ZMP goes to the bound.
+  const Eigen::VectorXd& c = stability.coefficients();
+  for (int i = 1; i <= C; ++i) a_stab[slot(k + i, C)] = (i < C ? c[i - 1] - c[i] : c[C - 1]) / dt;
+  a_stab.tail(a_stab.size() - C).setZero();
+}
 
 GaitGenerator::GaitGenerator() : impl_(std::make_unique<Impl>()) {}
 const qp::Problem& GaitGenerator::lastProblem() const noexcept { return impl_->mpc.problem(); }
-const qp::Solver& GaitGenerator::lastSolver() const noexcept { return *impl_->solver; }
+const qp::Solver& GaitGenerator::lastSolver() const noexcept { return *impl_->last_solver; }
 GaitGenerator::~GaitGenerator() = default;
 
 void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3d& left_foot,
@@ -173,30 +218,39 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
   x_ = LipState{mid.x(), 0.0, mid.x()};
   y_ = LipState{mid.y(), 0.0, mid.y()};
 
-  // The IS-MPC QP: [u_x (C), u_y (C), f_x (F), f_y (F)].
+  // The IS-MPC QP: [z_x (C), z_y (C), f_x (F), f_y (F)], z the ZMP positions of the horizon in ring order (the ZMP
+  // velocities are their differences over delta; see step()).
   const double T_ss_min = (1.0 - settings.double_support_fraction) * settings.footsteps.min_step_duration;
   d.F = static_cast<int>(std::ceil(settings.control_horizon / T_ss_min)) + 2;  // + the swing target
   const int F = d.F;
   d.vars.assign(F, Impl::Var{});
   qp::ProblemBuilder b;
-  const qp::Block ux = b.addVariables("zmp_velocity_x", C_);
-  const qp::Block uy = b.addVariables("zmp_velocity_y", C_);
+  const qp::Block zx = b.addVariables("zmp_x", C_);
+  const qp::Block zy = b.addVariables("zmp_y", C_);
   const qp::Block fx = b.addVariables("footstep_x", F);
   const qp::Block fy = b.addVariables("footstep_y", F);
+  // Cost: sum of the squared ZMP velocities = (1/delta^2) sum of the squared differences of consecutive samples
+  // (a path through the ring of slots; the first sample's difference is to the current ZMP), plus the footsteps.
+  // Entries per axis: the C diagonals, the links (j, j+1), then the ring's closing link (0, C-1).
   std::vector<qp::Entry> hess;
-  for (const qp::Block& blk : {ux, uy, fx, fy}) {
+  for (const qp::Block& blk : {zx, zy}) {
+    for (int j = 0; j < C_; ++j) hess.emplace_back(blk.offset + j, blk.offset + j);
+    for (int j = 0; j + 1 < C_; ++j) hess.emplace_back(blk.offset + j, blk.offset + j + 1);
+    if (C_ >= 3) hess.emplace_back(blk.offset, blk.offset + C_ - 1);
+  }
+  for (const qp::Block& blk : {fx, fy}) {
     for (const auto& e : qp::diagonalEntries(blk)) hess.push_back(e);
   }
   std::vector<int> grad;
-  for (int k = 0; k < F; ++k) grad.push_back(fx.offset + k);
-  for (int k = 0; k < F; ++k) grad.push_back(fy.offset + k);
+  for (int j = 0; j < 2 * C_ + 2 * F; ++j) grad.push_back(j);
   d.cost = b.addCostTerm("zmp_velocity_and_footsteps", hess, grad);
+  // ZMP rows of slot j: rows 2j (along the box) and 2j+1 (across): z_x[j], z_y[j] and the footstep variables.
   std::vector<qp::Entry> zmp;
-  for (int i = 0; i < C_; ++i) {
+  for (int j = 0; j < C_; ++j) {
     for (int r = 0; r < 2; ++r) {
-      const int row = 2 * i + r;
-      for (int j = 0; j <= i; ++j) zmp.emplace_back(row, ux.offset + j);
-      for (int j = 0; j <= i; ++j) zmp.emplace_back(row, uy.offset + j);
+      const int row = 2 * j + r;
+      zmp.emplace_back(row, zx.offset + j);
+      zmp.emplace_back(row, zy.offset + j);
       for (int k = 0; k < F; ++k) zmp.emplace_back(row, fx.offset + k);
       for (int k = 0; k < F; ++k) zmp.emplace_back(row, fy.offset + k);
     }
@@ -206,41 +260,51 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
   d.kinematic_rows = b.addConstraintTerm("kinematic_box", 2 * F, kin);
   for (int axis = 0; axis < 2; ++axis) {
     std::vector<qp::Entry> st;
-    const qp::Block& u = axis == 0 ? ux : uy;
-    for (int i = 0; i < C_; ++i) st.emplace_back(0, u.offset + i);
+    const qp::Block& z = axis == 0 ? zx : zy;
+    const qp::Block& f = axis == 0 ? fx : fy;
+    for (int j = 0; j < C_; ++j) st.emplace_back(0, z.offset + j);
+    for (int k = 0; k < F; ++k) st.emplace_back(0, f.offset + k);  // the anticipative tail's footsteps
     d.stability_rows[axis] = b.addConstraintTerm(axis == 0 ? "stability_x" : "stability_y", 1, st);
   }
   d.mpc = b.build();
-  d.h = Eigen::VectorXd::Zero(2 * C_ + 2 * F);
-  d.g = Eigen::VectorXd::Zero(2 * F);
+  d.h = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(hess.size()));
+  d.g = Eigen::VectorXd::Zero(2 * C_ + 2 * F);
   d.a_zmp = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(zmp.size()));
   d.l_zmp = Eigen::VectorXd::Zero(2 * C_);
   d.u_zmp = Eigen::VectorXd::Zero(2 * C_);
   d.a_kin = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(kin.size()));
   d.l_kin = Eigen::VectorXd::Zero(2 * F);
   d.u_kin = Eigen::VectorXd::Zero(2 * F);
-  d.a_stab = d.stability.coefficients();
+  d.a_stab = Eigen::VectorXd::Zero(C_ + F);
+  d.decay = Eigen::VectorXd::Zero(P_ + 1);
+  for (int i = 0; i <= P_; ++i) d.decay[i] = std::exp(-i * d.lip.eta() * settings.dt);
   d.bound1 = Eigen::VectorXd::Zero(1);
-  d.u_prev_x = Eigen::VectorXd::Zero(C_);
-  d.u_prev_y = Eigen::VectorXd::Zero(C_);
+  d.z_plan_x = Eigen::VectorXd::Zero(C_);
+  d.z_plan_y = Eigen::VectorXd::Zero(C_);
   d.tail_x = Eigen::VectorXd::Zero(P_ - C_);
   d.tail_y = Eigen::VectorXd::Zero(P_ - C_);
+  d.tick = 0;
+  d.plan_end = -1;
+  // Values that make the problem valid for setup(): the ring at tick 0, free rows.
+  d.setCostValues(C_, settings, 0, 0.0, 0.0);
+  d.setStabilityValues(C_, 0, settings.dt);
   for (int axis = 0; axis < 2; ++axis) d.mpc.setConstraint(d.stability_rows[axis], d.a_stab, d.bound1, d.bound1);
   d.mpc.setConstraint(d.zmp_rows, d.a_zmp, Eigen::VectorXd::Constant(2 * C_, -qp::kInf),
                       Eigen::VectorXd::Constant(2 * C_, qp::kInf));
   d.mpc.setConstraint(d.kinematic_rows, d.a_kin, Eigen::VectorXd::Constant(2 * F, -qp::kInf),
                       Eigen::VectorXd::Constant(2 * F, qp::kInf));
-  d.h.head(2 * C_).setConstant(2.0);
-  d.h.tail(2 * F).setConstant(2.0 * settings.beta);
-  d.mpc.beginCost();
-  d.mpc.addCost(d.cost, d.h, d.g);
   d.solver = qp::makeSolver(settings.solver);
   qp::Settings qs;
   qs.warm_start = true;
   qs.max_iterations = 4 * (2 * C_ + 2 * F);
-  if (d.solver->setup(d.mpc.problem(), qs) != qp::Status::kSolved) {
+  d.cold_solver = qp::makeSolver(settings.solver);
+  qp::Settings cold = qs;
+  cold.warm_start = false;
+  if (d.solver->setup(d.mpc.problem(), qs) != qp::Status::kSolved ||
+      d.cold_solver->setup(d.mpc.problem(), cold) != qp::Status::kSolved) {
     throw std::invalid_argument("gait: the IS-MPC QP could not be set up with solver '" + settings.solver + "'");
   }
+  d.last_solver = d.solver.get();
   sample_ = GaitSample{};
   sample_.com = Eigen::Vector3d(x_.com, y_.com, settings.com_height);
   sample_.zmp = mid;
@@ -370,6 +434,7 @@ BoxAt GaitGenerator::Impl::boxAt(double tau) const noexcept {
     accumulate(sg.a, 1.0);
     out.theta = sg.a.theta;
   }
+  out.standing = sg.kind == SegmentKind::kStand;
   return out;
 }
 
@@ -510,65 +575,101 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
   d.g.setZero();
   for (int k = 0; k < F; ++k) {
     const Eigen::Vector2d cand = d.vars[k].used ? d.vars[k].candidate : Eigen::Vector2d::Zero();
-    d.g[k] = -2.0 * s.beta * cand.x();
-    d.g[F + k] = -2.0 * s.beta * cand.y();
+    d.g[2 * C_ + k] = -2.0 * s.beta * cand.x();
+    d.g[2 * C_ + F + k] = -2.0 * s.beta * cand.y();
   }
+  const long k_now = d.tick;
+  d.setCostValues(C_, s, k_now, x_.zmp, y_.zmp);
   d.mpc.beginCost();
   d.mpc.addCost(d.cost, d.h, d.g);
-  int e = 0;
+  // ZMP rows of sample k+i+1 (slot (k+i+1) mod C): R(theta)' (z - centre) in the box, the centre a fixed part plus
+  // weights times footstep variables.
+  const int row_len = 2 + 2 * F;
   const double dz[2] = {s.zmp_box_x, s.zmp_box_y};
   for (int i = 0; i < C_; ++i) {
+    const int j = Impl::slot(k_now + i + 1, C_);
     const BoxAt box = d.boxAt(t + (i + 1) * s.dt);
     const double cs = std::cos(box.theta), sn = std::sin(box.theta);
     for (int r = 0; r < 2; ++r) {
       const double ax = r == 0 ? cs : -sn;
       const double ay = r == 0 ? sn : cs;
-      for (int j = 0; j <= i; ++j) d.a_zmp[e++] = ax * s.dt;
-      for (int j = 0; j <= i; ++j) d.a_zmp[e++] = ay * s.dt;
+      int e = (2 * j + r) * row_len;
+      d.a_zmp[e++] = ax;
+      d.a_zmp[e++] = ay;
       for (int k = 0; k < F; ++k) d.a_zmp[e++] = -ax * (k == box.k0 ? box.w0 : (k == box.k1 ? box.w1 : 0.0));
       for (int k = 0; k < F; ++k) d.a_zmp[e++] = -ay * (k == box.k0 ? box.w0 : (k == box.k1 ? box.w1 : 0.0));
-      const double offset = ax * (box.fixed.x() - x_.zmp) + ay * (box.fixed.y() - y_.zmp);
-      d.l_zmp[2 * i + r] = offset - 0.5 * dz[r];
-      d.u_zmp[2 * i + r] = offset + 0.5 * dz[r];
+      const double offset = ax * box.fixed.x() + ay * box.fixed.y();
+      d.l_zmp[2 * j + r] = offset - 0.5 * dz[r];
+      d.u_zmp[2 * j + r] = offset + 0.5 * dz[r];
     }
   }
   d.mpc.setConstraint(d.zmp_rows, d.a_zmp, d.l_zmp, d.u_zmp);
   // Kinematic rows between consecutive footsteps, in the previous footstep's frame (the first one's previous is
   // fixed: the support or the anchor).
-  e = 0;
+  int e = 0;
   for (int k = 0; k < F; ++k) {
     const auto& v = d.vars[k];
     detail::kinematicBoxRows(k, v.used, v.side, v.prev_theta, v.prev_fixed, v.prev_position, s.footsteps, d.a_kin, e,
                              d.l_kin, d.u_kin);
   }
   d.mpc.setConstraint(d.kinematic_rows, d.a_kin, d.l_kin, d.u_kin);
-  // Stability with the selected tail; the anticipative one uses the conjectured ZMP (box centres of the candidates).
-  if (s.tail == Tail::kAnticipative) {
-    Eigen::Vector2d c_prev = d.boxAt(t + C_ * s.dt).centre;
-    for (int i = C_; i < P_; ++i) {
-      const Eigen::Vector2d c_next = d.boxAt(t + (i + 1) * s.dt).centre;
-      d.tail_x[i - C_] = (c_next.x() - c_prev.x()) / s.dt;
-      d.tail_y[i - C_] = (c_next.y() - c_prev.y()) / s.dt;
-      c_prev = c_next;
-    }
-  }
+  // Stability with the selected tail. Anticipative: the ZMP after T_c is the conjectured one, the centre of the
+  // support box of the footsteps between T_c and T_p (the MPC's own footstep variables where they are ones), held
+  // after T_p; by parts, sum_{i<P} c_i (zbar_{i+1} - zbar_i) / delta = eta / (1 - c_1) (x_u - x_z) with zbar the
+  // horizon's ZMP, then the tail's, so that the tail is the continuation the next ticks will see.
+  d.setStabilityValues(C_, k_now, s.dt);
   const double eta = d.lip.eta();
-  d.bound1[0] = d.stability.rhs(s.tail, x_.dcm(eta), x_.zmp, d.tail_x);
-  d.mpc.setBounds(d.stability_rows[0], d.bound1, d.bound1);
-  d.bound1[0] = d.stability.rhs(s.tail, y_.dcm(eta), y_.zmp, d.tail_y);
-  d.mpc.setBounds(d.stability_rows[1], d.bound1, d.bound1);
-
-  // ---- Solve; on failure keep the previous plan shifted by one sample.
-  const qp::Status st = d.solver->solve(d.mpc.problem());
-  double ux0 = 0.0, uy0 = 0.0;
-  if (st == qp::Status::kSolved) {
-    const Eigen::VectorXd& sol = d.solver->x();
-    ux0 = sol[0];
-    uy0 = sol[C_];
-    for (int i = 0; i < C_; ++i) {
-      d.u_prev_x[i] = sol[i];
-      d.u_prev_y[i] = sol[C_ + i];
+  double rhs_x = 0.0, rhs_y = 0.0;
+  if (s.tail == Tail::kAnticipative) {
+    const Eigen::Ref<const Eigen::VectorXd> none = d.tail_x.head(0);
+    rhs_x = d.stability.rhs(Tail::kTruncated, x_.dcm(eta), x_.zmp, none);
+    rhs_y = d.stability.rhs(Tail::kTruncated, y_.dcm(eta), y_.zmp, none);
+    if (P_ > C_) {
+      const int last = Impl::slot(k_now + C_, C_);
+      d.a_stab[last] = (d.decay[C_ - 1] - d.decay[C_]) / s.dt;
+      const BoxAt end = d.boxAt(t + C_ * s.dt);
+      bool holding = true;
+      for (int i = C_ + 1; i <= P_; ++i) {
+        const double w = (i < P_ ? d.decay[i - 1] - d.decay[i] : d.decay[P_ - 1]) / s.dt;
+        const BoxAt box = d.boxAt(t + i * s.dt);
+        holding = holding && end.standing && sameBox(box, end);
+        if (holding) {
+          d.a_stab[last] += w;  // standing: the ZMP stays where the horizon leaves it
+          continue;
+        }
+        rhs_x -= w * box.fixed.x();
+        rhs_y -= w * box.fixed.y();
+        if (box.k0 >= 0) d.a_stab[C_ + box.k0] += w * box.w0;
+        if (box.k1 >= 0) d.a_stab[C_ + box.k1] += w * box.w1;
+      }
     }
+  } else {
+    rhs_x = d.stability.rhs(s.tail, x_.dcm(eta), x_.zmp, d.tail_x);
+    rhs_y = d.stability.rhs(s.tail, y_.dcm(eta), y_.zmp, d.tail_y);
+  }
+  d.bound1[0] = rhs_x + x_.zmp / s.dt;
+  d.mpc.setConstraint(d.stability_rows[0], d.a_stab, d.bound1, d.bound1);
+  d.bound1[0] = rhs_y + y_.zmp / s.dt;
+  d.mpc.setConstraint(d.stability_rows[1], d.a_stab, d.bound1, d.bound1);
+
+  // ---- Solve; on failure keep the previous plan (its ZMP at the next sample while it reaches that far).
+  // A warm start can end on a numerically degenerate working set (a false infeasibility certificate on the
+  // nearly parallel ZMP rows); the same problem is then solved once more from scratch.
+  qp::Status st = d.solver->solve(d.mpc.problem());
+  d.last_solver = d.solver.get();
+  if (st != qp::Status::kSolved) {
+    st = d.cold_solver->solve(d.mpc.problem());
+    d.last_solver = d.cold_solver.get();
+  }
+  const int next = Impl::slot(k_now + 1, C_);
+  double z_next_x = x_.zmp, z_next_y = y_.zmp;
+  if (st == qp::Status::kSolved) {
+    const Eigen::VectorXd& sol = d.last_solver->x();
+    d.z_plan_x = sol.head(C_);
+    d.z_plan_y = sol.segment(C_, C_);
+    d.plan_end = k_now + C_;
+    z_next_x = sol[next];
+    z_next_y = sol[C_ + next];
     int k = 0;
     if (d.mode == Impl::Mode::kWalking && d.swinging) {
       footsteps_[d.target].position = Eigen::Vector2d(sol[2 * C_], sol[2 * C_ + F]);
@@ -578,17 +679,13 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
     d.have_previous = true;
   } else {
     ++qp_failures_;
-    if (d.have_previous) {
-      ux0 = C_ > 1 ? d.u_prev_x[1] : 0.0;
-      uy0 = C_ > 1 ? d.u_prev_y[1] : 0.0;
-      for (int i = 0; i + 1 < C_; ++i) {
-        d.u_prev_x[i] = d.u_prev_x[i + 1];
-        d.u_prev_y[i] = d.u_prev_y[i + 1];
-      }
-      d.u_prev_x[C_ - 1] = 0.0;
-      d.u_prev_y[C_ - 1] = 0.0;
+    if (d.have_previous && k_now + 1 <= d.plan_end) {
+      z_next_x = d.z_plan_x[next];
+      z_next_y = d.z_plan_y[next];
     }
   }
+  const double ux0 = (z_next_x - x_.zmp) / s.dt, uy0 = (z_next_y - y_.zmp) / s.dt;
+  ++d.tick;
 
   // ---- Integrate the first sample exactly.
   x_ = d.lip.step(x_, ux0);

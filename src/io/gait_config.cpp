@@ -81,7 +81,7 @@ GaitConfig loadGaitConfig(const std::string& path) {
   if (s.footsteps.preview < s.previewBound() - 1e-12) {
     throw root.error("timing", "preview " + std::to_string(s.footsteps.preview) +
                                    " s is below the T-RO recursive-feasibility bound " +
-                                   std::to_string(s.previewBound()) + " s (T_c + log(2 v_max / (eta d_zx)) / eta)");
+                                   std::to_string(s.previewBound()) + " s (T_c + log(2 v_max / (eta min(d_zx, d_zy))) / eta)");
   }
   // Initial feet: the sole frames at the robot's home posture.
   const Robot robot = loadRobot(c.robot_file);

@@ -57,9 +57,7 @@ TEST(GaitGenerator, StraightWalkingTracksTheVelocityAndStops) {
   const GaitSettings s;
   const CommandSchedule cmd({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}});
   const GaitRun r = simulate(cmd, 26.0);
-  // Known limitation (issue 4 note): the tick at which the stop is decided can be infeasible once with the
-  // anticipative tail; the shifted previous plan is used for it.
-  checkZmpAndFootsteps(r, s, "straight", 2);
+  checkZmpAndFootsteps(r, s, "straight");  // no QP failure, the stop included
   // Mean velocity once at cruise (between 5 s and 20 s) within 10 %.
   const auto at = [&](double t) { return r.samples[static_cast<size_t>(std::lround(t / s.dt)) - 1]; };
   const double v = (at(19.0).com.x() - at(5.0).com.x()) / 14.0;
@@ -108,39 +106,46 @@ TEST(GaitGenerator, MpcQpAgreesWithIpopt) {
     ASSERT_EQ(ipopt->solve(p), qp::Status::kSolved) << "tick " << k;
     const double ref = ipopt->info().objective, obj = gen.lastSolver().info().objective;
     EXPECT_NEAR(obj, ref, 1e-6 * std::max(1.0, std::abs(ref))) << "tick " << k;
-    // ZMP velocities in m/s: 1e-3 m/s is 1e-5 m of ZMP over one delta.
-    EXPECT_LT((gen.lastSolver().x() - ipopt->x()).lpNorm<Eigen::Infinity>(), 1e-3) << "tick " << k;
+    // The variables are the ZMP positions of the horizon and the footstep positions (m).
+    EXPECT_LT((gen.lastSolver().x() - ipopt->x()).lpNorm<Eigen::Infinity>(), 1e-5) << "tick " << k;
     ++compared;
   }
   EXPECT_EQ(compared, 8);
 }
 
 // Recursive feasibility (T-RO Prop. 5): anticipative tail, T_p above the bound, 10 minutes of random command
-// changes within the robot's capacity. Not yet achieved in full: about 0.4 % of the ticks are infeasible (Ipopt
-// agrees), right after some command changes in double support (open in issue 4); the generator then keeps its
-// shifted plan and the CoM stays bounded. This test guards that level and the boundedness.
-TEST(GaitGenerator, TenMinutesOfRandomCommandsStayFeasible) {
-  std::mt19937 rng(2026);
+// changes within the robot's capacity (and a second script with a longer preview): not one infeasible QP, and the
+// CoM stays bounded with respect to the ZMP.
+void randomCommands(unsigned seed, double preview, double duration) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> vx(-0.1, 0.2), vy(-0.012, 0.012), w(-0.15, 0.15);
   std::vector<VelocityCommand> cmds;
-  for (double t = 0.0; t < 600.0; t += 5.0) cmds.push_back({t, vx(rng), vy(rng), w(rng)});
-  const GaitSettings s;
+  for (double t = 0.0; t < duration; t += 5.0) cmds.push_back({t, vx(rng), vy(rng), w(rng)});
+  GaitSettings s;
+  s.footsteps.preview = preview;
   ASSERT_GE(s.footsteps.preview, s.previewBound());
   GaitGenerator gen;
   gen.configure(s, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0), 2000);
   const CommandSchedule schedule(cmds);
-  int infeasible = 0;
-  double worst = 0.0;
-  for (int k = 0; k < 60000; ++k) {
+  int not_solved = 0;
+  double worst = 0.0, first_failure = -1.0;
+  const int ticks = static_cast<int>(std::lround(duration / s.dt));
+  for (int k = 0; k < ticks; ++k) {
     const GaitSample& smp = gen.step(schedule);
-    if (smp.status == qp::Status::kPrimalInfeasible) ++infeasible;
+    if (smp.status != qp::Status::kSolved) {
+      if (not_solved++ == 0) first_failure = smp.t;
+    }
     worst = std::max(worst, (smp.com.head<2>() - smp.zmp).norm());
   }
-  EXPECT_LT(infeasible, 600);  // < 1 %
-  EXPECT_LT(gen.qpFailures(), 600);
+  EXPECT_EQ(not_solved, 0) << "first at t = " << first_failure << " s (preview " << preview << " s)";
+  EXPECT_EQ(gen.qpFailures(), 0);
   EXPECT_LT(worst, 0.15);  // CoM bounded with respect to the ZMP
-  EXPECT_GT(gen.footsteps().size(), 300u);
+  EXPECT_GT(gen.footsteps().size(), static_cast<size_t>(duration / 2.0));
 }
+
+TEST(GaitGenerator, TenMinutesOfRandomCommandsStayFeasible) { randomCommands(2026, 1.5, 600.0); }
+
+TEST(GaitGenerator, RandomCommandsWithALongerPreviewStayFeasible) { randomCommands(7, 2.5, 150.0); }
 
 TEST(GaitGenerator, PreviewSatisfiesTheFeasibilityBound) {
   const GaitSettings s;
