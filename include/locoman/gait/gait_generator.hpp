@@ -3,19 +3,29 @@
 /// \brief IS-MPC gait generation (Scianca, De Simone, Lanari, Oriolo, T-RO 2020) from reference velocities.
 ///
 /// Every delta the generator (1) plans the candidate footsteps over T_p (timing rule, QP1, QP2:
-/// footstep_planner.hpp), (2) solves the IS-MPC QP over T_c = C delta with the ZMP velocities of both axes and the
+/// footstep_planner.hpp), (2) solves the IS-MPC QP over T_c = C delta with the ZMP trajectory of both axes and the
 /// positions of the footsteps that fall inside T_c as variables (cost: ZMP velocities squared plus beta times the
 /// distance to the candidates; constraints: the ZMP inside the footprint box rotated by theta_j in single support
 /// and the box moving from one footstep to the next in double support, x and y coupled; the kinematic box between
 /// consecutive footsteps in the previous footstep's frame; the stability constraint with the selected tail), and
 /// (3) integrates the first sample of the LIP exactly. A footstep is fixed from the moment its swing starts.
 ///
+/// QP variables: the ZMP positions z_1..z_C of the horizon samples (the ZMP velocities are (z_i - z_{i-1}) / delta,
+/// z_0 the current ZMP: the same optimum as with velocity variables), stored in ring order (sample s in slot
+/// s mod C) so that a sample keeps its row and variable while it is in the horizon and the warm-started working set
+/// carries over; the ZMP rows are then sparse (the ZMP and the footsteps of that sample's box) and the cost is
+/// banded. Anticipative tail: after T_c the ZMP is conjectured at the centre of the support box of the planned
+/// footsteps (the footstep variables themselves where they are variables, so the stability row involves them), held
+/// after T_p; standing, it stays where the horizon leaves it. This tail is the continuation the next ticks see,
+/// which keeps the QP recursively feasible (T-RO 2020, Prop. 5): no infeasible tick in 10 minutes of random
+/// commands at T_p = 1.5 s (tests/unit/gait/gait_generator_test.cpp).
+///
 /// Start: from standing (ZMP box between the feet), a nonzero command starts an initial double support in which
 /// the box moves to the first support foot. Stop: when the command is zero the next step closes the feet at the
 /// nominal distance, the box then moves back between the feet, and the robot stands.
 ///
 /// Real-time contract: configure() allocates; step() allocates nothing, never throws, and on a failed solve keeps
-/// the previous ZMP plan shifted by one sample (counted).
+/// the previous ZMP plan (its next sample, counted); a failed warm-started solve is first retried from scratch.
 
 #include <Eigen/Core>
 #include <memory>
@@ -48,7 +58,8 @@ struct GaitSettings {
   FootstepPlannerSettings footsteps;
   /// \brief Throws std::invalid_argument naming the field.
   void validate() const;
-  /// \brief The sufficient bound of T-RO eq. 28: T_p >= T_c + (1/eta) log(2 v_z,max / (eta d_z,x)), s.
+  /// \brief The sufficient bound of T-RO eq. 28 on both axes: T_p >= T_c + (1/eta) log(2 v_z,max / (eta d_z)), s,
+  /// d_z = min(d_z,x, d_z,y).
   [[nodiscard]] double previewBound() const;
 };
 
@@ -105,7 +116,7 @@ class GaitGenerator {
   [[nodiscard]] const LipState& stateY() const noexcept { return y_; }
   /// \brief The IS-MPC QP of the last step() (values as solved), for diagnostics and cross-checks.
   [[nodiscard]] const qp::Problem& lastProblem() const noexcept;
-  /// \brief The solver's result for it.
+  /// \brief The solver's result for it (the cold retry's when the warm-started solve failed).
   [[nodiscard]] const qp::Solver& lastSolver() const noexcept;
 
 
