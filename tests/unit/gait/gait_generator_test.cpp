@@ -88,6 +88,69 @@ TEST(GaitGenerator, CuspScenarioOfTheTroPaper) {
   checkZmpAndFootsteps(r, s, "cusp");
 }
 
+// The generator's QP is written on the ZMP positions of the horizon (ring order: sample s in slot s mod C). With the
+// ZMP velocities u_i as variables (z_{k+i+1} = z_k + delta sum_{j<=i} u_j) its cost must be sum u_i^2 plus the
+// footstep term (up to a constant), and its stability row must weigh u_j by exp(-j eta delta) minus the
+// exp(-C eta delta) of the jump to the conjectured ZMP after T_c (the anticipative tail, walking).
+TEST(GaitGenerator, QpOnZmpPositionsIsTheZmpVelocityProblem) {
+  const GaitSettings s;
+  GaitGenerator gen;
+  gen.configure(s, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0));
+  const CommandSchedule cmd({{0.0, 0.15, 0.0, 0.1}});
+  const int C = gen.controlSamples();
+  const double eta = std::sqrt(s.gravity / s.com_height);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal(0.0, 0.1);
+  int checked = 0;
+  for (int k = 0; k < 500; ++k) {
+    const double z0[2] = {gen.stateX().zmp, gen.stateY().zmp};
+    (void)gen.step(cmd);
+    if (k < 150 || k % 70 != 0) continue;  // walking (the initial double support lasts 1 s)
+    const qp::Problem& p = gen.lastProblem();
+    const int n = p.n;
+    const int F = (n - 2 * C) / 2;
+    ASSERT_EQ(2 * C + 2 * F, n);
+    // x = T v + x0, v = [u_x, u_y, f_x, f_y].
+    Eigen::MatrixXd T = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd x0 = Eigen::VectorXd::Zero(n);
+    for (int a = 0; a < 2; ++a) {
+      for (int i = 0; i < C; ++i) {
+        const int slot = (k + i + 1) % C;
+        x0[a * C + slot] = z0[a];
+        for (int j = 0; j <= i; ++j) T(a * C + slot, a * C + j) = s.dt;
+      }
+    }
+    for (int j = 2 * C; j < n; ++j) T(j, j) = 1.0;
+    const Eigen::MatrixXd P = Eigen::MatrixXd(p.P).selfadjointView<Eigen::Upper>();
+    auto zCost = [&](const Eigen::VectorXd& v) {
+      const Eigen::VectorXd x = T * v + x0;
+      return 0.5 * x.dot(P * x) + p.q.dot(x);
+    };
+    auto uCost = [&](const Eigen::VectorXd& v) {  // sum u^2 + beta |f|^2 + (the footstep gradient) . f
+      return v.head(2 * C).squaredNorm() + s.beta * v.tail(2 * F).squaredNorm() + p.q.tail(2 * F).dot(v.tail(2 * F));
+    };
+    Eigen::VectorXd v0 = Eigen::VectorXd::Zero(n);
+    const double offset = zCost(v0) - uCost(v0);
+    for (int trial = 0; trial < 3; ++trial) {
+      Eigen::VectorXd v(n);
+      for (int j = 0; j < n; ++j) v[j] = normal(rng);
+      EXPECT_NEAR(zCost(v) - uCost(v), offset, 1e-8 * std::max(1.0, std::abs(uCost(v)))) << "tick " << k;
+    }
+    // The stability rows (the last two), on the velocities.
+    const Eigen::MatrixXd A = Eigen::MatrixXd(p.A);
+    for (int a = 0; a < 2; ++a) {
+      const Eigen::RowVectorXd row = A.row(p.m - 2 + a) * T;
+      for (int j = 0; j < C; ++j) {
+        const double expected = std::exp(-j * eta * s.dt) - std::exp(-C * eta * s.dt);
+        EXPECT_NEAR(row[a * C + j], expected, 1e-9) << "tick " << k << " axis " << a << " u_" << j;
+        EXPECT_EQ(row[(1 - a) * C + j], 0.0);
+      }
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 5);
+}
+
 // The IS-MPC QP as the generator builds it, at several ticks of a walk: the active-set solution agrees with Ipopt.
 TEST(GaitGenerator, MpcQpAgreesWithIpopt) {
   GaitGenerator gen;
