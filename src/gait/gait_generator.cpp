@@ -52,7 +52,8 @@ struct BoxAt {
 
 // The same support box (same footsteps, weights and orientation).
 bool sameBox(const BoxAt& a, const BoxAt& b) noexcept {
-  return a.k0 == b.k0 && a.k1 == b.k1 && a.w0 == b.w0 && a.w1 == b.w1 && a.theta == b.theta && a.fixed == b.fixed;
+  return a.k0 == b.k0 && a.k1 == b.k1 && a.w0 == b.w0 && a.w1 == b.w1 && a.theta == b.theta &&
+         a.fixed == b.fixed;
 }
 
 }  // namespace
@@ -134,16 +135,17 @@ struct GaitGenerator::Impl {
   // Timeline.
   std::vector<Segment> segments;
   int num_segments = 0;
-  // QP: [z_x (C), z_y (C), f_x (F), f_y (F)]. z holds the ZMP positions of the horizon samples k+1..k+C in ring
-  // order (sample s in slot s mod C), so a row or variable keeps its index while its sample stays in the horizon and
-  // the solver's warm-started working set refers to the same samples from one tick to the next.
+  // QP: [z_x (C), z_y (C), f_x (F), f_y (F)]. z holds the ZMP positions of the horizon samples
+  // k+1..k+C in ring order (sample s in slot s mod C), so a row or variable keeps its index while
+  // its sample stays in the horizon and the solver's warm-started working set refers to the same
+  // samples from one tick to the next.
   int F = 0;
   long tick = 0;  // k: t = k delta
   qp::StructuredProblem mpc;
   qp::CostTermId cost;
   qp::ConstraintTermId zmp_rows, kinematic_rows, stability_rows[2];
   std::unique_ptr<qp::Solver> solver;
-  std::unique_ptr<qp::Solver> cold_solver;  // retried from scratch when the warm-started solve fails
+  std::unique_ptr<qp::Solver> cold_solver;  // retried from scratch when the warm solve fails
   const qp::Solver* last_solver = nullptr;
   Eigen::VectorXd decay;  // exp(-i eta delta), i = 0..P
   Eigen::VectorXd h, g, a_zmp, l_zmp, u_zmp, a_kin, l_kin, u_kin, a_stab, bound1;
@@ -161,13 +163,15 @@ struct GaitGenerator::Impl {
   void setStabilityValues(int C, long k, double dt) noexcept;
 };
 
-void GaitGenerator::Impl::setCostValues(int C, const GaitSettings& s, long k, double z0x, double z0y) noexcept {
+void GaitGenerator::Impl::setCostValues(int C, const GaitSettings& s, long k, double z0x,
+                                        double z0y) noexcept {
   const double w = 2.0 / (s.dt * s.dt);
   const int newest = slot(k + C, C), oldest = slot(k + 1, C);
   int e = 0;
   for (int axis = 0; axis < 2; ++axis) {
     for (int j = 0; j < C; ++j) h[e++] = j == newest ? w : 2.0 * w;
-    // The link from slot j to slot j+1 (mod C) exists unless j is the newest sample (the ring's open end).
+    // The link from slot j to slot j+1 (mod C) exists unless j is the newest sample (the ring's
+    // open end).
     for (int j = 0; j + 1 < C; ++j) h[e++] = (j != newest || C == 2) ? -w : 0.0;
     if (C >= 3) h[e++] = newest != C - 1 ? -w : 0.0;
   }
@@ -218,8 +222,8 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
   x_ = LipState{mid.x(), 0.0, mid.x()};
   y_ = LipState{mid.y(), 0.0, mid.y()};
 
-  // The IS-MPC QP: [z_x (C), z_y (C), f_x (F), f_y (F)], z the ZMP positions of the horizon in ring order (the ZMP
-  // velocities are their differences over delta; see step()).
+  // The IS-MPC QP: [z_x (C), z_y (C), f_x (F), f_y (F)], z the ZMP positions of the horizon in ring
+  // order (the ZMP velocities are their differences over delta; see step()).
   const double T_ss_min = (1.0 - settings.double_support_fraction) * settings.footsteps.min_step_duration;
   d.F = static_cast<int>(std::ceil(settings.control_horizon / T_ss_min)) + 2;  // + the swing target
   const int F = d.F;
@@ -229,9 +233,10 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
   const qp::Block zy = b.addVariables("zmp_y", C_);
   const qp::Block fx = b.addVariables("footstep_x", F);
   const qp::Block fy = b.addVariables("footstep_y", F);
-  // Cost: sum of the squared ZMP velocities = (1/delta^2) sum of the squared differences of consecutive samples
-  // (a path through the ring of slots; the first sample's difference is to the current ZMP), plus the footsteps.
-  // Entries per axis: the C diagonals, the links (j, j+1), then the ring's closing link (0, C-1).
+  // Cost: sum of the squared ZMP velocities = (1/delta^2) sum of the squared differences of
+  // consecutive samples (a path through the ring of slots; the first sample's difference is to the
+  // current ZMP), plus the footsteps. Entries per axis: the C diagonals, the links (j, j+1), then
+  // the ring's closing link (0, C-1).
   std::vector<qp::Entry> hess;
   for (const qp::Block& blk : {zx, zy}) {
     for (int j = 0; j < C_; ++j) hess.emplace_back(blk.offset + j, blk.offset + j);
@@ -244,7 +249,8 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
   std::vector<int> grad;
   for (int j = 0; j < 2 * C_ + 2 * F; ++j) grad.push_back(j);
   d.cost = b.addCostTerm("zmp_velocity_and_footsteps", hess, grad);
-  // ZMP rows of slot j: rows 2j (along the box) and 2j+1 (across): z_x[j], z_y[j] and the footstep variables.
+  // ZMP rows of slot j: rows 2j (along the box) and 2j+1 (across): z_x[j], z_y[j] and the footstep
+  // variables.
   std::vector<qp::Entry> zmp;
   for (int j = 0; j < C_; ++j) {
     for (int r = 0; r < 2; ++r) {
@@ -263,7 +269,7 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
     const qp::Block& z = axis == 0 ? zx : zy;
     const qp::Block& f = axis == 0 ? fx : fy;
     for (int j = 0; j < C_; ++j) st.emplace_back(0, z.offset + j);
-    for (int k = 0; k < F; ++k) st.emplace_back(0, f.offset + k);  // the anticipative tail's footsteps
+    for (int k = 0; k < F; ++k) st.emplace_back(0, f.offset + k);  // the tail's footsteps
     d.stability_rows[axis] = b.addConstraintTerm(axis == 0 ? "stability_x" : "stability_y", 1, st);
   }
   d.mpc = b.build();
@@ -582,8 +588,8 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
   d.setCostValues(C_, s, k_now, x_.zmp, y_.zmp);
   d.mpc.beginCost();
   d.mpc.addCost(d.cost, d.h, d.g);
-  // ZMP rows of sample k+i+1 (slot (k+i+1) mod C): R(theta)' (z - centre) in the box, the centre a fixed part plus
-  // weights times footstep variables.
+  // ZMP rows of sample k+i+1 (slot (k+i+1) mod C): R(theta)' (z - centre) in the box, the centre a
+  // fixed part plus weights times footstep variables.
   const int row_len = 2 + 2 * F;
   const double dz[2] = {s.zmp_box_x, s.zmp_box_y};
   for (int i = 0; i < C_; ++i) {
@@ -613,10 +619,11 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
                              d.l_kin, d.u_kin);
   }
   d.mpc.setConstraint(d.kinematic_rows, d.a_kin, d.l_kin, d.u_kin);
-  // Stability with the selected tail. Anticipative: the ZMP after T_c is the conjectured one, the centre of the
-  // support box of the footsteps between T_c and T_p (the MPC's own footstep variables where they are ones), held
-  // after T_p; by parts, sum_{i<P} c_i (zbar_{i+1} - zbar_i) / delta = eta / (1 - c_1) (x_u - x_z) with zbar the
-  // horizon's ZMP, then the tail's, so that the tail is the continuation the next ticks will see.
+  // Stability with the selected tail. Anticipative: the ZMP after T_c is the conjectured one, the
+  // centre of the support box of the footsteps between T_c and T_p (the MPC's own footstep
+  // variables where they are ones), held after T_p; by parts, sum_{i<P} c_i (zbar_{i+1} - zbar_i) /
+  // delta = eta / (1 - c_1) (x_u - x_z) with zbar the horizon's ZMP, then the tail's, so that the
+  // tail is the continuation the next ticks will see.
   d.setStabilityValues(C_, k_now, s.dt);
   const double eta = d.lip.eta();
   double rhs_x = 0.0, rhs_y = 0.0;
@@ -652,9 +659,10 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
   d.bound1[0] = rhs_y + y_.zmp / s.dt;
   d.mpc.setConstraint(d.stability_rows[1], d.a_stab, d.bound1, d.bound1);
 
-  // ---- Solve; on failure keep the previous plan (its ZMP at the next sample while it reaches that far).
-  // A warm start can end on a numerically degenerate working set (a false infeasibility certificate on the
-  // nearly parallel ZMP rows); the same problem is then solved once more from scratch.
+  // ---- Solve; on failure keep the previous plan (its ZMP at the next sample while it reaches that
+  // far). A warm start can end on a numerically degenerate working set (a false infeasibility
+  // certificate on the nearly parallel ZMP rows); the same problem is then solved once more from
+  // scratch.
   qp::Status st = d.solver->solve(d.mpc.problem());
   d.last_solver = d.solver.get();
   if (st != qp::Status::kSolved) {
