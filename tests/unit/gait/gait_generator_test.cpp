@@ -83,9 +83,13 @@ TEST(GaitGenerator, LateralAndTurningInPlace) {
 }
 
 TEST(GaitGenerator, CuspScenarioOfTheTroPaper) {
-  const GaitSettings s;
-  const GaitRun r = simulate(CommandSchedule({{0.0, 0.2, 0.0, 0.2}, {10.0, -0.2, 0.0, 0.0}}), 20.0);
-  checkZmpAndFootsteps(r, s, "cusp");
+  const CommandSchedule cmd({{0.0, 0.2, 0.0, 0.2}, {10.0, -0.2, 0.0, 0.0}});
+  // The default preview and longer ones (the anticipative tail must stay consistent with any T_p above the bound).
+  for (const double preview : {1.5, 2.0, 3.0}) {
+    GaitSettings s;
+    s.footsteps.preview = preview;
+    checkZmpAndFootsteps(simulate(cmd, 20.0, s), s, "cusp, T_p " + std::to_string(preview));
+  }
 }
 
 // The generator's QP is written on the ZMP positions of the horizon (ring order: sample s in slot s mod C). With the
