@@ -11,6 +11,9 @@
 ///   x_u(T_c) - x_z(T_c) = x_u(0) - x_z(0);
 /// - anticipative: the ZMP velocities between T_c and T_p come from the candidate footsteps (conjectured ZMP), with
 ///   a truncated residual after T_p: tail = sum_{i=C}^{P-1} exp(-i eta delta) u~_i.
+/// GaitGenerator builds its anticipative row in the equivalent positional form (the conjectured ZMP after T_c is the
+/// support-box centre, its footsteps being the MPC's variables where they are ones), so that the tail is consistent
+/// from tick to tick; see gait_generator.hpp.
 /// Note: public code has had eta^3 in place of eta here (DIAG ismpc before 7ca2cd2); the tests integrate the LIP to
 /// check these coefficients.
 
