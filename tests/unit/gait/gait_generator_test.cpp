@@ -57,9 +57,7 @@ TEST(GaitGenerator, StraightWalkingTracksTheVelocityAndStops) {
   const GaitSettings s;
   const CommandSchedule cmd({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}});
   const GaitRun r = simulate(cmd, 26.0);
-  // Known limitation (issue 4 note): the tick at which the stop is decided can be infeasible once with the
-  // anticipative tail; the shifted previous plan is used for it.
-  checkZmpAndFootsteps(r, s, "straight", 2);
+  checkZmpAndFootsteps(r, s, "straight");  // no QP failure, the stop included
   // Mean velocity once at cruise (between 5 s and 20 s) within 10 %.
   const auto at = [&](double t) { return r.samples[static_cast<size_t>(std::lround(t / s.dt)) - 1]; };
   const double v = (at(19.0).com.x() - at(5.0).com.x()) / 14.0;
@@ -85,9 +83,76 @@ TEST(GaitGenerator, LateralAndTurningInPlace) {
 }
 
 TEST(GaitGenerator, CuspScenarioOfTheTroPaper) {
+  const CommandSchedule cmd({{0.0, 0.2, 0.0, 0.2}, {10.0, -0.2, 0.0, 0.0}});
+  // The default preview and longer ones (the anticipative tail must stay consistent with any T_p above the bound).
+  for (const double preview : {1.5, 2.0, 3.0}) {
+    GaitSettings s;
+    s.footsteps.preview = preview;
+    checkZmpAndFootsteps(simulate(cmd, 20.0, s), s, "cusp, T_p " + std::to_string(preview));
+  }
+}
+
+// The generator's QP is written on the ZMP positions of the horizon (ring order: sample s in slot s mod C). With the
+// ZMP velocities u_i as variables (z_{k+i+1} = z_k + delta sum_{j<=i} u_j) its cost must be sum u_i^2 plus the
+// footstep term (up to a constant), and its stability row must weigh u_j by exp(-j eta delta) minus the
+// exp(-C eta delta) of the jump to the conjectured ZMP after T_c (the anticipative tail, walking).
+TEST(GaitGenerator, QpOnZmpPositionsIsTheZmpVelocityProblem) {
   const GaitSettings s;
-  const GaitRun r = simulate(CommandSchedule({{0.0, 0.2, 0.0, 0.2}, {10.0, -0.2, 0.0, 0.0}}), 20.0);
-  checkZmpAndFootsteps(r, s, "cusp");
+  GaitGenerator gen;
+  gen.configure(s, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0));
+  const CommandSchedule cmd({{0.0, 0.15, 0.0, 0.1}});
+  const int C = gen.controlSamples();
+  const double eta = std::sqrt(s.gravity / s.com_height);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal(0.0, 0.1);
+  int checked = 0;
+  for (int k = 0; k < 500; ++k) {
+    const double z0[2] = {gen.stateX().zmp, gen.stateY().zmp};
+    (void)gen.step(cmd);
+    if (k < 150 || k % 70 != 0) continue;  // walking (the initial double support lasts 1 s)
+    const qp::Problem& p = gen.lastProblem();
+    const int n = p.n;
+    const int F = (n - 2 * C) / 2;
+    ASSERT_EQ(2 * C + 2 * F, n);
+    // x = T v + x0, v = [u_x, u_y, f_x, f_y].
+    Eigen::MatrixXd T = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd x0 = Eigen::VectorXd::Zero(n);
+    for (int a = 0; a < 2; ++a) {
+      for (int i = 0; i < C; ++i) {
+        const int slot = (k + i + 1) % C;
+        x0[a * C + slot] = z0[a];
+        for (int j = 0; j <= i; ++j) T(a * C + slot, a * C + j) = s.dt;
+      }
+    }
+    for (int j = 2 * C; j < n; ++j) T(j, j) = 1.0;
+    const Eigen::MatrixXd P = Eigen::MatrixXd(p.P).selfadjointView<Eigen::Upper>();
+    auto zCost = [&](const Eigen::VectorXd& v) {
+      const Eigen::VectorXd x = T * v + x0;
+      return 0.5 * x.dot(P * x) + p.q.dot(x);
+    };
+    auto uCost = [&](const Eigen::VectorXd& v) {  // sum u^2 + beta |f|^2 + (the footstep gradient) . f
+      return v.head(2 * C).squaredNorm() + s.beta * v.tail(2 * F).squaredNorm() + p.q.tail(2 * F).dot(v.tail(2 * F));
+    };
+    Eigen::VectorXd v0 = Eigen::VectorXd::Zero(n);
+    const double offset = zCost(v0) - uCost(v0);
+    for (int trial = 0; trial < 3; ++trial) {
+      Eigen::VectorXd v(n);
+      for (int j = 0; j < n; ++j) v[j] = normal(rng);
+      EXPECT_NEAR(zCost(v) - uCost(v), offset, 1e-8 * std::max(1.0, std::abs(uCost(v)))) << "tick " << k;
+    }
+    // The stability rows (the last two), on the velocities.
+    const Eigen::MatrixXd A = Eigen::MatrixXd(p.A);
+    for (int a = 0; a < 2; ++a) {
+      const Eigen::RowVectorXd row = A.row(p.m - 2 + a) * T;
+      for (int j = 0; j < C; ++j) {
+        const double expected = std::exp(-j * eta * s.dt) - std::exp(-C * eta * s.dt);
+        EXPECT_NEAR(row[a * C + j], expected, 1e-9) << "tick " << k << " axis " << a << " u_" << j;
+        EXPECT_EQ(row[(1 - a) * C + j], 0.0);
+      }
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 5);
 }
 
 // The IS-MPC QP as the generator builds it, at several ticks of a walk: the active-set solution agrees with Ipopt.
@@ -108,39 +173,46 @@ TEST(GaitGenerator, MpcQpAgreesWithIpopt) {
     ASSERT_EQ(ipopt->solve(p), qp::Status::kSolved) << "tick " << k;
     const double ref = ipopt->info().objective, obj = gen.lastSolver().info().objective;
     EXPECT_NEAR(obj, ref, 1e-6 * std::max(1.0, std::abs(ref))) << "tick " << k;
-    // ZMP velocities in m/s: 1e-3 m/s is 1e-5 m of ZMP over one delta.
-    EXPECT_LT((gen.lastSolver().x() - ipopt->x()).lpNorm<Eigen::Infinity>(), 1e-3) << "tick " << k;
+    // The variables are the ZMP positions of the horizon and the footstep positions (m).
+    EXPECT_LT((gen.lastSolver().x() - ipopt->x()).lpNorm<Eigen::Infinity>(), 1e-5) << "tick " << k;
     ++compared;
   }
   EXPECT_EQ(compared, 8);
 }
 
 // Recursive feasibility (T-RO Prop. 5): anticipative tail, T_p above the bound, 10 minutes of random command
-// changes within the robot's capacity. Not yet achieved in full: about 0.4 % of the ticks are infeasible (Ipopt
-// agrees), right after some command changes in double support (open in issue 4); the generator then keeps its
-// shifted plan and the CoM stays bounded. This test guards that level and the boundedness.
-TEST(GaitGenerator, TenMinutesOfRandomCommandsStayFeasible) {
-  std::mt19937 rng(2026);
+// changes within the robot's capacity (and a second script with a longer preview): not one infeasible QP, and the
+// CoM stays bounded with respect to the ZMP.
+void randomCommands(unsigned seed, double preview, double duration) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> vx(-0.1, 0.2), vy(-0.012, 0.012), w(-0.15, 0.15);
   std::vector<VelocityCommand> cmds;
-  for (double t = 0.0; t < 600.0; t += 5.0) cmds.push_back({t, vx(rng), vy(rng), w(rng)});
-  const GaitSettings s;
+  for (double t = 0.0; t < duration; t += 5.0) cmds.push_back({t, vx(rng), vy(rng), w(rng)});
+  GaitSettings s;
+  s.footsteps.preview = preview;
   ASSERT_GE(s.footsteps.preview, s.previewBound());
   GaitGenerator gen;
   gen.configure(s, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0), 2000);
   const CommandSchedule schedule(cmds);
-  int infeasible = 0;
-  double worst = 0.0;
-  for (int k = 0; k < 60000; ++k) {
+  int not_solved = 0;
+  double worst = 0.0, first_failure = -1.0;
+  const int ticks = static_cast<int>(std::lround(duration / s.dt));
+  for (int k = 0; k < ticks; ++k) {
     const GaitSample& smp = gen.step(schedule);
-    if (smp.status == qp::Status::kPrimalInfeasible) ++infeasible;
+    if (smp.status != qp::Status::kSolved) {
+      if (not_solved++ == 0) first_failure = smp.t;
+    }
     worst = std::max(worst, (smp.com.head<2>() - smp.zmp).norm());
   }
-  EXPECT_LT(infeasible, 600);  // < 1 %
-  EXPECT_LT(gen.qpFailures(), 600);
+  EXPECT_EQ(not_solved, 0) << "first at t = " << first_failure << " s (preview " << preview << " s)";
+  EXPECT_EQ(gen.qpFailures(), 0);
   EXPECT_LT(worst, 0.15);  // CoM bounded with respect to the ZMP
-  EXPECT_GT(gen.footsteps().size(), 300u);
+  EXPECT_GT(gen.footsteps().size(), static_cast<size_t>(duration / 2.0));
 }
+
+TEST(GaitGenerator, TenMinutesOfRandomCommandsStayFeasible) { randomCommands(2026, 1.5, 600.0); }
+
+TEST(GaitGenerator, RandomCommandsWithALongerPreviewStayFeasible) { randomCommands(7, 2.5, 150.0); }
 
 TEST(GaitGenerator, PreviewSatisfiesTheFeasibilityBound) {
   const GaitSettings s;
