@@ -27,13 +27,27 @@
 // solve() runs the exact mode first. When it stalls (two consecutive steps shorter than 5e-4, more
 // than two factorisations that needed a raised regularisation, a failed factorisation or
 // non-finite iterates) it restarts from a fresh initial point in the regularised mode;
-// max_iterations bounds the iterations of both modes together.
+// max_iterations bounds the iterations of both modes together. LP-derived problems (at least 75%
+// of the columns without a P entry, as QSHELL, QGROW22 or QSCFXM2) start in the regularised mode
+// directly, and fall back to the exact mode only on a numerical failure: on such problems the
+// exact mode stalls often (dependent active rows) and the restart doubled their iterations.
 //
 // In both modes a factorisation counts as failed, and rho and delta are raised by 100 before
 // refactorising, when a pivot has the wrong sign or when the KKT solve leaves a relative residual
 // above 1e-5. Mehrotra's corrector is followed by up to three centrality correctors (Colombo &
-// Gondzio 2008), each kept only if it lengthens the step; a QP takes one step length for the
-// primal and dual variables (an LP two). The start is a regularised least-squares point shifted
+// Gondzio 2008), each kept only if it lengthens the step. A corrector costs one KKT solve, so the
+// exact mode uses them only where the factorisation costs at least 20 solves (flops of the
+// numeric factorisation over 2 nnz(L) + nnz(K)): where it is cheap (LISWET, STADAT, YAO), the
+// solves of the correctors cost more than the iterations they save. The regularised mode always
+// uses them (without them QSHARE1B takes three times the iterations). A QP takes one step length
+// for the primal and dual variables (an LP two).
+//
+// KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
+// the right-hand side in the regularised mode; in the exact mode below 1e-10, tightened to
+// 1e-4 mu near the end (down to 1e-14): the looser tolerance changes no iteration count on the
+// set but skips most refinement steps, the tighter one near the end keeps the last steps accurate
+// (QPILOTNO stalls without it). In the exact mode, when the predictor's solve met the tolerance
+// without refinement, the corrector solves on the same factorisation skip the residual check. The start is a regularised least-squares point shifted
 // into the interior (Mehrotra). The data are equilibrated (modified Ruiz on [P A'; A 0], then a
 // cost scaling); every tolerance is checked on the original, unscaled problem: primal and dual
 // residuals, the gap |f - g| and, so that the objective and not only the residuals is accurate,
@@ -61,6 +75,12 @@ using Clock = std::chrono::steady_clock;
 constexpr double kFractionToBoundary = 0.995;
 constexpr int kRuizIterations = 15;
 constexpr int kRefinementSteps = 3;
+// Refinement tolerances (residual relative to the right-hand side), see the header comment.
+constexpr double kRefineTolTight = 1e-14;
+constexpr double kRefineTolExact = 1e-10;
+constexpr double kRefineTolMu = 1e-4;
+// LP-derived problems: at least this fraction of the columns have no P entry.
+constexpr double kLinearColumnFraction = 0.75;
 // Regularisation (scaled problem). Exact mode: rho and delta start at 1e-8 and relax to kExactReg.
 // Regularised mode: they start at kRhoInit / kDeltaInit and shrink with mu down to kRegLimit.
 // Failed factorisations raise both (at most to kRegMax).
@@ -81,6 +101,8 @@ constexpr int kMaxExactRetries = 2;
 // iteration; each aims at a step longer by kMccStep, is kept if it gains kMccGain * kMccStep, and
 // pulls the complementarity products into [kMccLow, kMccHigh] * sigma mu.
 constexpr int kMaxCorrectors = 3;
+// Exact mode: centrality correctors only when the factorisation costs at least this many solves.
+constexpr double kMinCorrectorCostRatio = 20.0;
 constexpr double kMccStep = 0.1;
 constexpr double kMccGain = 0.1;
 constexpr double kMccLow = 0.1;
@@ -115,7 +137,9 @@ class IpmSolver final : public Solver {
   // Dual regularisation of the sides of inequalities: delta in the regularised mode, none in the
   // exact mode.
   double sideDelta() const noexcept { return regularised_ ? delta_ : 0.0; }
-  double solveKkt(Eigen::VectorXd& rhs_sol) noexcept;  // in place: rhs (nk) -> solution (nk)
+  // In place: rhs (nk) -> solution (nk). The predictor's solve (first on a new factorisation)
+  // always checks its residual; see the header comment.
+  double solveKkt(Eigen::VectorXd& rhs_sol, bool predictor = false) noexcept;
   void kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noexcept;
   void residuals() noexcept;
   void direction(bool corrector, double sigma_mu) noexcept;
@@ -148,6 +172,7 @@ class IpmSolver final : public Solver {
   std::vector<unsigned char> row_type_, box_type_;
   int num_sides_ = 0;
   bool is_lp_ = false;
+  bool linear_columns_ = false;  // LP-derived: at least kLinearColumnFraction of the columns P-free
   double objective_constant_ = 0.0;
   Eigen::VectorXd Adx_;
 
@@ -164,6 +189,10 @@ class IpmSolver final : public Solver {
   bool regularised_ = false;  // regularised mode (else: exact mode), see the header comment
   // Factorisations that needed a raised regularisation, in the current mode.
   int retried_factorisations_ = 0;
+  // Flops of the numeric factorisation over those of one KKT solve with its residual (setup).
+  double factor_cost_ratio_ = 0.0;
+  // The predictor's solve on the current factorisation met the tolerance without refinement.
+  bool solve_trusted_ = false;
 
   // Iterates (scaled space). Rows: y (equality multipliers), sl/zl (lower sides), su/zu (upper
   // sides).
@@ -315,6 +344,11 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   if (nk_ > 0)
     ldl_symbolic(nk_, Kp_.data(), Ki_.data(), Lp_.data(), parent_.data(), lnz_.data(), flag_.data(),
                  nullptr, nullptr);
+  {
+    double flops = 0.0;
+    for (int k = 0; k < nk_; ++k) flops += static_cast<double>(lnz_[k]) * lnz_[k];
+    factor_cost_ratio_ = flops / (2.0 * Lp_[nk_] + Kp_[nk_] + 1.0);
+  }
   Li_.assign(std::max(1, Lp_[nk_]), 0);
   Lx_.assign(std::max(1, Lp_[nk_]), 0.0);
 
@@ -361,6 +395,15 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     if (pv[k] != 0.0) lp = false;
   }
   is_lp_ = lp;
+  {
+    work_n_.setZero();
+    for (int j = 0; j < n_; ++j) {
+      for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
+        if (Pv[k] != 0.0) work_n_[j] = work_n_[P_.innerIndexPtr()[k]] = 1.0;
+      }
+    }
+    linear_columns_ = n_ > 0 && n_ - work_n_.sum() >= kLinearColumnFraction * n_;
+  }
   for (int k = 0; k < A_.nonZeros(); ++k) {
     if (!std::isfinite(av[k])) return false;
     Av[k] = av[k];
@@ -487,6 +530,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
 // Linear algebra.
 
 bool IpmSolver::factorise() noexcept {
+  solve_trusted_ = false;  // a new factorisation: its first solve checks its residual
   for (int attempt = 0; attempt < 8; ++attempt) {
     if (iterating_) {
       scalings();
@@ -570,10 +614,10 @@ void IpmSolver::kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noex
   }
 }
 
-double IpmSolver::solveKkt(Eigen::VectorXd& b) noexcept {
+double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
   // Permute the right-hand side, solve, refine against the factorised (regularised) matrix, permute
   // back. Returns the residual of the returned solution relative to the right-hand side (infinity
-  // norms).
+  // norms); 0 for an unchecked corrector solve.
   for (int k = 0; k < nk_; ++k) tmp_nk_[k] = b[perm_[k]];  // permuted rhs
   sol_ = tmp_nk_;
   if (nk_ > 0) {
@@ -581,6 +625,14 @@ double IpmSolver::solveKkt(Eigen::VectorXd& b) noexcept {
     ldl_dsolve(nk_, sol_.data(), Dl_.data());
     ldl_ltsolve(nk_, sol_.data(), Lp_.data(), Li_.data(), Lx_.data());
   }
+  if (!predictor && solve_trusted_) {
+    for (int k = 0; k < nk_; ++k) b[perm_[k]] = sol_[k];
+    return 0.0;
+  }
+  if (predictor) solve_trusted_ = !regularised_;
+  const double tol =
+      regularised_ ? kRefineTolTight
+                   : std::max(kRefineTolTight, std::min(kRefineTolExact, kRefineTolMu * mu_));
   const double bnorm = tmp_nk_.lpNorm<Eigen::Infinity>();
   double last = kInf;
   bool refined = false;  // sol_ changed since the last residual
@@ -589,11 +641,12 @@ double IpmSolver::solveKkt(Eigen::VectorXd& b) noexcept {
     res_ = tmp_nk_ - res_;
     const double rn = res_.lpNorm<Eigen::Infinity>();
     refined = false;
-    if (!(rn < last) || rn <= 1e-14 * (1.0 + bnorm)) {
+    if (!(rn < last) || rn <= tol * (1.0 + bnorm)) {
       last = rn;
       break;
     }
     last = rn;
+    solve_trusted_ = false;
     ldl_lsolve(nk_, res_.data(), Lp_.data(), Li_.data(), Lx_.data());
     ldl_dsolve(nk_, res_.data(), Dl_.data());
     ldl_ltsolve(nk_, res_.data(), Lp_.data(), Li_.data(), Lx_.data());
@@ -1126,7 +1179,9 @@ double IpmSolver::muAfter(double ap, double ad) const noexcept {
 // kMccStep by pulling the complementarity products of the trial point into [kMccLow, kMccHigh] *
 // sigma_mu; a corrector is kept only if it lengthens the step by at least kMccGain * kMccStep.
 void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) noexcept {
-  for (int k = 0; k < kMaxCorrectors; ++k) {
+  const int max_correctors =
+      regularised_ || factor_cost_ratio_ >= kMinCorrectorCostRatio ? kMaxCorrectors : 0;
+  for (int k = 0; k < max_correctors; ++k) {
     const double a_now = std::min(ap, ad);
     if (kFractionToBoundary * a_now >= 1.0) return;
     const double tp = std::min(1.0, (is_lp_ ? ap : a_now) + kMccStep);
@@ -1182,9 +1237,9 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
 }
 
 // The predictor-corrector iterations from the current start; it counts the iterations of both
-// modes. In the exact mode, two consecutive steps shorter than kStallStep, more than
-// kMaxExactRetries factorisations with a raised regularisation, a failed factorisation or
-// non-finite iterates end the mode as stalled.
+// modes. A failed factorisation or non-finite iterates end either mode as stalled; in the exact
+// mode, so do two consecutive steps shorter than kStallStep or more than kMaxExactRetries
+// factorisations with a raised regularisation.
 Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept {
   stalled = false;
   Status status = Status::kMaxIterations;
@@ -1201,7 +1256,7 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
     }
     if (!std::isfinite(prim_res_) || !std::isfinite(dual_res_) || !std::isfinite(mu_)) {
       status = Status::kNumericalError;
-      stalled = !regularised_;
+      stalled = true;
       break;
     }
     if (converged()) {
@@ -1224,7 +1279,7 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
     for (int attempt = 0; attempt < kSolveAttempts && !factorised; ++attempt) {
       if (!factorise()) break;
       direction(false, 0.0);
-      const double solve_error = solveKkt(rhs_);
+      const double solve_error = solveKkt(rhs_, true);
       factorised = solve_error <= kMaxSolveError;
       if (!factorised) {
         if (settings_.verbose)
@@ -1238,7 +1293,7 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       if (settings_.verbose)
         std::printf("ipm: factorisation failed (rho %.1e, delta %.1e)\n", rho_, delta_);
       status = Status::kNumericalError;
-      stalled = !regularised_;
+      stalled = true;
       break;
     }
     recover(false, 0.0);
@@ -1314,13 +1369,13 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
     info_.status = Status::kInvalidInput;
     return info_.status;
   }
-  // The exact mode first; if it stalls, the regularised mode from a fresh start with the remaining
-  // iterations.
+  // The exact mode first (LP-derived problems: the regularised mode); if it stalls, the other mode
+  // from a fresh start with the remaining iterations.
   int it = 0;
   bool stalled = false;
   Status status = Status::kMaxIterations;
   for (int mode = 0; mode < 2; ++mode) {
-    regularised_ = mode == 1;
+    regularised_ = (mode == 1) != linear_columns_;
     initialPoint();
     iterating_ = true;
     if (regularised_) {
