@@ -43,10 +43,11 @@
 // for the primal and dual variables (an LP two).
 //
 // KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
-// the right-hand side in the regularised mode; in the exact mode below 1e-10, tightened to
-// 1e-4 mu near the end (down to 1e-14): the looser tolerance changes no iteration count on the
-// set but skips most refinement steps, the tighter one near the end keeps the last steps accurate
-// (QPILOTNO stalls without it). In the exact mode, when the predictor's solve met the tolerance
+// the right-hand side in the regularised mode; in the exact mode below 1e-9, tightened to
+// 1e-4 mu near the end (down to 1e-14): the looser tolerance changes almost no iteration count on
+// the set but skips most refinement steps (LISWET fails from 1e-7 on), the tighter one near the
+// end keeps the last steps accurate (QPILOTNO stalls without it). The regularised mode needs the
+// tight tolerance (QBEACONF and QSHARE1B fail at 1e-12). In the exact mode, when the predictor's solve met the tolerance
 // without refinement, the corrector solves on the same factorisation skip the residual check. The start is a regularised least-squares point shifted
 // into the interior (Mehrotra). The data are equilibrated (modified Ruiz on [P A'; A 0], then a
 // cost scaling); every tolerance is checked on the original, unscaled problem: primal and dual
@@ -77,7 +78,7 @@ constexpr int kRuizIterations = 15;
 constexpr int kRefinementSteps = 3;
 // Refinement tolerances (residual relative to the right-hand side), see the header comment.
 constexpr double kRefineTolTight = 1e-14;
-constexpr double kRefineTolExact = 1e-10;
+constexpr double kRefineTolExact = 1e-9;
 constexpr double kRefineTolMu = 1e-4;
 // LP-derived problems: at least this fraction of the columns have no P entry.
 constexpr double kLinearColumnFraction = 0.75;
