@@ -43,18 +43,21 @@
 // for the primal and dual variables (an LP two).
 //
 // KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
-// the right-hand side in the regularised mode; in the exact mode below 1e-9, tightened to
-// 1e-4 mu near the end (down to 1e-14): the looser tolerance changes almost no iteration count on
-// the set but skips most refinement steps (LISWET fails from 1e-7 on), the tighter one near the
-// end keeps the last steps accurate (QPILOTNO stalls without it). The regularised mode needs the
-// tight tolerance (QBEACONF and QSHARE1B fail at 1e-12). In the exact mode, when the predictor's solve met the tolerance
-// without refinement, the corrector solves on the same factorisation skip the residual check. The start is a regularised least-squares point shifted
-// into the interior (Mehrotra). The data are equilibrated (modified Ruiz on [P A'; A 0], then a
-// cost scaling); every tolerance is checked on the original, unscaled problem: primal and dual
-// residuals, the gap |f - g| and, so that the objective and not only the residuals is accurate,
-// the sum of the parts of the gap, sum |x_j rd_j| + sum |z_i r_i| + s'z, against half the gap
-// tolerance. Primal and dual infeasibility are detected from certificates built from the dual
-// iterates and the primal directions. After setup, solve() allocates nothing.
+// the right-hand side in the regularised mode and for the start; in the exact mode below 1e-9,
+// tightened to 1e-4 mu near the end (down to 1e-14): the looser tolerance changes almost no
+// iteration count on the set but skips most refinement steps (LISWET fails from 1e-7 on), the
+// tighter one near the end keeps the last steps accurate (QPILOTNO stalls without it). The
+// regularised mode needs the tight tolerance (QBEACONF and QSHARE1B fail at 1e-12). In the exact
+// mode, when the predictor's solve met the tolerance without refinement, the corrector solves on
+// the same factorisation skip the residual check.
+//
+// The start is a regularised least-squares point shifted into the interior (Mehrotra). The data are
+// equilibrated (modified Ruiz on [P A'; A 0], then a cost scaling); every tolerance is checked on
+// the original, unscaled problem: primal and dual residuals, the gap |f - g| and, so that the
+// objective and not only the residuals is accurate, the sum of the parts of the gap,
+// sum |x_j rd_j| + sum |z_i r_i| + s'z, against half the gap tolerance. Primal and dual
+// infeasibility are detected from certificates built from the dual iterates and the primal
+// directions. After setup, solve() allocates nothing.
 #include <suitesparse/amd.h>
 extern "C" {  // ldl.h has no C++ guards
 #include <suitesparse/ldl.h>
@@ -632,8 +635,9 @@ double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
   }
   if (predictor) solve_trusted_ = !regularised_;
   const double tol =
-      regularised_ ? kRefineTolTight
-                   : std::max(kRefineTolTight, std::min(kRefineTolExact, kRefineTolMu * mu_));
+      regularised_ || !iterating_
+          ? kRefineTolTight
+          : std::max(kRefineTolTight, std::min(kRefineTolExact, kRefineTolMu * mu_));
   const double bnorm = tmp_nk_.lpNorm<Eigen::Infinity>();
   double last = kInf;
   bool refined = false;  // sol_ changed since the last residual
