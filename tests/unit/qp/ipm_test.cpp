@@ -184,11 +184,15 @@ TEST(Ipm, SolveAllocatesNothingAfterSetup) {
   EXPECT_EQ(solved, 20);
 }
 
-// LP-derived problems without a strictly feasible interior (the failure mode of QSC205, QRECIPE, ...): every
-// equality a'x = b is given as the two rows a'x <= b and a'x >= b, variant >= 1 adds the parallel row 2 a'x <= 2 b,
-// x >= 0 with a third of the components of the feasible point x0 at zero, and the cost q = w - A'y0 with w >= 0 is
-// dual feasible, so the optimum is finite. Variant 2 adds a small quadratic part on every fifth variable. The
-// multipliers of each pair are unbounded along (1, 1): exact Newton directions stall, the regularised mode solves.
+// LP-derived problems without a strictly feasible interior (the failure mode of QSC205, QRECIPE,
+// ...): every equality a'x = b is given as the two rows a'x <= b and a'x >= b, variant >= 1 adds
+// the parallel row 2 a'x <= 2 b, x >= 0 with a third of the components of the feasible point x0 at
+// zero, and the cost q = w - A'y0 with w >= 0 is dual feasible, so the optimum is finite. Variant 2
+// adds a small quadratic part on every fifth variable, variant 3 on every second one. The
+// multipliers of each pair are unbounded along (1, 1): exact Newton directions stall, the
+// regularised mode solves. Variants 0 to 2 (at least 75% of the columns without a P entry) start in
+// the regularised mode; variant 3 starts in the exact mode and often restarts in the regularised
+// one.
 Problem implicitEqualityQp(int n, unsigned seed, int variant) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
@@ -220,8 +224,8 @@ Problem implicitEqualityQp(int n, unsigned seed, int variant) {
   }
   p.A = A.sparseView();
   Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n, n);
-  if (variant == 2) {
-    for (int j = 0; j < n; j += 5) P(j, j) = 1e-3;
+  if (variant >= 2) {
+    for (int j = 0; j < n; j += variant == 2 ? 5 : 2) P(j, j) = 1e-3;
   }
   p.P = P.sparseView();
   Eigen::VectorXd y0(me);
@@ -236,7 +240,7 @@ Problem implicitEqualityQp(int n, unsigned seed, int variant) {
 }
 
 TEST(Ipm, ImplicitEqualitiesWithoutInteriorAreSolved) {
-  for (int variant = 0; variant < 3; ++variant) {
+  for (int variant = 0; variant < 4; ++variant) {
     for (unsigned seed = 1; seed <= 8; ++seed) {
       for (int n : {8, 20, 40}) {
         const Problem p = implicitEqualityQp(n, seed, variant);
@@ -253,7 +257,20 @@ TEST(Ipm, ImplicitEqualitiesWithoutInteriorAreSolved) {
 
 TEST(Ipm, RegularisedModeAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "malloc counting unavailable under ASan";
-  Problem p = implicitEqualityQp(40, 2, 1);  // stalls in the exact mode, solved in the regularised one
+  // LP-derived: solved in the regularised mode from the start.
+  Problem p = implicitEqualityQp(40, 2, 1);
+  {
+    Settings verbose;
+    verbose.verbose = true;
+    auto probe = makeIpmSolver();
+    ASSERT_EQ(probe->setup(p, verbose), Status::kSolved);
+    ::testing::internal::CaptureStdout();
+    const Status status = probe->solve(p);
+    const std::string log = ::testing::internal::GetCapturedStdout();
+    ASSERT_EQ(status, Status::kSolved);
+    EXPECT_EQ(log.rfind("ipm: regularised mode\n", 0), 0u);  // the first line
+    EXPECT_EQ(log.find("ipm: exact mode"), std::string::npos);
+  }
   auto solver = makeIpmSolver();
   ASSERT_EQ(solver->setup(p, Settings{}), Status::kSolved);
   ASSERT_EQ(solver->solve(p), Status::kSolved);
@@ -269,6 +286,42 @@ TEST(Ipm, RegularisedModeAllocatesNothing) {
   }
   EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(solved, 10);
+}
+
+// The restart: at these settings this problem stalls in the exact mode and is finished by the
+// regularised mode from a fresh start (checked on the verbose output of a second solver).
+TEST(Ipm, RestartInTheRegularisedModeAllocatesNothing) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "malloc counting unavailable under ASan";
+  Problem p = implicitEqualityQp(40, 3, 3);
+  {
+    Settings verbose = tight();
+    verbose.verbose = true;
+    auto probe = makeIpmSolver();
+    ASSERT_EQ(probe->setup(p, verbose), Status::kSolved);
+    ::testing::internal::CaptureStdout();
+    const Status status = probe->solve(p);
+    const std::string log = ::testing::internal::GetCapturedStdout();
+    ASSERT_EQ(status, Status::kSolved);
+    EXPECT_NE(log.find("ipm: exact mode\n"), std::string::npos);
+    EXPECT_NE(log.find("ipm: exact mode stalled"), std::string::npos);
+    EXPECT_NE(log.find("ipm: regularised mode"), std::string::npos);
+  }
+  auto solver = makeIpmSolver();
+  ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
+  ASSERT_EQ(solver->solve(p), Status::kSolved);
+  std::size_t allocations = 0;
+  int solved = 0;
+  {
+    testing::ScopedAllocationCount count;
+    for (int k = 0; k < 10; ++k) {
+      p.q[(2 * k) % p.n] += 0.01;  // raises w_j: the cost stays dual feasible
+      solved += solver->solve(p) == Status::kSolved ? 1 : 0;
+    }
+    allocations = count.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(solved, 10);
+  expectKkt(p, *solver, "after the restarts");
 }
 
 }  // namespace
