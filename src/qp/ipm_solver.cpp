@@ -27,10 +27,11 @@
 // solve() runs the exact mode first. When it stalls (two consecutive steps shorter than 5e-4, more
 // than two factorisations that needed a raised regularisation, a failed factorisation or
 // non-finite iterates) it restarts from a fresh initial point in the regularised mode;
-// max_iterations bounds the iterations of both modes together. LP-derived problems (at least 75%
-// of the columns without a P entry, as QSHELL, QGROW22 or QSCFXM2) start in the regularised mode
-// directly, and fall back to the exact mode only on a numerical failure: on such problems the
-// exact mode stalls often (dependent active rows) and the restart doubled their iterations.
+// max_iterations bounds the iterations of both modes together. LP-derived problems (inequalities
+// and at least 75% of the columns without a P entry, as QSHELL, QGROW22 or QSCFXM2) start in the
+// regularised mode directly, and fall back to the exact mode only on a numerical failure: on such
+// problems the exact mode stalls often (dependent active rows) and the restart doubled their
+// iterations.
 //
 // In both modes a factorisation counts as failed, and rho and delta are raised by 100 before
 // refactorising, when a pivot has the wrong sign or when the KKT solve leaves a relative residual
@@ -399,15 +400,6 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     if (pv[k] != 0.0) lp = false;
   }
   is_lp_ = lp;
-  {
-    work_n_.setZero();
-    for (int j = 0; j < n_; ++j) {
-      for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-        if (Pv[k] != 0.0) work_n_[j] = work_n_[P_.innerIndexPtr()[k]] = 1.0;
-      }
-    }
-    linear_columns_ = n_ > 0 && n_ - work_n_.sum() >= kLinearColumnFraction * n_;
-  }
   for (int k = 0; k < A_.nonZeros(); ++k) {
     if (!std::isfinite(av[k])) return false;
     Av[k] = av[k];
@@ -448,6 +440,17 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     }
     box_type_[j] = t;
     num_sides_ += (t & kLower ? 1 : 0) + (t & kUpper ? 1 : 0);
+  }
+
+  // LP-derived (the regularised mode first): inequalities, and most columns without a P entry.
+  {
+    work_n_.setZero();
+    for (int j = 0; j < n_; ++j) {
+      for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
+        if (Pv[k] != 0.0) work_n_[j] = work_n_[P_.innerIndexPtr()[k]] = 1.0;
+      }
+    }
+    linear_columns_ = num_sides_ > 0 && n_ - work_n_.sum() >= kLinearColumnFraction * n_;
   }
 
   // Modified Ruiz equilibration of [P A'; A 0] (as OSQP), then cost scaling.
