@@ -45,8 +45,8 @@ locoman_add_module(retarget
   PUBLIC_DEPS locoman::model)
 
 locoman_add_module(io
-  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget
+  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
   PRIVATE_DEPS yaml-cpp)
 
 locoman_add_module(mocap

@@ -68,7 +68,7 @@ locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp L
 
 # ---- sim module ----
 locoman_add_test(sim_test unit SOURCES unit/sim/simulator_test.cpp LIBS locoman::sim locoman::io)
-locoman_add_test(standing_sim_test integration SOURCES integration/standing_sim_test.cpp LIBS locoman::sim locoman::io)
+locoman_add_test(walking_sim_test integration SOURCES integration/walking_sim_test.cpp LIBS locoman::sim locoman::io)
 
 # ---- stabilizer module ----
 locoman_add_test(stabilizer_test unit SOURCES unit/stabilizer/support_polygon_test.cpp

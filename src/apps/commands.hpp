@@ -17,5 +17,9 @@ void addModelCommands(CLI::App& app, Job& job);
 void addQpCommands(CLI::App& app, Job& job);
 void addGaitCommands(CLI::App& app, Job& job);
 void addMocapCommands(CLI::App& app, Job& job);
+/// \brief `locoman sim` and its `walk` subcommand; calls addSimSubcommands for the others.
+void addSimCommands(CLI::App& app, Job& job);
+/// \brief More `locoman sim` subcommands (defined next to them; a no-op when there are none).
+void addSimSubcommands(CLI::App& sim, Job& job);
 
 }  // namespace locoman::apps

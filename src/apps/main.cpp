@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   addQpCommands(app, job);
   addGaitCommands(app, job);
   addMocapCommands(app, job);
+  addSimCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

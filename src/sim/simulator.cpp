@@ -35,7 +35,8 @@ void SimulatorSettings::validate() const {
   positive(contact_force_threshold, "contact_force_threshold");
   positive(default_effort_limit, "default_effort_limit");
   positive(default_velocity_limit, "default_velocity_limit");
-  positive(servo_bandwidth, "servo_bandwidth");
+  positive(servo_full_effort_error, "servo_full_effort_error");
+  positive(servo_time_constant, "servo_time_constant");
   if (!(joint_damping >= 0.0)) throw std::invalid_argument("sim: joint_damping must be >= 0");
 }
 
@@ -52,6 +53,7 @@ struct Simulator::Impl {
   dd::BodyNode* foot_body[2] = {nullptr, nullptr};
   Eigen::VectorXd command, effort, vmax, efforts;
   std::vector<double> urdf_damping;
+  std::vector<bool> saturated;
   Eigen::VectorXd q_ref, kp, kd;  // servo reference (rad) and gains (N m/rad, N m s/rad)
   ContactState contacts;
   Impl(const model::RobotModel& m, const SimulatorSettings& settings) : model(m), s(settings) {}
@@ -235,19 +237,18 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
     d.robot->setVelocity(d.dof[j], v[6 + j]);
   }
   d.command.setZero();
-  // Servo gains from each joint's effective inertia 1 / (M^-1)_jj at this state: a critically damped PD of
-  // bandwidth servo_bandwidth, integrated implicitly by DART (stable for any bandwidth).
-  const Eigen::MatrixXd Minv = d.robot->getInvMassMatrix();
-  const double w = d.s.servo_bandwidth;
+  // Servo gains: the P term reaches the effort limit at servo_full_effort_error; kd = kp * servo_time_constant.
+  // (Gains from each joint's effective inertia in the free-floating tree would be far too weak for the stance
+  // ankle and knee, which move the whole robot once the foot is on the ground.)
   for (int j = 0; j < nj; ++j) {
-    const double inertia = 1.0 / Minv(static_cast<Eigen::Index>(d.dof[j]), static_cast<Eigen::Index>(d.dof[j]));
-    d.kp[j] = inertia * w * w;
-    d.kd[j] = 2.0 * inertia * w;
+    d.kp[j] = d.effort[j] / d.s.servo_full_effort_error;
+    d.kd[j] = d.kp[j] * d.s.servo_time_constant;
     d.q_ref[j] = q[7 + j];
     d.joints[j]->setSpringStiffness(0, d.kp[j]);
     d.joints[j]->setDampingCoefficient(0, d.kd[j] + d.urdf_damping[j]);
     d.joints[j]->setRestPosition(0, d.q_ref[j]);
   }
+  d.saturated.assign(d.joints.size(), false);
   d.world->reset();
   d.world->setTime(0.0);
   d.contacts = ContactState{};
@@ -273,22 +274,32 @@ void Simulator::setJointReference(const Eigen::Ref<const Eigen::VectorXd>& q_ref
 void Simulator::step() noexcept {
   Impl& d = *impl_;
   const double dt = d.s.time_step;
+  const auto& lim = d.model.limits();
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     const int j = static_cast<int>(i);
     dd::Joint* joint = d.joints[i];
     const double q = d.robot->getPosition(d.dof[i]);
     const double qd = d.robot->getVelocity(d.dof[i]);
-    // The reference integrates the velocity command; it stays within what the effort limit can reach.
-    const double reach = d.effort[j] / d.kp[j];
-    d.q_ref[j] = std::clamp(d.q_ref[j] + dt * d.command[j], q - reach, q + reach);
-    // tau = kp (q_ref - q) + kd (qdot_cmd - qdot): DART integrates the spring -kp (q - q_ref) and the damper
-    // -kd qdot implicitly; the feed-forward kd qdot_cmd is an applied force, limited so the sum stays within
-    // the effort limit at the current state.
-    const double spring_damper = d.kp[j] * (d.q_ref[j] - q) - d.kd[j] * qd;
-    const double ff = std::clamp(d.kd[j] * d.command[j], -d.effort[j] - spring_damper, d.effort[j] - spring_damper);
-    joint->setRestPosition(0, d.q_ref[j]);
-    joint->setForce(0, ff);
-    d.efforts[j] = spring_damper + ff;
+    // The reference integrates the velocity command, within the joint's range.
+    d.q_ref[j] = std::clamp(d.q_ref[j] + dt * d.command[j], lim.lower[j], lim.upper[j]);
+    // tau = kp (q_ref - q) + kd (qdot_cmd - qdot). In the linear range DART integrates the spring -kp (q - q_ref)
+    // and the damper -kd qdot implicitly (stiff servos stay stable) and kd qdot_cmd is applied as a force; where
+    // the PD would exceed the effort limit the actuator is saturated: a constant torque at the limit.
+    const double tau = d.kp[j] * (d.q_ref[j] - q) + d.kd[j] * (d.command[j] - qd);
+    const bool saturated = d.s.servo_saturation && std::abs(tau) > d.effort[j];
+    if (saturated != d.saturated[i]) {
+      joint->setSpringStiffness(0, saturated ? 0.0 : d.kp[j]);
+      joint->setDampingCoefficient(0, d.urdf_damping[i] + (saturated ? 0.0 : d.kd[j]));
+      d.saturated[i] = saturated;
+    }
+    if (saturated) {
+      joint->setForce(0, std::copysign(d.effort[j], tau));
+      d.efforts[j] = std::copysign(d.effort[j], tau);
+    } else {
+      joint->setRestPosition(0, d.q_ref[j]);
+      joint->setForce(0, d.kd[j] * d.command[j]);
+      d.efforts[j] = tau;
+    }
   }
   d.world->step();
   d.updateContacts();

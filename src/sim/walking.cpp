@@ -145,7 +145,7 @@ struct WalkingSimulation::Impl {
   gait::GaitGenerator gait;
   std::unique_ptr<wbc::WholeBodyController> wbc;
   std::unique_ptr<Simulator> sim;
-  model::KinematicsData kin;
+  model::KinematicsData kin, kin_des;
   int nq = 0, nv = 0, nj = 0;
   int steps_per_tick = 10;
   int ticks_per_gait = 1;
@@ -162,6 +162,7 @@ struct WalkingSimulation::Impl {
   std::vector<FrameTask> frame_tasks;
   gait::GaitSample ref;        // the gait reference at the current time
   bool planned_contact[2] = {true, true};
+  bool touched_down[2] = {false, false};
   Eigen::Isometry3d contact_pose[2];
   Eigen::VectorXd q, v, q_des, v_des;
   WalkSample sample;
@@ -214,6 +215,7 @@ WalkingSimulation::WalkingSimulation(const model::RobotModel& model, const WalkS
   d.ticks_per_gait = static_cast<int>(std::lround(settings.gait.dt / settings.wbc.dt));
   d.z0 = settings.sole.face_below_frame;
   d.kin = model.createData();
+  d.kin_des = model.createData();
   d.sole[0] = model.frameId(settings.frames.left_sole);
   d.sole[1] = model.frameId(settings.frames.right_sole);
 
@@ -288,7 +290,19 @@ bool WalkingSimulation::tick() {
   d.kin.update(model, d.q, d.v);
   const gait::GaitSample& r = d.ref;
   // Planned contacts: kLeft is the left foot's single support (the right foot swings), and so on.
-  const bool plan_contact[2] = {r.support != gait::Support::kRight, r.support != gait::Support::kLeft};
+  bool plan_contact[2] = {r.support != gait::Support::kRight, r.support != gait::Support::kLeft};
+  // Early touch-down: a swing foot that is coming down and already carries load is in contact (the measured
+  // contact decides the phase, not only the plan; field notes, pitfall 11).
+  if (r.swinging && d.s.early_touchdown) {
+    const int side = r.swing_side == gait::Side::kLeft ? 0 : 1;
+    if (d.touched_down[side] ||
+        (r.swing.velocity.z() < 0.0 && d.sim->contacts().foot_contact[side])) {
+      d.touched_down[side] = true;
+      plan_contact[side] = true;
+    }
+  } else {
+    d.touched_down[0] = d.touched_down[1] = false;
+  }
   for (int side = 0; side < 2; ++side) {
     if (plan_contact[side] && !d.planned_contact[side]) {
       // Touch-down: the foot keeps the pose where it landed, flat on the ground.
@@ -298,7 +312,7 @@ bool WalkingSimulation::tick() {
     d.wbc->setEnabled(d.task_foot[side], !plan_contact[side]);
   }
   d.wbc->setContacts(plan_contact[0], d.contact_pose[0], plan_contact[1], d.contact_pose[1]);
-  if (r.swinging) {
+  if (r.swinging && !plan_contact[r.swing_side == gait::Side::kLeft ? 0 : 1]) {
     const int side = r.swing_side == gait::Side::kLeft ? 0 : 1;
     Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
     target.linear() = yawRotation(r.swing.yaw);
@@ -323,6 +337,50 @@ bool WalkingSimulation::tick() {
   if (d.tick_count == 0) {
     d.q_des = d.q;
     d.v_des = d.v;
+  }
+  if (!d.s.state_feedback && d.s.anchor_to_feet) {
+    // Anchor the reference on the ground where the stance feet really are: shift its floating base in the ground
+    // plane (x, y, yaw) by the mean offset between the measured and the reference stance soles. The reference's
+    // joints stay as integrated; a slipped or misplaced foot no longer drags the robot away from the plan.
+    d.kin_des.update(model, d.q_des, d.v_des);
+    double dx = 0.0, dy = 0.0, dyaw = 0.0;
+    int n = 0;
+    for (int side = 0; side < 2; ++side) {
+      if (!plan_contact[side] || !d.sim->contacts().foot_contact[side]) continue;
+      const Eigen::Isometry3d meas = d.kin.framePose(model, d.sole[side]);
+      const Eigen::Isometry3d ref = d.kin_des.framePose(model, d.sole[side]);
+      const double yaw_err = std::remainder(yawOf(meas.linear()) - yawOf(ref.linear()), 2.0 * M_PI);
+      // The planar rigid motion about the reference sole that brings it onto the measured one.
+      const Eigen::Vector2d p_ref = ref.translation().head<2>();
+      const Eigen::Vector2d p_meas = meas.translation().head<2>();
+      dx += p_meas.x() - p_ref.x();
+      dy += p_meas.y() - p_ref.y();
+      dyaw += yaw_err;
+      ++n;
+    }
+    if (n > 0) {
+      dx /= n;
+      dy /= n;
+      dyaw /= n;
+      // Rotate the base about the mean reference sole position, then translate.
+      Eigen::Vector2d pivot = Eigen::Vector2d::Zero();
+      for (int side = 0; side < 2; ++side) {
+        if (plan_contact[side] && d.sim->contacts().foot_contact[side]) {
+          pivot += d.kin_des.framePose(model, d.sole[side]).translation().head<2>();
+        }
+      }
+      pivot /= n;
+      const Eigen::Matrix2d Rz = Eigen::Rotation2Dd(dyaw).toRotationMatrix();
+      const Eigen::Vector2d base_xy = d.q_des.head<2>();
+      d.q_des.head<2>() = pivot + Rz * (base_xy - pivot) + Eigen::Vector2d(dx, dy);
+      Eigen::Quaterniond qb(d.q_des[6], d.q_des[3], d.q_des[4], d.q_des[5]);
+      qb = Eigen::Quaterniond(Eigen::AngleAxisd(dyaw, Eigen::Vector3d::UnitZ())) * qb;
+      qb.normalize();
+      d.q_des[3] = qb.x();
+      d.q_des[4] = qb.y();
+      d.q_des[5] = qb.z();
+      d.q_des[6] = qb.w();
+    }
   }
   // Reference-state mode (default): the controller integrates its own configuration, the servos track it (the
   // kinematic controller of a position-controlled robot); state-feedback mode: it runs on the measured state.

@@ -29,7 +29,9 @@ struct SimulatorSettings {
   double contact_force_threshold = 10.0;   ///< N: a foot is in contact above this normal force
   double default_effort_limit = 40.0;      ///< N m for joints whose URDF gives none
   double default_velocity_limit = 3.0;     ///< rad/s for joints whose URDF gives none
-  double servo_bandwidth = 1000.0;          ///< rad/s, joint position-velocity servo (critically damped)
+  double servo_full_effort_error = 0.01;   ///< rad: the servo's P term reaches the effort limit at this error
+  double servo_time_constant = 0.005;      ///< s: kd = kp * this
+  bool servo_saturation = true;            ///< saturate the servo torque at the effort limit
   double joint_damping = 0.0;              ///< N m s/rad added to every joint (the URDF's own damping is kept)
   void validate() const;  ///< throws std::invalid_argument naming the bad field
 };

@@ -47,6 +47,11 @@ struct WalkSettings {
   /// (the kinematic controller of a position-controlled robot); true: the controller runs on the measured state
   /// and the servos follow its velocities.
   bool state_feedback = false;
+  /// In the reference-state mode: each tick, shift the reference's floating base in the ground plane so that its
+  /// stance soles lie where the measured ones are (the plan stays anchored to the real feet).
+  bool anchor_to_feet = true;
+  /// A swing foot that is coming down and already carries load (measured contact) is treated as landed.
+  bool early_touchdown = true;
   void validate(const model::RobotModel& model) const;  ///< throws std::invalid_argument
 };
 
