@@ -59,9 +59,9 @@ locoman_add_test(gait_test unit SOURCES unit/gait/stability_test.cpp unit/gait/f
 locoman_add_test(gait_files_test integration SOURCES integration/gait_files_test.cpp LIBS)
 target_compile_definitions(gait_files_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(gait_files_test locoman)
-add_test(NAME notebooks.gait COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+add_test(NAME notebooks.execute COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_test.cmake)
-set_tests_properties(notebooks.gait PROPERTIES LABELS integration TIMEOUT 300)
+set_tests_properties(notebooks.execute PROPERTIES LABELS integration TIMEOUT 300)
 
 # ---- wbc module ----
 locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp LIBS locoman::wbc locoman::io)

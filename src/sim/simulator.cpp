@@ -13,6 +13,8 @@
 #include <dart/simulation/World.hpp>
 
 #include <cmath>
+#include <iostream>
+#include <sstream>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -195,7 +197,13 @@ void Simulator::Impl::build() {
   // FCL on the primitive shapes with DART's contact points: box-box gives the four corners of a flat foot
   // (meshes give dozens of points and are 3x slower here; DART's own detector is 5x slower).
   auto detector = dart::collision::FCLCollisionDetector::create();
-  detector->setPrimitiveShapeType(dart::collision::FCLCollisionDetector::PRIMITIVE);
+  {
+    // DART warns on std::cerr that FCL's primitives were incomplete "until 0.4.0"; Debian 12 has FCL 0.7.
+    std::ostringstream quiet;
+    std::streambuf* const old = std::cerr.rdbuf(quiet.rdbuf());
+    detector->setPrimitiveShapeType(dart::collision::FCLCollisionDetector::PRIMITIVE);
+    std::cerr.rdbuf(old);
+  }
   detector->setContactPointComputationMethod(dart::collision::FCLCollisionDetector::DART);
   world->getConstraintSolver()->setCollisionDetector(detector);
   world->addSkeleton(robot);
