@@ -17,6 +17,10 @@ class LatencyRecorder {
     const auto t1 = std::chrono::steady_clock::now();
     if (samples_.size() < samples_.capacity()) samples_.push_back(std::chrono::duration<double, std::micro>(t1 - t0_).count());
   }
+  /// \brief Records a duration measured elsewhere (s).
+  void record(double seconds) {
+    if (samples_.size() < samples_.capacity()) samples_.push_back(seconds * 1e6);
+  }
   void report(benchmark::State& state) {
     if (samples_.empty()) return;
     std::sort(samples_.begin(), samples_.end());

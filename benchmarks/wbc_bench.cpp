@@ -9,6 +9,8 @@
 #include "locoman/gait/gait_generator.hpp"
 #include "locoman/io/gait_config.hpp"
 #include "locoman/io/robot_config.hpp"
+#include "locoman/io/walk_config.hpp"
+#include "locoman/sim/walking.hpp"
 #include "locoman/qp/solver.hpp"
 #include "locoman/wbc/whole_body_controller.hpp"
 
@@ -118,8 +120,31 @@ void BM_WbcStep(benchmark::State& state) {
 }
 BENCHMARK(BM_WbcStep)->Iterations(5000);
 
-// Kinematics update + gait tick + controller step, the controller tracking the gait while walking at 0.15 m/s.
-void BM_ControlTick(benchmark::State& state) {
+// One full control tick of the high-level mode in the closed loop (locoman sim walk, problems/icub/walk.yaml,
+// walking forward at 0.15 m/s): kinematics update of the simulated state, reference and task targets, whole-body
+// step, gait-generator tick. The physics steps between ticks are run but not timed.
+void BM_ClosedLoopControlTick(benchmark::State& state) {
+  const io::WalkConfig config = io::loadWalkConfig(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/walk.yaml");
+  sim::WalkingSimulation walk(*config.robot.model, config.settings,
+                              gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
+  for (int k = 0; k < 150; ++k) (void)walk.tick();  // past the initial double support
+  bench::LatencyRecorder rec;
+  int fallen = 0;
+  for (auto _ : state) {
+    if (!walk.tick()) {
+      ++fallen;
+      break;
+    }
+    rec.record(walk.sample().controller_time);
+  }
+  rec.report(state);
+  state.counters["fallen"] = fallen;
+}
+BENCHMARK(BM_ClosedLoopControlTick)->Iterations(1500)->Unit(benchmark::kMillisecond);
+
+// Kinematics update + gait tick + controller step on a kinematic loop (no physics): the feet stay in double
+// support while the gait walks on, so the controller also works against its limits and torque rows.
+void BM_ControlTickKinematicLoop(benchmark::State& state) {
   Scenario s;
   const auto config = io::loadGaitConfig(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/ismpc.yaml");
   gait::GaitGenerator gen;
@@ -140,7 +165,7 @@ void BM_ControlTick(benchmark::State& state) {
   }
   rec.report(state);
 }
-BENCHMARK(BM_ControlTick)->Iterations(5000);
+BENCHMARK(BM_ControlTickKinematicLoop)->Iterations(5000);
 
 }  // namespace
 
