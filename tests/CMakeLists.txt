@@ -24,7 +24,7 @@ locoman_add_test(model_test unit
   SOURCES unit/model/robot_model_test.cpp unit/model/jacobian_test.cpp unit/model/dynamics_test.cpp
           unit/model/bad_urdf_test.cpp unit/model/home_posture_test.cpp
   LIBS locoman::model locoman::io dart dart-utils-urdf)
-locoman_add_test(io_test unit SOURCES unit/io/robot_config_test.cpp LIBS locoman::io)
+locoman_add_test(io_test unit SOURCES unit/io/robot_config_test.cpp unit/io/walk_config_test.cpp LIBS locoman::io)
 locoman_add_test(rt_test rt SOURCES rt/kinematics_alloc_test.cpp LIBS locoman::io locoman::model)
 
 # The command line, end to end.
