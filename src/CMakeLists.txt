@@ -30,11 +30,6 @@ locoman_add_module(wbc
   SOURCES wbc/whole_body_controller.cpp
   PUBLIC_DEPS locoman::model locoman::qp)
 
-locoman_add_module(sim
-  SOURCES sim/simulator.cpp sim/walking.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc
-  PRIVATE_DEPS dart)
-
 locoman_add_module(stabilizer
   SOURCES stabilizer/support_polygon.cpp stabilizer/com_stabilizer.cpp
   PUBLIC_DEPS locoman::qp)
@@ -43,6 +38,11 @@ locoman_add_module(stabilizer
 locoman_add_module(retarget
   SOURCES retarget/joint_map.cpp retarget/retargeter.cpp
   PUBLIC_DEPS locoman::model)
+
+locoman_add_module(sim
+  SOURCES sim/simulator.cpp sim/walking.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::stabilizer
+  PRIVATE_DEPS dart)
 
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp

@@ -165,6 +165,10 @@ struct WalkingSimulation::Impl {
   bool touched_down[2] = {false, false};
   Eigen::Isometry3d contact_pose[2];
   Eigen::VectorXd q, v, q_des, v_des;
+  stabilizer::ComStabilizer stab;
+  stabilizer::StabilizerOutput stab_out;
+  stabilizer::SupportPolygon polygon;
+  stabilizer::FootRectangle foot_rect;
   WalkSample sample;
   bool fallen = false;
   double fall_time = -1.0;
@@ -238,6 +242,15 @@ WalkingSimulation::WalkingSimulation(const model::RobotModel& model, const WalkS
   d.ref.support = gait::Support::kDouble;
 
   d.wbc = std::make_unique<wbc::WholeBodyController>(model, settings.wbc);
+  d.foot_rect.length = settings.sole.length;
+  d.foot_rect.width = settings.sole.width;
+  d.foot_rect.centre = settings.sole.centre;
+  d.foot_rect.margin = settings.stabilizer_margin;
+  stabilizer::StabilizerSettings ss = settings.stabilizer;
+  ss.com_height = settings.gait.com_height;
+  ss.gravity = settings.gait.gravity;
+  ss.dt = settings.wbc.dt;
+  d.stab.configure(ss);
   d.task_com = d.wbc->taskIndex("com");
   d.task_foot[0] = d.wbc->taskIndex("left_foot");
   d.task_foot[1] = d.wbc->taskIndex("right_foot");
@@ -381,6 +394,32 @@ bool WalkingSimulation::tick() {
       d.q_des[5] = qb.z();
       d.q_des[6] = qb.w();
     }
+  }
+  if (d.s.use_stabilizer) {
+    // Balance feedback on the simulated state: the LIP CoM-correction QP (module stabilizer) turns the gait's CoM
+    // reference and the measured CoM into the CoM velocity the controller follows, with the ZMP it implies kept in
+    // the support polygon of the feet in contact.
+    stabilizer::StabilizerInput in;
+    in.reference_com = r.com.head<2>();
+    in.reference_com_velocity = r.com_velocity.head<2>();
+    in.reference_com_acceleration = r.com_acceleration.head<2>();
+    in.measured_com = d.kin.com().head<2>();
+    in.measured_com_velocity = d.kin.comVelocity().head<2>();
+    stabilizer::FootPose feet[2];
+    for (int side = 0; side < 2; ++side) {
+      const Eigen::Isometry3d T = d.kin.framePose(model, d.sole[side]);
+      feet[side].position = T.translation().head<2>();
+      feet[side].yaw = yawOf(T.linear());
+    }
+    stabilizer::makeSupportPolygon(d.foot_rect, feet[0], feet[1], plan_contact[0], plan_contact[1], d.polygon);
+    d.stab.step(in, d.polygon, d.stab_out);
+    Eigen::Vector3d com_now = d.kin.com();
+    if (!d.s.state_feedback) {
+      d.kin_des.update(model, d.q_des, d.v_des);
+      com_now = d.kin_des.com();
+    }
+    d.wbc->setComTarget(d.task_com, Eigen::Vector3d(com_now.x(), com_now.y(), com_ref.z()),
+                        Eigen::Vector3d(d.stab_out.com_velocity.x(), d.stab_out.com_velocity.y(), 0.0));
   }
   // Reference-state mode (default): the controller integrates its own configuration, the servos track it (the
   // kinematic controller of a position-controlled robot); state-feedback mode: it runs on the measured state.

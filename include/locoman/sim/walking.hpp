@@ -20,6 +20,8 @@
 #include "locoman/model/robot_description.hpp"
 #include "locoman/model/robot_model.hpp"
 #include "locoman/sim/simulator.hpp"
+#include "locoman/stabilizer/com_stabilizer.hpp"
+#include "locoman/stabilizer/support_polygon.hpp"
 #include "locoman/wbc/whole_body_controller.hpp"
 
 namespace locoman::sim {
@@ -52,6 +54,13 @@ struct WalkSettings {
   bool anchor_to_feet = true;
   /// A swing foot that is coming down and already carries load (measured contact) is treated as landed.
   bool early_touchdown = true;
+  /// Balance feedback: the LIP CoM-correction QP (stabilizer::ComStabilizer) between the gait's CoM reference and
+  /// the controller, on the measured CoM and the support polygon of the feet in contact (shrunk by the margin).
+  /// Off by default: in walking its output velocity starts from the measured CoM velocity, which the position-
+  /// controlled robot then follows, and the loop runs away within the first step (issue 5).
+  bool use_stabilizer = false;
+  stabilizer::StabilizerSettings stabilizer;  ///< com_height, gravity and dt are taken from the gait / controller
+  double stabilizer_margin = 0.01;            ///< m
   void validate(const model::RobotModel& model) const;  ///< throws std::invalid_argument
 };
 
