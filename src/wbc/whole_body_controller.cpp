@@ -79,6 +79,7 @@ void ControllerSettings::validate() const {
   positive(default_velocity_limit, "default_velocity_limit");
   positive(default_effort_limit, "default_effort_limit");
   positive(torque_activation, "torque_activation");
+  positive(contact_moment_arm, "contact_moment_arm");
   positive(gravity, "gravity");
   if (!(joint_limit_margin >= 0.0)) throw std::invalid_argument("wbc: joint_limit_margin must be >= 0");
   if (max_torque_rows < 0) throw std::invalid_argument("wbc: max_torque_rows must be >= 0");
@@ -566,11 +567,19 @@ void WholeBodyController::Impl::quasiStaticTorques(const model::KinematicsData& 
   }
   tau = gfull.tail(nj);
   if (!left && !right) return;
-  // Minimum-norm wrenches with J_cb' f = g_b: f = J_cb (J_cb' J_cb)^-1 g_b.
-  const Eigen::Matrix<double, 6, 6> N = Jcb.transpose() * Jcb;
+  // Weighted minimum-norm wrenches with J_cb' f = g_b: minimise sum |f_z|^2 + 10 |f_xy|^2 + |moment|^2 / l^2
+  // (l: the contact_moment_arm, 1 cm by default; world-aligned, the ground flat), f = W^-1 J_cb (J_cb' W^-1 J_cb)^-1
+  // g_b. With moments and tangential forces expensive the vertical load is split between the feet by the lever
+  // rule of the CoM's position between them (the usual quasi-static assumption), not carried by ankle moments or a
+  // squeeze between the feet.
+  Eigen::Matrix<double, 12, 1> winv;
+  const double l2 = s.contact_moment_arm * s.contact_moment_arm;
+  for (int side = 0; side < 2; ++side) winv.segment<6>(6 * side) << 0.1, 0.1, 1.0, l2, l2, l2;
+  const Eigen::Matrix<double, 12, 6> WJ = winv.asDiagonal() * Jcb;
+  const Eigen::Matrix<double, 6, 6> N = Jcb.transpose() * WJ;
   const Eigen::Matrix<double, 6, 1> gb = gfull.head<6>();
   const Eigen::Matrix<double, 6, 1> y = N.ldlt().solve(gb);
-  const Eigen::Matrix<double, 12, 1> f = Jcb * y;
+  const Eigen::Matrix<double, 12, 1> f = WJ * y;
   for (int side = 0; side < 2; ++side) {
     if (in_contact[side]) tau.noalias() -= Jfoot_pred[side].rightCols(nj).transpose() * f.segment<6>(6 * side);
   }
@@ -635,16 +644,23 @@ const Command& WholeBodyController::step(const Eigen::Ref<const Eigen::VectorXd>
       }
       for (int r = 0; r < rows; ++r) {
         const int j = d.torque_candidates[r].second;
-        // Zero motion always satisfies the row, so the cascade stays feasible.
+        // The bounds always admit a motion that does not change the torque (the row's value 0), so the row
+        // itself never makes a level infeasible; the other constraints may still exclude v = 0.
         d.torque_lo[r] = std::min(0.0, (-d.effort[j] - d.tau0[j]) / d.s.dt);
         d.torque_hi[r] = std::max(0.0, (d.effort[j] - d.tau0[j]) / d.s.dt);
       }
       d.torque_active = rows;
       d.vprev.swap(d.vstar);  // keep the solution without torque rows in case the re-solve fails
+      const qp::Status first_status = cmd.status;
+      const int first_levels = cmd.levels_solved;
       if (!d.solveLevels()) {
+        // Keep the solution without torque rows; report it as it is.
         d.vstar.swap(d.vprev);
         ++d.level_failures;
+        d.torque_active = 0;
+        cmd.levels_solved = first_levels;
       }
+      cmd.status = first_status;
       d.model.integrate(q, d.vstar, d.s.dt, d.qtmp);
       d.dir.setZero();
       d.kin_pred.update(d.model, d.qtmp, d.dir);

@@ -62,6 +62,7 @@ struct ControllerSettings {
   double default_effort_limit = 40.0;  ///< N m for joints whose URDF gives none
   double torque_activation = 0.85;     ///< torque rows are added for joints predicted above this share of the limit
   int max_torque_rows = 6;             ///< at most this many torque-limited joints per tick
+  double contact_moment_arm = 0.01;    ///< m: contact moments are weighted by 1/this^2 in the wrench split
   double gravity = 9.81;               ///< m/s^2
   std::string solver = "active_set";
   qp::Settings solver_settings{};
@@ -128,7 +129,8 @@ class WholeBodyController {
   [[nodiscard]] const Eigen::VectorXd& effortLimit() const noexcept;
 
   /// \brief Quasi-static joint torques (N m) at q for the given feet in contact: tau = g_j - J_c,j' f with the
-  /// minimum-norm contact wrenches f that balance the base rows of gravity, J_c,b' f = g_b. Allocation-free.
+  /// contact wrenches f that balance the base rows of gravity, J_c,b' f = g_b, and minimise
+  /// |forces|^2 + |moments|^2 / contact_moment_arm^2 (unique in single support). Allocation-free.
   void predictTorques(const Eigen::Ref<const Eigen::VectorXd>& q, bool left, bool right,
                       Eigen::Ref<Eigen::VectorXd> tau) noexcept;
 

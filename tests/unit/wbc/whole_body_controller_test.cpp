@@ -293,6 +293,35 @@ TEST_F(WbcTest, PredictedTorquesBalanceDartGravity) {
   EXPECT_GT(std::abs(tau[m.jointIndex("l_knee")]), 3.0 * std::abs(tau[m.jointIndex("r_knee")]));
 }
 
+// Double support with the CoM moved over the left foot: the predicted torques of the loaded leg approach the
+// single-support ones (the load goes to the foot under the CoM, not into ankle moments), and with the CoM midway
+// both legs carry the same.
+TEST_F(WbcTest, DoubleSupportTorquesFollowTheLoadedFoot) {
+  const auto& m = model();
+  WholeBodyController c(m, walkingTasks(false));
+  auto kin = m.createData();
+  Eigen::VectorXd q = home(), v = Eigen::VectorXd::Zero(m.nv());
+  kin.update(m, q, v);
+  const Eigen::Isometry3d L = kin.framePose(m, m.frameId("l_sole")), R = kin.framePose(m, m.frameId("r_sole"));
+  Eigen::VectorXd tau_ds(m.nj()), tau_ss(m.nj());
+  c.predictTorques(q, true, true, tau_ds);
+  EXPECT_NEAR(tau_ds[m.jointIndex("l_knee")], tau_ds[m.jointIndex("r_knee")], 0.01);
+  // Shift the CoM 6 cm towards the left sole with both feet held (kinematic loop of the controller itself).
+  setHomeTargets(c, m, q, false);
+  c.setComTarget(c.taskIndex("com"), kin.com() + Eigen::Vector3d(0.0, 0.06, 0.0), Eigen::Vector3d::Zero());
+  for (int k = 0; k < 300; ++k) q = c.step(q, v).q_next;
+  kin.update(m, q, v);
+  ASSERT_LT(std::abs(kin.com().y() - L.translation().y()), 0.02);
+  c.predictTorques(q, true, true, tau_ds);
+  c.predictTorques(q, true, false, tau_ss);
+  for (const char* joint : {"l_knee", "l_hip_roll", "l_ankle_pitch"}) {
+    const int j = m.jointIndex(joint);
+    EXPECT_LT(std::abs(tau_ds[j] - tau_ss[j]), 0.25 * std::abs(tau_ss[j]) + 0.5) << joint << " ds " << tau_ds[j]
+                                                                                     << " ss " << tau_ss[j];
+  }
+  (void)R;
+}
+
 // With a low effort limit on the stance knee, the torque rows keep the predicted knee torque at the limit while
 // the same motion without them exceeds it.
 TEST_F(WbcTest, TorqueRowsKeepThePredictedTorqueWithinTheLimit) {
