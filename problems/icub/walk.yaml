@@ -31,8 +31,10 @@ simulation:                       # include/locoman/sim/simulator.hpp
   servo_time_constant: 0.005      # s: kd = kp * this
   servo_saturation: true          # the servo torque saturates at the URDF effort limit
   joint_damping: 0.0              # N m s/rad added to the URDF's joint damping
-  state_feedback: false           # false: the controller integrates its reference state (position-controlled
-                                  # robot); true: it runs on the measured state (not stable in DART yet)
+  state_feedback: false           # optional. false: the controller integrates its reference state (position-
+                                  # controlled robot); true: it runs on the measured state (not stable in DART yet)
+  anchor_to_feet: true            # optional: the reference is shifted in the ground plane onto the measured soles
+  early_touchdown: true           # optional: a loaded swing foot coming down counts as landed
 
 fall:                             # a fall stops the simulation
   min_base_height: 0.35           # m, the base origin above the ground

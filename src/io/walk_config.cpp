@@ -8,6 +8,7 @@
 #include "io/yaml_reader.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/core/strings.hpp"
+#include "locoman/qp/solver.hpp"
 
 namespace locoman::io {
 
@@ -49,6 +50,15 @@ WalkConfig loadWalkConfig(const std::string& path) {
     k.torque_activation = w.positive("torque_activation");
     k.max_torque_rows = w.integer("max_torque_rows");
     k.solver = w.string("solver");
+    {
+      bool known = false;
+      std::string names;
+      for (const auto n : qp::solverNames()) {
+        known = known || n == k.solver;
+        names += (names.empty() ? "" : ", ") + std::string(n);
+      }
+      if (!known) throw w.error("solver", "unknown QP solver '" + k.solver + "' (expected one of " + names + ")");
+    }
     k.left_foot_frame = s.frames.left_sole;
     k.right_foot_frame = s.frames.right_sole;
     k.gravity = s.gait.gravity;
@@ -85,7 +95,8 @@ WalkConfig loadWalkConfig(const std::string& path) {
     try {
       k.validate();
     } catch (const std::invalid_argument& e) {
-      throw w.error("tasks", e.what());
+      const std::string what = e.what();
+      throw w.error(what.find("task '") != std::string::npos ? "tasks" : "dt", what);
     }
   }
   {
@@ -102,11 +113,20 @@ WalkConfig loadWalkConfig(const std::string& path) {
     p.default_velocity_limit = s.wbc.default_velocity_limit;
     p.gravity = s.gait.gravity;
     s.state_feedback = m.boolean("state_feedback", false);
+    s.anchor_to_feet = m.boolean("anchor_to_feet", true);
+    s.early_touchdown = m.boolean("early_touchdown", true);
     m.finish();
     try {
       p.validate();
     } catch (const std::invalid_argument& e) {
-      throw m.error("time_step", e.what());
+      // The message names the field (SimulatorSettings::validate).
+      const std::string what = e.what();
+      std::string key = "time_step";
+      for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
+                            "joint_damping"}) {
+        if (what.find(k) != std::string::npos) key = k;
+      }
+      throw m.error(key, what);
     }
   }
   {
@@ -157,6 +177,8 @@ std::string walkConfigYaml(const WalkConfig& c) {
     << "  servo_saturation: " << (s.sim.servo_saturation ? "true" : "false") << "\n"
     << "  joint_damping: " << s.sim.joint_damping << "\n"
     << "  state_feedback: " << (s.state_feedback ? "true" : "false") << "\n"
+    << "  anchor_to_feet: " << (s.anchor_to_feet ? "true" : "false") << "\n"
+    << "  early_touchdown: " << (s.early_touchdown ? "true" : "false") << "\n"
     << "fall:\n"
     << "  min_base_height: " << s.fall.min_base_height << "\n"
     << "  max_base_tilt: " << s.fall.max_base_tilt << "\n"

@@ -226,6 +226,8 @@ WalkingSimulation::WalkingSimulation(const model::RobotModel& model, const WalkS
   // The home posture placed on the ground: soles z0 above it.
   d.q = settings.home;
   d.v = Eigen::VectorXd::Zero(d.nv);
+  d.q_des = d.q;
+  d.v_des = d.v;
   d.kin.update(model, d.q, d.v);
   const double sole_z = 0.5 * (d.kin.framePose(model, d.sole[0]).translation().z() +
                                d.kin.framePose(model, d.sole[1]).translation().z());
@@ -333,6 +335,7 @@ bool WalkingSimulation::tick() {
     d.wbc->setPoseTarget(d.task_foot[side], target, r.swing.velocity, Eigen::Vector3d(0.0, 0.0, r.swing.yaw_rate));
   }
   const Eigen::Vector3d com_ref = r.com + Eigen::Vector3d(0.0, 0.0, d.com_z_offset);
+  const Eigen::Vector2d zmp_ref = r.zmp;  // r refers to d.ref, which the gait step below replaces
   d.wbc->setComTarget(d.task_com, com_ref, Eigen::Vector3d(r.com_velocity.x(), r.com_velocity.y(), 0.0));
   const Eigen::Isometry3d W = d.walkingFrame();
   const Eigen::Vector3d w_vel(r.com_velocity.x(), r.com_velocity.y(), 0.0);
@@ -348,7 +351,7 @@ bool WalkingSimulation::tick() {
     }
   }
   if (d.tick_count == 0) {
-    d.q_des = d.q;
+    d.q_des = d.q;  // same size as at construction: no allocation
     d.v_des = d.v;
   }
   if (!d.s.state_feedback && d.s.anchor_to_feet) {
@@ -425,7 +428,8 @@ bool WalkingSimulation::tick() {
   // kinematic controller of a position-controlled robot); state-feedback mode: it runs on the measured state.
   const wbc::Command& cmd = d.s.state_feedback ? d.wbc->step(d.q, d.v) : d.wbc->step(d.q_des, d.v_des);
   if (d.s.state_feedback) {
-    d.sim->setJointVelocityCommand(cmd.v.tail(d.nj));
+    // The servo reference restarts at the measured joints each period (no open-loop integration in the servos).
+    d.sim->setJointReference(d.q.tail(d.nj), cmd.v.tail(d.nj));
   } else {
     // The servo reference starts the period at the current reference and moves on with the velocity.
     d.sim->setJointReference(d.q_des.tail(d.nj), cmd.v.tail(d.nj));
@@ -474,7 +478,7 @@ bool WalkingSimulation::tick() {
                                std::atan2(Rb(1, 0), Rb(0, 0)));
   s.com_ref = com_ref;
   s.com = d.kin.com();
-  s.zmp_ref = r.zmp;
+  s.zmp_ref = zmp_ref;
   s.zmp = force > 0.0 ? Eigen::Vector2d(moment / force) : Eigen::Vector2d(s.com.head<2>());
   s.contact[0] = d.sim->contacts().foot_contact[0];
   s.contact[1] = d.sim->contacts().foot_contact[1];

@@ -81,6 +81,8 @@ TEST(WalkConfig, UnknownKeyMissingKeyAndBadValues) {
               "unknown task type 'comm'");
   expectError(variant("frame", "frame: l_sole,", "frame: l_sol,"), "controller.tasks.left_foot.frame",
               "did you mean 'l_sole'");
+  expectError(variant("solver", "  solver: active_set", "  solver: osqp"), "controller.solver",
+              "unknown QP solver 'osqp'");
   expectError(variant("gain", "    com: {type: com, gain: 10.0", "    com: {type: com, gain: 150.0"),
               "controller.tasks", "gain * dt must be below 1");
 }
