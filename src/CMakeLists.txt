@@ -31,8 +31,8 @@ locoman_add_module(wbc
   PUBLIC_DEPS locoman::model locoman::qp)
 
 locoman_add_module(sim
-  SOURCES sim/simulator.cpp sim/walking.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc
+  SOURCES sim/simulator.cpp sim/walking.cpp sim/retargeting.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::mocap
   PRIVATE_DEPS dart)
 
 locoman_add_module(stabilizer
@@ -46,7 +46,8 @@ locoman_add_module(retarget
 
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget
+          io/retarget_sim_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
   PRIVATE_DEPS yaml-cpp)
 
 locoman_add_module(mocap

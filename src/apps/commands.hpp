@@ -17,5 +17,11 @@ void addModelCommands(CLI::App& app, Job& job);
 void addQpCommands(CLI::App& app, Job& job);
 void addGaitCommands(CLI::App& app, Job& job);
 void addMocapCommands(CLI::App& app, Job& job);
+/// \brief `locoman sim retarget` under the `sim` parent (the parent is created when it does not exist yet).
+void addSimRetargetCommand(CLI::App& sim, Job& job);
+/// \brief `locoman teleop` (the live low-level mode).
+void addTeleopCommands(CLI::App& app, Job& job);
+/// \brief Both: finds or creates the `sim` parent, adds `retarget` to it, and adds `teleop`.
+void addSimRetargetCommands(CLI::App& app, Job& job);
 
 }  // namespace locoman::apps

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   addQpCommands(app, job);
   addGaitCommands(app, job);
   addMocapCommands(app, job);
+  addSimRetargetCommands(app, job);  // after any command file that creates the `sim` parent
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,62 @@
+# The low-level teleoperation mode in closed loop (`locoman sim retarget`, `locoman teleop`): retargeting ->
+# LIP CoM stabiliser -> whole-body controller -> DART. Units: m, s, rad. Every key is required unless marked
+# optional; unknown keys are errors. Paths are relative to this file.
+schema_version: 1
+robot: robot.yaml
+retargeting: retargeting.yaml      # the joint map, limb ratios and safety layer (min-jerk approach, timeout)
+
+timing:
+  settle_time: 0.5                 # s standing on the ground before the human motion starts
+  hold_after: 1.0                  # s simulated after the recording's last sample (sim retarget)
+
+stabilizer:                        # the paper's LIP CoM-correction QP (include/locoman/stabilizer/com_stabilizer.hpp)
+  com_height: 0.53                 # LIP height h (field notes section 7); dt is the controller's
+  gravity: 9.81
+  variable: zmp                    # zmp (the authors' LIPThread) or zmp_velocity (LIPvelThread)
+  constraint: polygon              # polygon (exact support) or bounding_box (the paper's per-axis box)
+  regularisation: [1.0e-4, 2.0e-4]           # lambda x, y (1/s^2), the authors' 1 : 2
+  velocity_regularisation: [1.0e-8, 2.0e-8]  # zmp_velocity variant only
+  position_gain: 1.0               # 1/s: CoM position feedback added to the reference velocity
+  solver: active_set
+  max_iterations: 50
+  state: measured                  # measured (the paper's: LIP step from the measured CoM) or command
+  measured_velocity_filter: 0.05   # s: low-pass of the measured CoM velocity (0: none)
+  foot_margin: 0.01                # m: the stabiliser's footprint is the sole shrunk by this on every side
+  acceleration_filter: 0.05        # s: low-pass of the reference CoM acceleration (for the unstabilised ZMP)
+
+support:                           # which feet carry the robot (include/locoman/sim/retargeting.hpp)
+  source: auto                     # auto: the samples' foot contacts when present, else the height rule
+  lift_height: 0.05                # m: an operator's foot this far above the other one is lifted ...
+  land_height: 0.025               # m: ... and down again below this
+  com_margin: 0.02                 # m: the robot releases a foot once its measured CoM is this far inside the other
+  max_lift: 0.06                   # m: the robot's foot rises by ratio_feet x the operator's, at most this
+  lift_velocity: 0.15              # m/s
+
+com:
+  height_from_waist: 1.0           # the CoM height follows the retargeted waist-height change times this
+
+wbc:                               # include/locoman/wbc/whole_body_controller.hpp
+  dt: 0.01                         # s, control period (the stabiliser's T)
+  contact_gain: 10.0               # 1/s
+  regularization: 1.0e-6
+  joint_limit_margin: 0.02         # rad kept from the URDF limits
+  solver: active_set
+  tasks:                           # the loop drives com, left_foot, right_foot, posture (and head, left_hand,
+                                   # right_hand as position tasks when present); other tasks: orientation / height
+    - {name: com, type: com, gain: 10.0, weight: 10.0}
+    - {name: left_foot, type: pose, frame: l_sole, gain: 10.0, weight: 10.0}    # enabled while the foot is lifted
+    - {name: right_foot, type: pose, frame: r_sole, gain: 10.0, weight: 10.0}
+    - {name: waist, type: orientation, frame: root_link, gain: 5.0, weight: 1.0}  # the pelvis keeps its home attitude
+    - {name: left_hand, type: position, frame: l_hand_dh_frame, gain: 5.0, weight: 0.1, enabled: false}
+    - {name: right_hand, type: position, frame: r_hand_dh_frame, gain: 5.0, weight: 0.1, enabled: false}
+    - {name: posture, type: posture, gain: 10.0, weight: 0.01}   # the retargeted joints
+
+sim:                               # include/locoman/sim/simulator.hpp
+  time_step: 0.001                 # s
+  friction: 1.0
+  contact_force_threshold: 10.0    # N
+  servo_bandwidth: 1000.0          # rad/s
+
+fall:
+  min_base_height: 0.35            # m
+  max_base_tilt: 0.7853981633974483  # rad

@@ -1,0 +1,236 @@
+// `locoman sim retarget`: a recording replayed through retargeting, the LIP stabiliser and the whole-body controller
+// in the DART simulation; `locoman teleop`: the same pipeline fed by the live Xsens MVN network stream. Both write
+// sim.csv and summary.txt.
+#include <atomic>
+#include <csignal>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "apps/commands.hpp"
+#include "locoman/core/error.hpp"
+#include "locoman/io/retarget_sim_config.hpp"
+#include "locoman/mocap/bvh_reader.hpp"
+#include "locoman/mocap/mvnx_reader.hpp"
+#include "locoman/mocap/mxtp_network.hpp"
+#include "locoman/mocap/recording.hpp"
+#include "locoman/sim/retargeting.hpp"
+
+namespace locoman::apps {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RetargetOptions {
+  std::string config = "problems/icub/retarget.yaml";
+  std::string recording;
+  int take = 0;
+  double duration = 0.0;  // 0: settle + recording + hold_after
+  std::string out = "out/retarget";
+  std::string listen = "127.0.0.1:9763";
+  bool real_time = true;
+};
+
+std::vector<mocap::HumanSample> loadSamples(const std::string& recording, int take) {
+  const fs::path path(recording);
+  std::vector<mocap::HumanSample> samples;
+  if (fs::is_directory(path)) {
+    samples = mocap::readRecording(path, take).samples;
+  } else {
+    std::string ext = path.extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".mvnx") {
+      samples = mocap::readMvnx(path).frames;
+    } else if (ext == ".bvh") {
+      const mocap::BvhMotion m = mocap::readBvh(path);
+      samples = mocap::toHumanSamples(m, mocap::BvhConversion{});
+    } else {
+      throw ParseError(recording, 0,
+                       "unknown recording kind: expected a folder of Xsens YARP logs, a .mvnx or a .bvh file");
+    }
+  }
+  if (samples.empty()) throw ParseError(recording, 0, "the recording has no samples");
+  const double t0 = samples.front().t;
+  for (auto& s : samples) s.t -= t0;
+  return samples;
+}
+
+const char* kHeader =
+    "t,base_x,base_y,base_z,base_roll,base_pitch,base_yaw,com_ref_x,com_ref_y,com_ref_z,com_x,com_y,com_z,"
+    "zmp_ref_x,zmp_ref_y,zmp_x,zmp_y,left_contact,right_contact,fallen,com_retarget_x,com_retarget_y,"
+    "zmp_unstabilised_x,zmp_unstabilised_y\n";
+
+void writeRow(std::FILE* f, const sim::RetargetSample& r) {
+  const sim::WalkSample& s = r.walk;
+  std::fprintf(f,
+               "%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%d,%d,%d,%.6f,%.6f,"
+               "%.6f,%.6f\n",
+               s.t, s.base_position.x(), s.base_position.y(), s.base_position.z(), s.base_rpy.x(), s.base_rpy.y(),
+               s.base_rpy.z(), s.com_ref.x(), s.com_ref.y(), s.com_ref.z(), s.com.x(), s.com.y(), s.com.z(),
+               s.zmp_ref.x(), s.zmp_ref.y(), s.zmp.x(), s.zmp.y(), s.contact[0] ? 1 : 0, s.contact[1] ? 1 : 0,
+               s.fallen ? 1 : 0, r.com_retarget.x(), r.com_retarget.y(), r.zmp_unstabilised.x(),
+               r.zmp_unstabilised.y());
+}
+
+struct CsvFile {
+  std::FILE* f = nullptr;
+  explicit CsvFile(const std::string& path) : f(std::fopen(path.c_str(), "w")) {
+    if (f == nullptr) throw Error("cannot write '" + path + "'");
+    std::fputs(kHeader, f);
+  }
+  ~CsvFile() {
+    if (f != nullptr) std::fclose(f);
+  }
+  CsvFile(const CsvFile&) = delete;
+  CsvFile& operator=(const CsvFile&) = delete;
+};
+
+void writeSummary(const std::string& dir, const std::string& header, const sim::RetargetSummary& sum) {
+  std::ofstream f(dir + "/summary.txt");
+  if (!f) throw Error("cannot write '" + dir + "/summary.txt'");
+  f << header << sum.text();
+}
+
+int runSimRetarget(const RetargetOptions& o) {
+  const io::RetargetSimConfig config = io::loadRetargetSimConfig(o.config);
+  const std::vector<mocap::HumanSample> samples = loadSamples(o.recording, o.take);
+  if (o.duration < 0.0) throw ConfigError("--duration", 0, "", "expected a duration >= 0 s");
+  fs::create_directories(o.out);
+  sim::RetargetingSimulation loop(*config.robot.model, config.settings);
+  sim::SamplePlayer player(samples, config.settings.settle_time);
+  const double duration = o.duration > 0.0 ? o.duration : player.end() + config.settings.hold_after;
+  const double dt = config.settings.wbc.dt;
+  {
+    CsvFile csv(o.out + "/sim.csv");
+    while (loop.time() + 0.5 * dt < duration) {
+      const bool ok = loop.tick(player.next(loop.time()));
+      writeRow(csv.f, loop.sample());
+      if (!ok) break;
+    }
+  }
+  const sim::RetargetSummary sum = loop.summary();
+  writeSummary(o.out,
+               "# locoman sim retarget --config " + o.config + " --recording " + o.recording + " (take " +
+                   std::to_string(o.take) + ", " + std::to_string(samples.size()) + " samples, " +
+                   std::to_string(samples.back().t) + " s)\n",
+               sum);
+  std::printf("%s", sum.text().c_str());
+  std::printf("wrote %s/{sim.csv,summary.txt}\n", o.out.c_str());
+  return sum.fell ? kExitFailed : kExitOk;
+}
+
+std::atomic<bool> g_stop{false};
+extern "C" void onSignal(int) { g_stop.store(true); }
+
+int runTeleop(const RetargetOptions& o) {
+  const io::RetargetSimConfig config = io::loadRetargetSimConfig(o.config);
+  if (o.duration < 0.0) throw ConfigError("--duration", 0, "", "expected a duration >= 0 s");
+  mocap::mxtp::ReceiverSettings rs;
+  rs.bind = mocap::mxtp::parseEndpoint(o.listen);
+  rs.skip_to_latest = true;
+  mocap::mxtp::Receiver receiver(rs);
+  sim::RetargetingSimulation loop(*config.robot.model, config.settings);
+  std::printf("listening on %s:%u; simulating %s\n", rs.bind.address.c_str(), static_cast<unsigned>(receiver.port()),
+              o.duration > 0.0 ? (std::to_string(o.duration) + " s").c_str()
+                               : "until the stream stops and the robot is back home (Ctrl-C ends)");
+  std::fflush(stdout);
+  std::unique_ptr<CsvFile> csv;
+  if (!o.out.empty()) {
+    fs::create_directories(o.out);
+    csv = std::make_unique<CsvFile>(o.out + "/sim.csv");
+  }
+  g_stop.store(false);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  sim::TeleopOptions to;
+  to.duration = o.duration;
+  to.real_time = o.real_time;
+  const sim::TeleopResult r = sim::runTeleop(
+      loop, receiver, to,
+      [&](const sim::RetargetSample& s) {
+        if (csv) writeRow(csv->f, s);
+      },
+      &g_stop);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  csv.reset();
+  const sim::RetargetSummary sum = loop.summary();
+  const auto& st = receiver.statistics();
+  char extra[512];
+  std::snprintf(extra, sizeof extra,
+                "teleop_ticks: %ld\nteleop_samples: %ld\nstream_stopped: %s\nstopped_by_signal: %s\n"
+                "receiver_datagrams: %llu\nreceiver_samples: %llu\n",
+                r.ticks, r.samples, r.stream_stopped ? "yes" : "no", r.stopped ? "yes" : "no",
+                static_cast<unsigned long long>(st.datagrams), static_cast<unsigned long long>(st.samples));
+  if (!o.out.empty()) {
+    writeSummary(o.out, "# locoman teleop --config " + o.config + " --listen " + o.listen + "\n",
+                 sum);
+    std::ofstream(o.out + "/summary.txt", std::ios::app) << extra;
+  }
+  std::printf("%s%s", sum.text().c_str(), extra);
+  return sum.fell ? kExitFailed : kExitOk;
+}
+
+}  // namespace
+
+void addSimRetargetCommand(CLI::App& sim, Job& job) {
+  auto opt = std::make_shared<RetargetOptions>();
+  CLI::App* r = sim.add_subcommand(
+      "retarget", "Replay a human recording through retargeting, the LIP stabiliser and the whole-body controller "
+                  "in the DART simulation; writes sim.csv and summary.txt (exit 1 if the robot fell)");
+  r->add_option("--config", opt->config, "Closed-loop retargeting configuration (YAML)")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  r->add_option("--recording", opt->recording, "Xsens recording folder (YARP logs), .mvnx or .bvh file")
+      ->required()
+      ->check(CLI::ExistingPath);
+  r->add_option("--take", opt->take, "Take of an Xsens recording folder (0: no suffix, 1: _00001, ...)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  r->add_option("--duration", opt->duration,
+                "Simulated time, s (0: settle time + the recording + hold_after of the configuration)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  r->add_option("--out", opt->out, "Output folder")->capture_default_str();
+  r->callback([&job, opt] { job = [opt] { return runSimRetarget(*opt); }; });
+}
+
+void addTeleopCommands(CLI::App& app, Job& job) {
+  auto opt = std::make_shared<RetargetOptions>();
+  opt->out.clear();
+  CLI::App* t = app.add_subcommand(
+      "teleop", "Low-level teleoperation from the live Xsens MVN network stream (MXTP over UDP) in the DART "
+                "simulation; exit 1 if the robot fell");
+  t->add_option("--config", opt->config, "Closed-loop retargeting configuration (YAML)")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  t->add_option("--listen", opt->listen, "Address to receive on, A.B.C.D:PORT")->capture_default_str();
+  t->add_option("--duration", opt->duration,
+                "Simulated time, s (0: until the stream stops and the robot is back home)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  t->add_option("--out", opt->out, "Output folder for sim.csv and summary.txt (none: no files)");
+  t->add_flag("!--no-real-time", opt->real_time, "Do not pace the simulation to the wall clock");
+  t->callback([&job, opt] { job = [opt] { return runTeleop(*opt); }; });
+}
+
+void addSimRetargetCommands(CLI::App& app, Job& job) {
+  // The `sim` parent is shared with `locoman sim walk`: reuse it when it exists.
+  CLI::App* sim = nullptr;
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    if (sub->get_name() == "sim") sim = sub;
+  }
+  if (sim == nullptr) {
+    sim = app.add_subcommand("sim", "Closed-loop simulations in DART");
+    sim->require_subcommand(1);
+  }
+  addSimRetargetCommand(*sim, job);
+  addTeleopCommands(app, job);
+}
+
+}  // namespace locoman::apps

@@ -1,0 +1,198 @@
+#include "locoman/io/retarget_sim_config.hpp"
+
+#include <filesystem>
+#include <stdexcept>
+
+#include "io/yaml_reader.hpp"
+#include "locoman/core/error.hpp"
+#include "locoman/io/retarget_config.hpp"
+
+namespace locoman::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string resolve(const std::string& base_file, const std::string& rel) {
+  const fs::path p(rel);
+  return (p.is_absolute() ? p : fs::path(base_file).parent_path() / p).lexically_normal().string();
+}
+
+Eigen::Vector2d vector2(MapReader& m, const std::string& key) {
+  const std::vector<double> v = m.numberList(key, 2);
+  return {v[0], v[1]};
+}
+
+wbc::TaskSettings readTask(const YAML::Node& node, const std::string& file, const std::string& path) {
+  MapReader m(node, file, path);
+  if (!node.IsMap()) throw ConfigError(file, node.Mark().line + 1, path, "expected a mapping (a task)");
+  wbc::TaskSettings t;
+  t.name = m.string("name");
+  const std::string type = m.string("type");
+  try {
+    t.type = wbc::taskTypeFromString(type);
+  } catch (const std::invalid_argument&) {
+    throw m.error("type", "expected com, pose, position, orientation, height or posture, got '" + type + "'");
+  }
+  const bool framed = t.type != wbc::TaskType::kCom && t.type != wbc::TaskType::kPosture;
+  if (framed) {
+    t.frame = m.string("frame");
+  } else if (m.has("frame")) {
+    throw m.error("frame", "a " + type + " task has no frame");
+  }
+  t.gain = m.positive("gain");
+  t.weight = m.positive("weight");
+  if (m.has("priority")) {
+    t.priority = m.integer("priority");
+    if (t.priority < 0) throw m.error("priority", "expected an integer >= 0");
+  }
+  t.enabled = m.boolean("enabled", true);
+  m.finish();
+  return t;
+}
+
+}  // namespace
+
+RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
+  const YAML::Node node = loadYamlFile(path);
+  MapReader root(node, path, "");
+  requireSchemaVersion(root, kRetargetSimSchemaVersion);
+  RetargetSimConfig c;
+  c.source_file = path;
+  c.robot_file = resolve(path, root.string("robot"));
+  c.retargeting_file = resolve(path, root.string("retargeting"));
+  auto& s = c.settings;
+  {
+    MapReader m = root.map("timing");
+    s.settle_time = m.number("settle_time");
+    if (s.settle_time < 0.0) throw m.error("settle_time", "expected a number >= 0");
+    s.hold_after = m.number("hold_after");
+    if (s.hold_after < 0.0) throw m.error("hold_after", "expected a number >= 0");
+    m.finish();
+  }
+  double foot_margin = 0.0;
+  {
+    MapReader m = root.map("stabilizer");
+    auto& st = s.stabilizer;
+    st.com_height = m.positive("com_height");
+    st.gravity = m.positive("gravity");
+    const std::string variable = m.string("variable");
+    if (!stabilizer::parseVariable(variable, st.variable)) {
+      throw m.error("variable", "expected zmp or zmp_velocity, got '" + variable + "'");
+    }
+    const std::string constraint = m.string("constraint");
+    if (!stabilizer::parseSupportConstraint(constraint, st.constraint)) {
+      throw m.error("constraint", "expected polygon or bounding_box, got '" + constraint + "'");
+    }
+    st.regularisation = vector2(m, "regularisation");
+    st.velocity_regularisation = vector2(m, "velocity_regularisation");
+    st.position_gain = m.number("position_gain");
+    if (st.position_gain < 0.0) throw m.error("position_gain", "expected a number >= 0");
+    st.solver = m.string("solver");
+    st.max_iterations = m.integer("max_iterations");
+    if (st.max_iterations < 1) throw m.error("max_iterations", "expected an integer >= 1");
+    const std::string state = m.string("state");
+    if (!sim::parseStabilizerState(state, s.stabilizer_state)) {
+      throw m.error("state", "expected measured or command, got '" + state + "'");
+    }
+    s.measured_velocity_filter = m.number("measured_velocity_filter");
+    if (s.measured_velocity_filter < 0.0) throw m.error("measured_velocity_filter", "expected a number >= 0");
+    foot_margin = m.number("foot_margin");
+    if (foot_margin < 0.0) throw m.error("foot_margin", "expected a number >= 0");
+    s.acceleration_filter = m.number("acceleration_filter");
+    if (s.acceleration_filter < 0.0) throw m.error("acceleration_filter", "expected a number >= 0");
+    m.finish();
+  }
+  {
+    MapReader m = root.map("support");
+    auto& sp = s.support;
+    const std::string source = m.string("source");
+    if (!sim::parseSupportSource(source, sp.source)) {
+      throw m.error("source", "expected auto, contacts or heights, got '" + source + "'");
+    }
+    sp.lift_height = m.positive("lift_height");
+    sp.land_height = m.positive("land_height");
+    if (sp.land_height >= sp.lift_height) {
+      throw m.error("land_height", "expected a height below lift_height (" + std::to_string(sp.lift_height) + " m)");
+    }
+    sp.com_margin = m.number("com_margin");
+    if (sp.com_margin < 0.0) throw m.error("com_margin", "expected a number >= 0");
+    sp.max_lift = m.positive("max_lift");
+    sp.lift_velocity = m.positive("lift_velocity");
+    m.finish();
+  }
+  {
+    MapReader m = root.map("com");
+    s.com_height_from_waist = m.number("height_from_waist");
+    m.finish();
+  }
+  {
+    MapReader m = root.map("wbc");
+    auto& w = s.wbc;
+    w.dt = m.positive("dt");
+    w.contact_gain = m.positive("contact_gain");
+    w.regularization = m.positive("regularization");
+    w.joint_limit_margin = m.number("joint_limit_margin");
+    if (w.joint_limit_margin < 0.0) throw m.error("joint_limit_margin", "expected a number >= 0");
+    w.solver = m.string("solver");
+    const YAML::Node tasks = m.raw("tasks");
+    if (!tasks.IsSequence() || tasks.size() == 0) {
+      throw m.error("tasks", "expected a non-empty list of tasks, got " + describe(tasks));
+    }
+    for (size_t i = 0; i < tasks.size(); ++i) {
+      w.tasks.push_back(readTask(tasks[i], path, m.keyPath("tasks") + "[" + std::to_string(i) + "]"));
+    }
+    m.finish();
+    try {
+      w.validate();
+    } catch (const std::invalid_argument& e) {
+      throw m.error("tasks", e.what());
+    }
+  }
+  {
+    MapReader m = root.map("sim");
+    auto& sm = s.sim;
+    sm.time_step = m.positive("time_step");
+    sm.friction = m.positive("friction");
+    sm.contact_force_threshold = m.positive("contact_force_threshold");
+    sm.servo_bandwidth = m.positive("servo_bandwidth");
+    m.finish();
+  }
+  {
+    MapReader m = root.map("fall");
+    s.fall.min_base_height = m.positive("min_base_height");
+    s.fall.max_base_tilt = m.positive("max_base_tilt");
+    m.finish();
+  }
+  root.finish();
+  s.stabilizer.dt = s.wbc.dt;
+  s.sim.gravity = s.stabilizer.gravity;
+  s.wbc.gravity = s.stabilizer.gravity;
+
+  // The robot and its retargeting map.
+  c.robot = loadRobot(c.robot_file);
+  const auto& desc = c.robot.description;
+  if (!desc.home) {
+    throw ConfigError(c.robot_file, 0, "home_posture", "no home posture stored; run `locoman model home`");
+  }
+  s.retarget = loadRetargetConfig(c.retargeting_file, *c.robot.model).settings;
+  s.home = desc.home->q;
+  s.sole = desc.sole;
+  s.frames = desc.frames;
+  s.wbc.left_foot_frame = desc.frames.left_sole;
+  s.wbc.right_foot_frame = desc.frames.right_sole;
+  s.sim.left_sole_frame = desc.frames.left_sole;
+  s.sim.right_sole_frame = desc.frames.right_sole;
+  s.foot.length = desc.sole.length;
+  s.foot.width = desc.sole.width;
+  s.foot.centre = desc.sole.centre;
+  s.foot.margin = foot_margin;
+  try {
+    s.validate(*c.robot.model);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(path, 0, "", e.what());
+  }
+  return c;
+}
+
+}  // namespace locoman::io
