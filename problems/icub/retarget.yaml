@@ -19,7 +19,9 @@ stabilizer:                        # the paper's LIP CoM-correction QP (include/
   position_gain: 1.0               # 1/s: CoM position feedback added to the reference velocity
   solver: active_set
   max_iterations: 50
-  state: measured                  # measured (the paper's: LIP step from the measured CoM) or command
+  state: command                   # command: LIP step from the CoM command (a reference shaper, stable here);
+                                   # measured (the paper's: from the measured CoM) drives the ZMP from bound to
+                                   # bound in DART and topples N-squat, N-oneFoot and Nupperbody (README)
   measured_velocity_filter: 0.05   # s: low-pass of the measured CoM velocity (0: none)
   foot_margin: 0.01                # m: the stabiliser's footprint is the sole shrunk by this on every side
   acceleration_filter: 0.05        # s: low-pass of the reference CoM acceleration (for the unstabilised ZMP)
@@ -31,9 +33,13 @@ support:                           # which feet carry the robot (include/locoman
   com_margin: 0.02                 # m: the robot releases a foot once its measured CoM is this far inside the other
   max_lift: 0.06                   # m: the robot's foot rises by ratio_feet x the operator's, at most this
   lift_velocity: 0.15              # m/s
+  unload_offset: 0.05              # the operator's CoM offset o below this unloads the right foot (above 1 - it, the left)
+  reload_offset: 0.15              # ... until o is back above this (below 1 - it)
+  min_lift: 0.01                   # m, clearance of a released foot
 
 com:
-  height_from_waist: 1.0           # the CoM height follows the retargeted waist-height change times this
+  height_from_waist: 0.0           # the CoM height follows the retargeted waist-height change times this (1.0
+                                   # bends the knees beyond their 37 N m effort limit in N-squat and Tbottle)
 
 wbc:                               # include/locoman/wbc/whole_body_controller.hpp
   dt: 0.01                         # s, control period (the stabiliser's T)

@@ -119,6 +119,13 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
     if (sp.com_margin < 0.0) throw m.error("com_margin", "expected a number >= 0");
     sp.max_lift = m.positive("max_lift");
     sp.lift_velocity = m.positive("lift_velocity");
+    sp.unload_offset = m.number("unload_offset");
+    sp.reload_offset = m.number("reload_offset");
+    if (!(sp.unload_offset < sp.reload_offset) || !(sp.reload_offset < 0.5)) {
+      throw m.error("reload_offset", "expected unload_offset < reload_offset < 0.5");
+    }
+    sp.min_lift = m.number("min_lift");
+    if (sp.min_lift < 0.0 || sp.min_lift > sp.max_lift) throw m.error("min_lift", "expected a number in [0, max_lift]");
     m.finish();
   }
   {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <thread>
 #include <stdexcept>
@@ -96,6 +97,12 @@ void SupportSettings::validate() const {
   positive(lift_velocity, "lift_velocity");
   if (!(com_margin >= 0.0) || !std::isfinite(com_margin)) {
     throw std::invalid_argument("retarget sim: support.com_margin must be >= 0, got " + std::to_string(com_margin));
+  }
+  if (!(unload_offset < reload_offset) || !(reload_offset < 0.5) || !std::isfinite(unload_offset)) {
+    throw std::invalid_argument("retarget sim: support offsets must satisfy unload_offset < reload_offset < 0.5");
+  }
+  if (!(min_lift >= 0.0) || !(min_lift <= max_lift)) {
+    throw std::invalid_argument("retarget sim: support.min_lift must be in [0, max_lift]");
   }
   if (!(land_height < lift_height)) {
     throw std::invalid_argument("retarget sim: support.land_height (" + std::to_string(land_height) +
@@ -217,6 +224,8 @@ struct RetargetingSimulation::Impl {
   Eigen::Isometry3d contact_pose[2];
   double lift[2] = {0.0, 0.0};
   bool human_lifted[2] = {false, false};
+  bool human_raised[2] = {false, false};    // height rule
+  bool human_unloaded[2] = {false, false};  // offset rule
   double human_dz0[2] = {0.0, 0.0};  // a foot's height over the other at the first sample with poses
   bool human_dz_latched = false;
   double human_gain[2] = {0.0, 0.0};  // the operator's foot height gain over the stance foot (m)
@@ -232,6 +241,8 @@ struct RetargetingSimulation::Impl {
   double prev_com_z = 0.0;
 
   Eigen::VectorXd q, v, q_des, v_des;
+  Eigen::VectorXd posture_target;        // nj
+  std::vector<int> leg_joints[2];        // joints between the waist and each sole
   RetargetSample sample;
   bool fallen = false;
   double fall_time = -1.0;
@@ -294,14 +305,31 @@ void RetargetingSimulation::Impl::updateHumanSupport(const mocap::HumanSample* h
     }
     return;
   }
-  if (src == SupportSource::kContacts || !heights_ok) return;
-  for (int side = 0; side < 2; ++side) {
-    const double gain = human_gain[side];
-    if (!human_lifted[side] && gain > s.support.lift_height && !human_lifted[1 - side]) {
-      human_lifted[side] = true;
-    } else if (human_lifted[side] && gain < s.support.land_height) {
-      human_lifted[side] = false;
+  if (src == SupportSource::kContacts) return;
+  // The offset rule: o near 0 unloads the right foot, near 1 the left one.
+  if (rout.has_com) {
+    const double o = rout.com_offset.x();
+    const double unload[2] = {1.0 - s.support.unload_offset, s.support.unload_offset};
+    for (int side = 0; side < 2; ++side) {
+      const bool beyond = side == 0 ? o > unload[0] : o < unload[1];
+      const bool back = side == 0 ? o < 1.0 - s.support.reload_offset : o > s.support.reload_offset;
+      if (!human_unloaded[side] && beyond && !human_unloaded[1 - side]) human_unloaded[side] = true;
+      if (human_unloaded[side] && back) human_unloaded[side] = false;
     }
+  }
+  if (heights_ok) {
+    for (int side = 0; side < 2; ++side) {
+      const double gain = human_gain[side];
+      if (!human_raised[side] && gain > s.support.lift_height && !human_raised[1 - side]) {
+        human_raised[side] = true;
+      } else if (human_raised[side] && gain < s.support.land_height) {
+        human_raised[side] = false;
+      }
+    }
+  }
+  for (int side = 0; side < 2; ++side) {
+    human_lifted[side] = (human_raised[side] || human_unloaded[side]) &&
+                         !(human_raised[1 - side] || human_unloaded[1 - side]);
   }
 }
 
@@ -329,7 +357,8 @@ void RetargetingSimulation::Impl::updateRobotSupport(const Eigen::Isometry3d* so
     }
     if (!contact[side]) {
       const double target =
-          want_lift ? std::min(s.support.max_lift, has_human_heights ? ratio * human_gain[side] : s.support.max_lift)
+          want_lift ? std::clamp(has_human_heights ? ratio * human_gain[side] : s.support.max_lift,
+                                 s.support.min_lift, s.support.max_lift)
                     : 0.0;
       const double step = s.support.lift_velocity * dt;
       lift[side] += std::clamp(target - lift[side], -step, step);
@@ -374,6 +403,17 @@ RetargetingSimulation::RetargetingSimulation(const model::RobotModel& model, con
                               d.kin.framePose(model, d.sole[1]).translation().z());
   d.q_des = d.q;
   d.v_des = d.v;
+  d.posture_target = d.q.tail(d.nj);
+  {
+    // The joints of each leg: the joint columns of the sole's Jacobian that are not zero.
+    Eigen::MatrixXd J(6, d.nv);
+    for (int side = 0; side < 2; ++side) {
+      d.kin.frameJacobian(model, d.sole[side], J);
+      for (int j = 0; j < d.nj; ++j) {
+        if (J.col(6 + j).norm() > 1e-12) d.leg_joints[side].push_back(j);
+      }
+    }
+  }
 
   d.retargeter.configure(settings.retarget, model, settings.frames, d.q);
   d.rout = d.retargeter.makeOutput();
@@ -524,7 +564,14 @@ bool RetargetingSimulation::tick(const mocap::HumanSample* human) noexcept {
                       Eigen::Vector3d(d.stab_out.com_velocity.x(), d.stab_out.com_velocity.y(), com_vz));
 
   // Joints, Cartesian targets relative to the controller's waist, the other tasks at home.
-  d.wbc->setPostureTarget(d.task_posture, r.q);
+  // The retargeted joints, except the legs of the feet in contact: their joints follow from the contacts, the CoM
+  // and the waist (a posture pull there, e.g. the operator's knee bend, would only fight the CoM height).
+  d.posture_target = r.q;
+  for (int side = 0; side < 2; ++side) {
+    if (!d.contact[side]) continue;
+    for (const int j : d.leg_joints[side]) d.posture_target[j] = d.q_des[7 + j];
+  }
+  d.wbc->setPostureTarget(d.task_posture, d.posture_target);
   const Eigen::Vector3d waist = d.kin_des.framePose(model, d.waist).translation();
   if (d.task_head >= 0) {
     d.wbc->setPoseTarget(d.task_head, Eigen::Isometry3d(Eigen::Translation3d(waist + r.head)), Eigen::Vector3d::Zero(),
@@ -565,6 +612,7 @@ bool RetargetingSimulation::tick(const mocap::HumanSample* human) noexcept {
     force += c.total_force;
     for (int j = 0; j < d.nj; ++j) {
       effort_ratio = std::max(effort_ratio, std::abs(d.sim->jointEfforts()[j]) / d.sim->effortLimit()[j]);
+      if (std::getenv("LL_DEBUG") && std::abs(d.sim->jointEfforts()[j]) / d.sim->effortLimit()[j] > 0.98 && k == 0) std::fprintf(stderr, "DBG t=%.3f joint %s effort %.2f lim %.2f q %.3f qdes %.3f\n", t0, model.jointNames()[j].c_str(), d.sim->jointEfforts()[j], d.sim->effortLimit()[j], d.q[7+j], d.q_des[7+j]);
     }
     if (c.foot_contact[0] || c.foot_contact[1]) {
       d.sim->state(d.q, d.v);

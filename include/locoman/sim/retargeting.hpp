@@ -64,7 +64,8 @@ enum class StabilizerState {
 /// \brief The operator's support and the robot's foot release / touch-down.
 ///
 /// Height rule (the recordings have no foot contacts): a human foot is lifted when its segment origin is more
-/// than `lift_height` above the other foot's, and down again below `land_height` (hysteresis). The robot then
+/// than `lift_height` above the other foot's, and down again below `land_height` (hysteresis); or unloaded by
+/// the offset rule below. The robot then
 /// releases that foot only once its measured CoM ground point lies inside the other foot's footprint shrunk by
 /// `com_margin`; the released foot rises by ratio_feet times the human foot's height gain over the stance foot,
 /// at most `max_lift` and at most `lift_velocity`; when the operator puts the foot down the robot's foot goes
@@ -77,6 +78,13 @@ struct SupportSettings {
   double com_margin = 0.02;     ///< m
   double max_lift = 0.06;       ///< m
   double lift_velocity = 0.15;  ///< m/s
+  /// Offset rule (also without foot heights): the operator's CoM offset o (0 on the left foot, 1 on the right)
+  /// below `unload_offset` unloads the right foot (above 1 - it the left one), until o is back beyond
+  /// `reload_offset`. Double support with all the weight on one leg makes the servos of the two legs fight
+  /// through the ground (a closed chain) until the effort limits give way; releasing the unloaded foot avoids it.
+  double unload_offset = 0.05;
+  double reload_offset = 0.15;
+  double min_lift = 0.01;       ///< m, clearance of a released foot
   void validate() const;        ///< throws std::invalid_argument
 };
 
