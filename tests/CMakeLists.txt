@@ -84,3 +84,8 @@ locoman_add_test(mocap_test unit
   SOURCES unit/mocap/recording_test.cpp unit/mocap/mvnx_test.cpp unit/mocap/bvh_test.cpp unit/mocap/mxtp_test.cpp
           unit/mocap/network_test.cpp
   LIBS locoman::mocap)
+
+# ---- the low-level mode in closed loop (retargeting + stabiliser + controller + DART), and its command line ----
+locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io)
+target_compile_definitions(retarget_sim_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
+add_dependencies(retarget_sim_test locoman)

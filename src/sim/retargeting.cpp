@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <sstream>
 #include <thread>
 #include <stdexcept>
@@ -241,6 +240,12 @@ struct RetargetingSimulation::Impl {
   double prev_com_z = 0.0;
 
   Eigen::VectorXd q, v, q_des, v_des;
+  // Handed from control() to advance().
+  bool controlled = false;
+  Eigen::Vector3d tick_com_ref = Eigen::Vector3d::Zero();
+  Eigen::Vector2d tick_ref = Eigen::Vector2d::Zero();
+  double tick_controller_time = 0.0;
+  std::chrono::steady_clock::time_point tick_wall0;
   Eigen::VectorXd posture_target;        // nj
   std::vector<int> leg_joints[2];        // joints between the waist and each sole
   RetargetSample sample;
@@ -482,7 +487,9 @@ RetargetingSimulation::RetargetingSimulation(const model::RobotModel& model, con
 
 RetargetingSimulation::~RetargetingSimulation() = default;
 
-bool RetargetingSimulation::tick(const mocap::HumanSample* human) noexcept {
+bool RetargetingSimulation::tick(const mocap::HumanSample* human) noexcept { return control(human) && advance(); }
+
+bool RetargetingSimulation::control(const mocap::HumanSample* human) noexcept {
   Impl& d = *impl_;
   if (d.fallen) return false;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -600,6 +607,26 @@ bool RetargetingSimulation::tick(const mocap::HumanSample* human) noexcept {
   d.v_des = cmd.v;
   const double controller_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
 
+  d.tick_com_ref = com_ref;
+  d.tick_ref = ref;
+  d.tick_controller_time = controller_time;
+  d.tick_wall0 = wall0;
+  d.controlled = true;
+  return true;
+}
+
+bool RetargetingSimulation::advance() noexcept {
+  Impl& d = *impl_;
+  if (d.fallen || !d.controlled) return false;
+  d.controlled = false;
+  const model::RobotModel& model = d.model;
+  const retarget::RetargetOutput& r = d.rout;
+  const wbc::Command& cmd = d.wbc->command();
+  const Eigen::Vector3d& com_ref = d.tick_com_ref;
+  const Eigen::Vector2d& ref = d.tick_ref;
+  const double controller_time = d.tick_controller_time;
+  const auto wall0 = d.tick_wall0;
+
   // --- physics over the control period.
   Eigen::Vector2d moment = Eigen::Vector2d::Zero();
   double force = 0.0, effort_ratio = 0.0;
@@ -612,7 +639,6 @@ bool RetargetingSimulation::tick(const mocap::HumanSample* human) noexcept {
     force += c.total_force;
     for (int j = 0; j < d.nj; ++j) {
       effort_ratio = std::max(effort_ratio, std::abs(d.sim->jointEfforts()[j]) / d.sim->effortLimit()[j]);
-      if (std::getenv("LL_DEBUG") && std::abs(d.sim->jointEfforts()[j]) / d.sim->effortLimit()[j] > 0.98 && k == 0) std::fprintf(stderr, "DBG t=%.3f joint %s effort %.2f lim %.2f q %.3f qdes %.3f\n", t0, model.jointNames()[j].c_str(), d.sim->jointEfforts()[j], d.sim->effortLimit()[j], d.q[7+j], d.q_des[7+j]);
     }
     if (c.foot_contact[0] || c.foot_contact[1]) {
       d.sim->state(d.q, d.v);

@@ -19,7 +19,7 @@
 /// 5. the controller runs in the reference-state mode of WalkingSimulation (it integrates its own configuration
 ///    q_des, the joint servos track it); the physics steps of the period measure the ZMP and watch for a fall.
 ///
-/// Everything after construction is allocation-free except the log of controller times (reserved for 10 min).
+/// The control half of a tick (control()) allocates nothing; the physics half (advance()) runs DART, which does.
 
 #include <Eigen/Core>
 #include <atomic>
@@ -165,6 +165,12 @@ class RetargetingSimulation {
   /// \brief One control tick with `sample` the newest human sample since the last tick (nullptr: none; the
   /// retargeter then holds and, after its timeout, returns home). Returns false once the robot has fallen.
   bool tick(const mocap::HumanSample* sample) noexcept;
+  /// \brief tick() in two halves: control() reads the simulated state and runs retargeting, support logic,
+  /// stabiliser and controller, and sends the servo references (what a robot's control tick does; allocation-
+  /// free); advance() runs the physics steps of the period (DART allocates there), logs and checks for a fall.
+  /// Both return false once the robot has fallen; advance() also without a control() before it.
+  bool control(const mocap::HumanSample* sample) noexcept;
+  bool advance() noexcept;
 
   [[nodiscard]] const RetargetSample& sample() const noexcept;
   [[nodiscard]] RetargetSummary summary() const;
