@@ -89,3 +89,7 @@ locoman_add_test(mocap_test unit
 locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io)
 target_compile_definitions(retarget_sim_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_sim_test locoman)
+add_test(NAME notebooks.retarget COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks_retarget
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_retarget_test.cmake)
+set_tests_properties(notebooks.retarget PROPERTIES LABELS integration TIMEOUT 300)

@@ -77,14 +77,37 @@ void writeRow(std::FILE* f, const sim::RetargetSample& r) {
                r.zmp_unstabilised.y());
 }
 
+// support.csv: what the stabiliser constrained the ZMP to, per tick (the bounds of Fig. 9) and the support phase.
+const char* kSupportHeader =
+    "t,support_min_x,support_max_x,support_min_y,support_max_y,left_support,right_support,stabilizer_saturated,"
+    "state\n";
+
+void writeSupportRow(std::FILE* f, const sim::RetargetSample& r) {
+  std::fprintf(f, "%.3f,%.6f,%.6f,%.6f,%.6f,%d,%d,%d,%s\n", r.walk.t, r.support_lower.x(), r.support_upper.x(),
+               r.support_lower.y(), r.support_upper.y(), r.support[0] ? 1 : 0, r.support[1] ? 1 : 0,
+               r.stabilizer_saturated ? 1 : 0, retarget::toString(r.state));
+}
+
 struct CsvFile {
   std::FILE* f = nullptr;
-  explicit CsvFile(const std::string& path) : f(std::fopen(path.c_str(), "w")) {
-    if (f == nullptr) throw Error("cannot write '" + path + "'");
+  std::FILE* support = nullptr;
+  explicit CsvFile(const std::string& dir)
+      : f(std::fopen((dir + "/sim.csv").c_str(), "w")), support(std::fopen((dir + "/support.csv").c_str(), "w")) {
+    if (f == nullptr || support == nullptr) {
+      if (f != nullptr) std::fclose(f);
+      if (support != nullptr) std::fclose(support);
+      throw Error("cannot write '" + dir + "/sim.csv' and '" + dir + "/support.csv'");
+    }
     std::fputs(kHeader, f);
+    std::fputs(kSupportHeader, support);
+  }
+  void write(const sim::RetargetSample& r) const {
+    writeRow(f, r);
+    writeSupportRow(support, r);
   }
   ~CsvFile() {
     if (f != nullptr) std::fclose(f);
+    if (support != nullptr) std::fclose(support);
   }
   CsvFile(const CsvFile&) = delete;
   CsvFile& operator=(const CsvFile&) = delete;
@@ -106,10 +129,10 @@ int runSimRetarget(const RetargetOptions& o) {
   const double duration = o.duration > 0.0 ? o.duration : player.end() + config.settings.hold_after;
   const double dt = config.settings.wbc.dt;
   {
-    CsvFile csv(o.out + "/sim.csv");
+    CsvFile csv(o.out);
     while (loop.time() + 0.5 * dt < duration) {
       const bool ok = loop.tick(player.next(loop.time()));
-      writeRow(csv.f, loop.sample());
+      csv.write(loop.sample());
       if (!ok) break;
     }
   }
@@ -120,7 +143,7 @@ int runSimRetarget(const RetargetOptions& o) {
                    std::to_string(samples.back().t) + " s)\n",
                sum);
   std::printf("%s", sum.text().c_str());
-  std::printf("wrote %s/{sim.csv,summary.txt}\n", o.out.c_str());
+  std::printf("wrote %s/{sim.csv,support.csv,summary.txt}\n", o.out.c_str());
   return sum.fell ? kExitFailed : kExitOk;
 }
 
@@ -142,7 +165,7 @@ int runTeleop(const RetargetOptions& o) {
   std::unique_ptr<CsvFile> csv;
   if (!o.out.empty()) {
     fs::create_directories(o.out);
-    csv = std::make_unique<CsvFile>(o.out + "/sim.csv");
+    csv = std::make_unique<CsvFile>(o.out);
   }
   g_stop.store(false);
   std::signal(SIGINT, onSignal);
@@ -153,7 +176,7 @@ int runTeleop(const RetargetOptions& o) {
   const sim::TeleopResult r = sim::runTeleop(
       loop, receiver, to,
       [&](const sim::RetargetSample& s) {
-        if (csv) writeRow(csv->f, s);
+        if (csv) csv->write(s);
       },
       &g_stop);
   std::signal(SIGINT, SIG_DFL);

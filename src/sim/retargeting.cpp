@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 #include <thread>
 #include <stdexcept>
@@ -694,6 +695,12 @@ bool RetargetingSimulation::advance() noexcept {
   out.human_lifted[1] = d.human_lifted[1];
   out.state = r.state;
   out.stabilizer_saturated = d.stab_out.saturated;
+  if (d.polygon.valid()) {
+    d.polygon.boundingBox(out.support_lower, out.support_upper);
+  } else {
+    out.support_lower.setConstant(std::numeric_limits<double>::quiet_NaN());
+    out.support_upper.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
 
   const double tilt = std::acos(std::clamp(Rb(2, 2), -1.0, 1.0));
   bool fall = other_link;

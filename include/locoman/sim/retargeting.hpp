@@ -127,6 +127,9 @@ struct RetargetSample {
   bool human_lifted[2] = {false, false};  ///< the operator's feet as the support rule sees them
   retarget::RetargetState state = retarget::RetargetState::kWaiting;
   bool stabilizer_saturated = false;
+  /// Bounding box of the stabiliser's support polygon (world x y, m); NaN without a valid polygon.
+  Eigen::Vector2d support_lower = Eigen::Vector2d::Zero();
+  Eigen::Vector2d support_upper = Eigen::Vector2d::Zero();
 };
 
 struct RetargetSummary {
