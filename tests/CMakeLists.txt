@@ -86,6 +86,8 @@ locoman_add_test(mocap_test unit
   LIBS locoman::mocap)
 
 # ---- the low-level mode in closed loop (retargeting + stabiliser + controller + DART), and its command line ----
+locoman_add_test(retarget_recordings_test integration SOURCES integration/retarget_recordings_test.cpp
+                 LIBS locoman::sim locoman::io)
 locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io)
 target_compile_definitions(retarget_sim_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_sim_test locoman)

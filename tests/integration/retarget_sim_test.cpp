@@ -1,6 +1,6 @@
-// The low-level mode in closed loop in DART: every shipped Xsens recording replayed through retargeting, the LIP
-// stabiliser and the whole-body controller (problems/icub/retarget.yaml); the live pipeline on loopback; the
-// allocation-free tick; the command line's files and exit codes.
+// The low-level mode in closed loop in DART: the operator's weight shift followed laterally (both stabiliser
+// variants), the allocation-free control tick, the live pipeline on loopback, the command line's files and exit
+// codes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,122 +20,52 @@
 #include "locoman/mocap/mxtp_network.hpp"
 #include "locoman/mocap/recording.hpp"
 #include "locoman/sim/retargeting.hpp"
+#include "retarget_sim_support.hpp"
 #include "test_paths.hpp"
 
 namespace locoman::sim {
 namespace {
 
+using namespace testing_support;  // NOLINT
 namespace fs = std::filesystem;
 
-const io::RetargetSimConfig& config() {
-  static const io::RetargetSimConfig c =
-      io::loadRetargetSimConfig(locoman::testing::sourcePath("problems/icub/retarget.yaml"));
-  return c;
-}
+// The operator moves onto the right foot (o from 0.45 to ~0.85): the robot's measured CoM y follows the
+// retargeted reference, with the stabiliser on the command state (the default) and on the measured state (the
+// paper's corrector).
+class WeightShift : public ::testing::TestWithParam<StabilizerState> {};
 
-std::vector<mocap::HumanSample> recording(const std::string& name) {
-  return mocap::readRecording(locoman::testing::sourcePath("data/xsens_recordings/" + name)).samples;
-}
-
-struct LoopRun {
-  std::vector<RetargetSample> log;
-  RetargetSummary summary;
-};
-
-// As `locoman sim retarget` does: settle, the recording on the simulation clock, hold_after.
-LoopRun replay(const std::vector<mocap::HumanSample>& samples) {
-  const auto& c = config();
-  RetargetingSimulation loop(*c.robot.model, c.settings);
-  SamplePlayer player(samples, c.settings.settle_time);
-  const double end = player.end() + c.settings.hold_after;
-  LoopRun run;
-  while (loop.time() + 0.5 * c.settings.wbc.dt < end) {
-    const bool ok = loop.tick(player.next(loop.time()));
-    run.log.push_back(loop.sample());
-    if (!ok) break;
-  }
-  run.summary = loop.summary();
-  return run;
-}
-
-double correlation(const std::vector<double>& a, const std::vector<double>& b) {
-  const double n = static_cast<double>(a.size());
-  double ma = 0.0, mb = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    ma += a[i] / n;
-    mb += b[i] / n;
-  }
-  double sab = 0.0, saa = 0.0, sbb = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    sab += (a[i] - ma) * (b[i] - mb);
-    saa += (a[i] - ma) * (a[i] - ma);
-    sbb += (b[i] - mb) * (b[i] - mb);
-  }
-  return sab / std::sqrt(saa * sbb);
-}
-
-class RecordingInClosedLoop : public ::testing::TestWithParam<const char*> {};
-
-TEST_P(RecordingInClosedLoop, StandsWithinLimitsAndSupport) {
-  const auto samples = recording(GetParam());
-  ASSERT_GT(samples.size(), 100u);
-  const LoopRun run = replay(samples);
-  const RetargetSummary& s = run.summary;
-  const auto& c = config();
-  EXPECT_FALSE(s.fell) << s.fall_reason << " at " << s.fall_time << " s";
-  EXPECT_NEAR(s.duration, c.settings.settle_time + samples.back().t + c.settings.hold_after, 0.011);
-  EXPECT_GT(s.worst_position_margin, 0.0);  // measured joints inside the URDF limits
-  EXPECT_GE(s.zmp_in_support_share, 0.95);
-  // Recomputed from the log: the ticks whose every physics step had the ZMP inside the support.
-  const auto inside = std::count_if(run.log.begin(), run.log.end(), [](const auto& r) { return r.walk.zmp_in_support; });
-  EXPECT_GE(static_cast<double>(inside), 0.95 * static_cast<double>(run.log.size()));
-  EXPECT_EQ(s.controller_failures, 0);
-  EXPECT_EQ(s.retarget.invalid_samples, 0);
-  // Every sample was used (the player gives the newest one of a tick: at most one per tick is dropped).
-  EXPECT_GT(s.retarget.samples, static_cast<long>(0.6 * static_cast<double>(samples.size())));
-  // The stabilised command stays in the support polygon of the feet in contact; the measured CoM follows it.
-  EXPECT_LT(s.com_rms_error, 0.02);
-  for (const auto& r : run.log) {
-    ASSERT_TRUE(r.walk.com.allFinite());
-    ASSERT_TRUE(r.walk.zmp_ref.allFinite());
-  }
-  std::printf("[ %s ] fell %s, ZMP share %.4f, CoM error rms %.4f m (to the retargeted xy %.4f m), joint margin %.4f rad\n",
-              GetParam(), s.fell ? "yes" : "no", s.zmp_in_support_share, s.com_rms_error, s.com_retarget_rms_error,
-              s.worst_position_margin);
-}
-
-// N-oneFoot falls in this version (see the README's status): the operator shifts onto the left leg (o -> -0.1)
-// and lifts the right foot 20 cm; the robot releases its right foot over the left one, then tips over the left
-// foot's outer edge while the left hip and ankle roll servos saturate. Kept, disabled, until it stands.
-INSTANTIATE_TEST_SUITE_P(Recordings, RecordingInClosedLoop,
-                         ::testing::Values("N-squat", "N-shift", "T-N", "Nupperbody", "Ntorso", "Tbottle"));
-
-TEST(RetargetSim, DISABLED_NOneFootStandsOnOneLeg) {
-  const LoopRun run = replay(recording("N-oneFoot"));
-  EXPECT_FALSE(run.summary.fell) << run.summary.fall_reason;
-  EXPECT_GT(run.summary.single_support_time, 1.0);
-  EXPECT_GE(run.summary.zmp_in_support_share, 0.95);
-}
-
-TEST(RetargetSim, WeightShiftIsFollowedLaterally) {
-  const LoopRun run = replay(recording("N-shift"));
-  ASSERT_FALSE(run.summary.fell);
+TEST_P(WeightShift, IsFollowedLaterally) {
+  RetargetSimSettings settings = config().settings;
+  settings.stabilizer_state = GetParam();
+  const LoopRun run = replay(recording("N-shift"), settings);
+  ASSERT_FALSE(run.summary.fell) << run.summary.fall_reason;
   std::vector<double> measured, retargeted;
-  double min_y = 1e9;
+  double min_y = 1e9, max_error = 0.0;
   for (const auto& r : run.log) {
     if (r.state != retarget::RetargetState::kTracking) continue;
     measured.push_back(r.walk.com.y());
     retargeted.push_back(r.com_retarget.y());
     min_y = std::min(min_y, r.walk.com.y());
+    max_error = std::max(max_error, std::abs(r.walk.com.y() - r.com_retarget.y()));
   }
   ASSERT_GT(measured.size(), 300u);
   const double rho = correlation(measured, retargeted);
   EXPECT_GT(rho, 0.8);
-  // The operator ends on the right foot (o ~ 0.85): the robot's CoM goes most of the way to its right sole
-  // (y = -0.07), not just a few millimetres.
+  // The robot's CoM goes most of the way to its right sole (y = -0.07), not just a few millimetres, and stays
+  // within a centimetre of the reference.
   EXPECT_LT(min_y, -0.035);
-  std::printf("[ N-shift ] lateral correlation %.4f, CoM y down to %.4f m\n", rho, min_y);
+  EXPECT_LT(max_error, 0.01);
+  EXPECT_GE(run.summary.zmp_in_support_share, 0.95);
+  EXPECT_GT(run.summary.worst_position_margin, 0.0);
+  std::printf("[ N-shift, stabiliser on the %s state ] lateral correlation %.4f, CoM y down to %.4f m, max |y error| "
+              "%.4f m, ZMP share %.4f, stabiliser saturated %ld ticks\n",
+              toString(GetParam()), rho, min_y, max_error, run.summary.zmp_in_support_share,
+              run.summary.stabilizer_saturated);
 }
+
+INSTANTIATE_TEST_SUITE_P(StabilizerStates, WeightShift,
+                         ::testing::Values(StabilizerState::kCommand, StabilizerState::kMeasured),
+                         [](const auto& param_info) { return std::string(toString(param_info.param)); });
 
 TEST(RetargetSim, TickIsAllocationFree) {
   if (!locoman::testing::allocationCountingAvailable()) GTEST_SKIP() << "allocation counting unavailable";
