@@ -89,8 +89,9 @@ locoman_add_test(mocap_test unit
 locoman_add_test(retarget_recordings_test integration SOURCES integration/retarget_recordings_test.cpp
                  LIBS locoman::sim locoman::io)
 locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io)
-target_compile_definitions(retarget_sim_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
-add_dependencies(retarget_sim_test locoman)
+locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_test.cpp LIBS locoman::mocap)
+target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
+add_dependencies(retarget_cli_test locoman)
 add_test(NAME notebooks.retarget COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks_retarget
          -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_retarget_test.cmake)
