@@ -38,6 +38,7 @@ support:                           # which feet carry the robot (include/locoman
   min_lift: 0.01                   # m, clearance of a released foot
 
 com:
+  height_offset: 0.0               # m added to the home CoM height while retargeting (blended with the approach)
   height_from_waist: 0.0           # the CoM height follows the retargeted waist-height change times this (1.0
                                    # bends the knees beyond their 37 N m effort limit in N-squat and Tbottle)
 

@@ -131,6 +131,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
   {
     MapReader m = root.map("com");
     s.com_height_from_waist = m.number("height_from_waist");
+    s.com_height_offset = m.number("height_offset");
     m.finish();
   }
   {

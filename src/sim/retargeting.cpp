@@ -136,6 +136,7 @@ void RetargetSimSettings::validate(const model::RobotModel& model) const {
   if (!(settle_time >= 0.0) || !(hold_after >= 0.0) || !std::isfinite(settle_time) || !std::isfinite(hold_after)) {
     throw std::invalid_argument("retarget sim: settle_time and hold_after must be >= 0");
   }
+  if (!std::isfinite(com_height_offset)) throw std::invalid_argument("retarget sim: com_height_offset must be finite");
   if (!std::isfinite(com_height_from_waist)) {
     throw std::invalid_argument("retarget sim: com_height_from_waist must be finite");
   }
@@ -564,7 +565,7 @@ bool RetargetingSimulation::control(const mocap::HumanSample* human) noexcept {
   d.com_cmd_velocity = d.stab_out.com_velocity;
   if (d.polygon.valid()) d.com_cmd = stabilizer::weightedProjection(d.polygon, d.com_cmd, Eigen::Vector2d::Ones());
   const double base_change = r.base_height - d.home_base_height;
-  const double com_z = d.home_com_z + d.s.com_height_from_waist * base_change;
+  const double com_z = d.home_com_z + r.blend * d.s.com_height_offset + d.s.com_height_from_waist * base_change;
   const double com_vz = d.tick_count > 0 ? (com_z - d.prev_com_z) / d.dt : 0.0;
   d.prev_com_z = com_z;
   const Eigen::Vector3d com_ref(d.com_cmd.x(), d.com_cmd.y(), com_z);

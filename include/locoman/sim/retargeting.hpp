@@ -109,6 +109,8 @@ struct RetargetSimSettings {
   double hold_after = 1.0;               ///< s simulated after the recording ends (sim retarget)
   /// The CoM height reference follows the retargeted waist-height change times this (1: as much as the waist).
   double com_height_from_waist = 1.0;
+  /// m added to the home CoM height while retargeting (blended in with the approach, out with the return home).
+  double com_height_offset = 0.0;
   double acceleration_filter = 0.05;     ///< s, time constant of the reference CoM acceleration filter
   StabilizerState stabilizer_state = StabilizerState::kMeasured;
   /// s, time constant of the low-pass on the measured CoM velocity given to the stabiliser (0: none). The
