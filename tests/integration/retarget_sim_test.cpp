@@ -112,9 +112,7 @@ TEST(RetargetSim, LiveStreamOnLoopbackThenTheStreamStops) {
     const std::vector<std::uint8_t> garbage(40, 0xAB), oversized(6000, 0x4D);
     sender.sendRaw(garbage);
     sender.sendRaw(oversized);
-    mocap::mxtp::ReplayOptions ro;
-    ro.rate = 2.0;  // twice real time: 2 s of stream
-    sent = mocap::mxtp::replay(samples, sender, ro);
+    sent = mocap::mxtp::replay(samples, sender);  // real time: 4 s, beyond the 3 s approach
   });
   TeleopOptions to;
   to.duration = 0.0;  // until the stream has stopped and the robot is home
