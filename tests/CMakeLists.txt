@@ -96,3 +96,4 @@ add_test(NAME notebooks.retarget COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FIL
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks_retarget
          -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_retarget_test.cmake)
 set_tests_properties(notebooks.retarget PROPERTIES LABELS integration TIMEOUT 300)
+locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)

@@ -192,7 +192,8 @@ class RetargetingSimulation {
 };
 
 /// \brief Plays a sample sequence on a clock: next(t) returns the newest sample with sample.t <= t - start that
-/// was not returned before (nullptr if none). Samples must be in time order.
+/// was not returned before (nullptr if none; samples skipped in between are dropped). Samples must be in time order
+/// and outlive the player (it keeps a reference).
 class SamplePlayer {
  public:
   SamplePlayer(const std::vector<mocap::HumanSample>& samples, double start) noexcept
