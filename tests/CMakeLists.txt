@@ -86,8 +86,11 @@ locoman_add_test(mocap_test unit
   LIBS locoman::mocap)
 
 # ---- the low-level mode in closed loop (retargeting + stabiliser + controller + DART), and its command line ----
-locoman_add_test(retarget_recordings_test integration SOURCES integration/retarget_recordings_test.cpp
-                 LIBS locoman::sim locoman::io)
+foreach(part 1 2)
+  locoman_add_test(retarget_recordings_${part}_test integration SOURCES integration/retarget_recordings_test.cpp
+                   LIBS locoman::sim locoman::io)
+  target_compile_definitions(retarget_recordings_${part}_test PRIVATE LOCOMAN_RECORDINGS_PART=${part})
+endforeach()
 locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io)
 locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_test.cpp LIBS locoman::mocap)
 target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")

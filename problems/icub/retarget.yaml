@@ -38,6 +38,9 @@ support:                           # which feet carry the robot (include/locoman
   min_lift: 0.01                   # m, clearance of a released foot
 
 com:
+  offset_limit: 0.15               # double support: the operator's lateral offset o clamped into [it, 1 - it]
+                                   # (a CoM right over one sole with both feet down saturates the loaded leg's
+                                   # servos and topples N-oneFoot; README)
   height_offset: 0.0               # m added to the home CoM height while retargeting (blended with the approach)
   height_from_waist: 0.0           # the CoM height follows the retargeted waist-height change times this (1.0
                                    # bends the knees beyond their 37 N m effort limit in N-squat and Tbottle)

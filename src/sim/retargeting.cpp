@@ -136,6 +136,10 @@ void RetargetSimSettings::validate(const model::RobotModel& model) const {
   if (!(settle_time >= 0.0) || !(hold_after >= 0.0) || !std::isfinite(settle_time) || !std::isfinite(hold_after)) {
     throw std::invalid_argument("retarget sim: settle_time and hold_after must be >= 0");
   }
+  if (!(com_offset_limit >= 0.0) || !(com_offset_limit < 0.5)) {
+    throw std::invalid_argument("retarget sim: com_offset_limit must be in [0, 0.5), got " +
+                                std::to_string(com_offset_limit));
+  }
   if (!std::isfinite(com_height_offset)) throw std::invalid_argument("retarget sim: com_height_offset must be finite");
   if (!std::isfinite(com_height_from_waist)) {
     throw std::invalid_argument("retarget sim: com_height_from_waist must be finite");
@@ -531,6 +535,15 @@ bool RetargetingSimulation::control(const mocap::HumanSample* human) noexcept {
   if (r.has_com) {
     ref = r.com;
     ref_velocity = r.com_velocity;
+    // In double support the lateral offset is kept within the limits: a CoM right above one sole with the other
+    // foot still on the ground overloads the servos of the loaded leg (see com_offset_limit).
+    const double lim = d.s.com_offset_limit;
+    if (d.contact[0] && d.contact[1] && lim > 0.0 && (r.com_offset.x() < lim || r.com_offset.x() > 1.0 - lim)) {
+      const Eigen::Vector2d o(std::clamp(r.com_offset.x(), lim, 1.0 - lim), r.com_offset.y());
+      ref = retarget::comFromGroundOffset(o, d.rin.left_sole, d.rin.right_sole);
+      const Eigen::Vector2d u = (d.rin.right_sole - d.rin.left_sole).normalized();
+      ref_velocity -= ref_velocity.dot(u) * u;  // held at the limit along the line between the feet
+    }
   } else {
     ref = retarget::comFromGroundOffset(d.retargeter.homeComOffset(), d.rin.left_sole, d.rin.right_sole);
   }

@@ -43,18 +43,29 @@ TEST_P(RecordingInClosedLoop, StandsWithinLimitsAndSupport) {
               s.worst_position_margin);
 }
 
-// N-oneFoot falls in this version (see the README's status): the operator shifts onto the left leg (o -> -0.1)
-// and lifts the right foot 20 cm; the robot releases its right foot over the left one, then tips over the left
-// foot's outer edge while the left hip and ankle roll servos saturate. Kept, disabled, until it stands.
+// Two executables share the seven recordings (each stays under ~20 s): LOCOMAN_RECORDINGS_PART 1 or 2.
+#if LOCOMAN_RECORDINGS_PART == 1
+INSTANTIATE_TEST_SUITE_P(Recordings, RecordingInClosedLoop, ::testing::Values("N-squat", "N-shift", "N-oneFoot"));
+#else
 INSTANTIATE_TEST_SUITE_P(Recordings, RecordingInClosedLoop,
-                         ::testing::Values("N-squat", "N-shift", "T-N", "Nupperbody", "Ntorso", "Tbottle"));
+                         ::testing::Values("T-N", "Nupperbody", "Ntorso", "Tbottle"));
+#endif
 
+#if LOCOMAN_RECORDINGS_PART == 1
+// Not yet: N-oneFoot stands (above), but in double support. With the lateral offset limited to [0.15, 0.85] in
+// double support the robot's CoM never gets 3 cm inside the left footprint, so the right foot is not released;
+// released earlier (support.com_margin 0.005), the robot falls forward over the left toe 1.3 s later with either
+// stabiliser state (README, "Low-level mode in closed loop"). Disabled until it stands on one leg.
 TEST(RetargetSim, DISABLED_NOneFootStandsOnOneLeg) {
-  const LoopRun run = replay(recording("N-oneFoot"));
+  RetargetSimSettings settings = config().settings;
+  settings.support.com_margin = 0.005;
+  const LoopRun run = replay(recording("N-oneFoot"), settings);
   EXPECT_FALSE(run.summary.fell) << run.summary.fall_reason;
   EXPECT_GT(run.summary.single_support_time, 1.0);
   EXPECT_GE(run.summary.zmp_in_support_share, 0.95);
 }
+
+#endif
 
 }  // namespace
 }  // namespace locoman::sim

@@ -109,6 +109,9 @@ struct RetargetSimSettings {
   double hold_after = 1.0;               ///< s simulated after the recording ends (sim retarget)
   /// The CoM height reference follows the retargeted waist-height change times this (1: as much as the waist).
   double com_height_from_waist = 1.0;
+  /// In double support the retargeted lateral offset o is clamped into [limit, 1 - limit] (0: no clamp); a
+  /// released foot's single support is not limited.
+  double com_offset_limit = 0.0;
   /// m added to the home CoM height while retargeting (blended in with the approach, out with the return home).
   double com_height_offset = 0.0;
   double acceleration_filter = 0.05;     ///< s, time constant of the reference CoM acceleration filter
@@ -123,7 +126,8 @@ struct RetargetSimSettings {
 /// \brief One control tick of the log: the walking columns plus the low-level mode's own.
 struct RetargetSample {
   WalkSample walk;  ///< com_ref: the stabilised CoM command; zmp_ref: the stabiliser's ZMP
-  Eigen::Vector2d com_retarget = Eigen::Vector2d::Zero();       ///< the retargeted reference, before stabilisation
+  /// The retargeted reference before stabilisation (after the double-support offset limit).
+  Eigen::Vector2d com_retarget = Eigen::Vector2d::Zero();
   Eigen::Vector2d zmp_unstabilised = Eigen::Vector2d::Zero();   ///< LIP ZMP of the retargeted reference
   bool support[2] = {true, true};  ///< feet the controller keeps in contact
   bool human_lifted[2] = {false, false};  ///< the operator's feet as the support rule sees them
