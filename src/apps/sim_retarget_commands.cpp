@@ -68,7 +68,8 @@ const char* kHeader =
 void writeRow(std::FILE* f, const sim::RetargetSample& r) {
   const sim::WalkSample& s = r.walk;
   std::fprintf(f,
-               "%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%d,%d,%d,%.6f,%.6f,"
+               "%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
+               "%d,%d,%d,%.6f,%.6f,"
                "%.6f,%.6f\n",
                s.t, s.base_position.x(), s.base_position.y(), s.base_position.z(), s.base_rpy.x(), s.base_rpy.y(),
                s.base_rpy.z(), s.com_ref.x(), s.com_ref.y(), s.com_ref.z(), s.com.x(), s.com.y(), s.com.z(),

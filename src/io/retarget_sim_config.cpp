@@ -133,7 +133,9 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
     s.com_height_from_waist = m.number("height_from_waist");
     s.com_height_offset = m.number("height_offset");
     s.com_offset_limit = m.number("offset_limit");
-    if (s.com_offset_limit < 0.0 || s.com_offset_limit >= 0.5) throw m.error("offset_limit", "expected a number in [0, 0.5)");
+    if (s.com_offset_limit < 0.0 || s.com_offset_limit >= 0.5) {
+      throw m.error("offset_limit", "expected a number in [0, 0.5)");
+    }
     m.finish();
   }
   {

@@ -86,7 +86,8 @@ TEST(RetargetCli, ExitCodes) {
     ASSERT_NE(text.find(key), std::string::npos);
     text.replace(text.find(key), key.size(), "min_base_height: 0.9");
     // Paths in the configuration are relative to it: point them at the source tree.
-    text.replace(text.find("robot: robot.yaml"), 17, "robot: " + locoman::testing::sourcePath("problems/icub/robot.yaml"));
+    text.replace(text.find("robot: robot.yaml"), 17,
+                 "robot: " + locoman::testing::sourcePath("problems/icub/robot.yaml"));
     text.replace(text.find("retargeting: retargeting.yaml"), 29,
                  "retargeting: " + locoman::testing::sourcePath("problems/icub/retargeting.yaml"));
     std::ofstream(dir / "fall.yaml") << text;
@@ -103,7 +104,8 @@ TEST(RetargetCli, ExitCodes) {
   const fs::path bad = dir / "truncated";
   fs::create_directories(bad / "jointAngles");
   std::ofstream(bad / "jointAngles" / "data.log") << "-1 1000.0 1 2 3\n";
-  EXPECT_EQ(runCli("sim retarget --config " + cfg + " --recording " + bad.string() + " --out " + (dir / "y").string()), 2);
+  EXPECT_EQ(
+      runCli("sim retarget --config " + cfg + " --recording " + bad.string() + " --out " + (dir / "y").string()), 2);
   EXPECT_EQ(runCli("sim retarget --config " + cfg + " --recording " + rec + " --duration -1"), 2);
   EXPECT_EQ(runCli("teleop --config " + cfg + " --listen not-an-address"), 2);
 }

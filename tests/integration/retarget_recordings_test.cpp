@@ -26,7 +26,8 @@ TEST_P(RecordingInClosedLoop, StandsWithinLimitsAndSupport) {
   EXPECT_GT(s.worst_position_margin, 0.0);  // measured joints inside the URDF limits
   EXPECT_GE(s.zmp_in_support_share, 0.95);
   // Recomputed from the log: the ticks whose every physics step had the ZMP inside the support.
-  const auto inside = std::count_if(run.log.begin(), run.log.end(), [](const auto& r) { return r.walk.zmp_in_support; });
+  const auto inside =
+      std::count_if(run.log.begin(), run.log.end(), [](const auto& r) { return r.walk.zmp_in_support; });
   EXPECT_GE(static_cast<double>(inside), 0.95 * static_cast<double>(run.log.size()));
   EXPECT_EQ(s.controller_failures, 0);
   EXPECT_EQ(s.retarget.invalid_samples, 0);
@@ -38,7 +39,8 @@ TEST_P(RecordingInClosedLoop, StandsWithinLimitsAndSupport) {
     ASSERT_TRUE(r.walk.com.allFinite());
     ASSERT_TRUE(r.walk.zmp_ref.allFinite());
   }
-  std::printf("[ %s ] fell %s, ZMP share %.4f, CoM error rms %.4f m (to the retargeted xy %.4f m), joint margin %.4f rad\n",
+  std::printf("[ %s ] fell %s, ZMP share %.4f, CoM error rms %.4f m (to the retargeted xy %.4f m), "
+              "joint margin %.4f rad\n",
               GetParam(), s.fell ? "yes" : "no", s.zmp_in_support_share, s.com_rms_error, s.com_retarget_rms_error,
               s.worst_position_margin);
 }
