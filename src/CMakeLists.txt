@@ -39,19 +39,21 @@ locoman_add_module(retarget
   SOURCES retarget/joint_map.cpp retarget/retargeter.cpp
   PUBLIC_DEPS locoman::model)
 
-locoman_add_module(sim
-  SOURCES sim/simulator.cpp sim/walking.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::stabilizer
-  PRIVATE_DEPS dart)
-
-locoman_add_module(io
-  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
-  PRIVATE_DEPS yaml-cpp)
-
 locoman_add_module(mocap
   SOURCES mocap/recording.cpp mocap/mvnx_reader.cpp mocap/bvh_reader.cpp mocap/mxtp.cpp mocap/mxtp_network.cpp
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS PkgConfig::TINYXML2)
+
+locoman_add_module(sim
+  SOURCES sim/simulator.cpp sim/walking.cpp sim/retargeting.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::mocap
+  PRIVATE_DEPS dart)
+
+locoman_add_module(io
+  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp
+          io/retarget_sim_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
+  PRIVATE_DEPS yaml-cpp)
+
 
 add_subdirectory(apps)

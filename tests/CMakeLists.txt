@@ -84,3 +84,19 @@ locoman_add_test(mocap_test unit
   SOURCES unit/mocap/recording_test.cpp unit/mocap/mvnx_test.cpp unit/mocap/bvh_test.cpp unit/mocap/mxtp_test.cpp
           unit/mocap/network_test.cpp
   LIBS locoman::mocap)
+
+# ---- the low-level mode in closed loop (retargeting + stabiliser + controller + DART), and its command line ----
+foreach(part 1 2)
+  locoman_add_test(retarget_recordings_${part}_test integration SOURCES integration/retarget_recordings_test.cpp
+                   LIBS locoman::sim locoman::io)
+  target_compile_definitions(retarget_recordings_${part}_test PRIVATE LOCOMAN_RECORDINGS_PART=${part})
+endforeach()
+locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io)
+locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_test.cpp LIBS locoman::mocap)
+target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
+add_dependencies(retarget_cli_test locoman)
+add_test(NAME notebooks.retarget COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks_retarget
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_retarget_test.cmake)
+set_tests_properties(notebooks.retarget PROPERTIES LABELS integration TIMEOUT 300)
+locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)

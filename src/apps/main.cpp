@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   addGaitCommands(app, job);
   addMocapCommands(app, job);
   addSimCommands(app, job);
+  addSimRetargetCommands(app, job);  // adds `retarget` to the `sim` parent created above, and `teleop`
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

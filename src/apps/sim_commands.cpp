@@ -70,7 +70,7 @@ int runWalk(const WalkOptions& o) {
 
 void addSimCommands(CLI::App& app, Job& job) {
   CLI::App* simc = app.add_subcommand("sim", "Closed-loop simulation in DART");
-  simc->require_subcommand(1);
+  simc->require_subcommand(1);  // `walk` here, `retarget` from sim_retarget_commands.cpp
   auto opt = std::make_shared<WalkOptions>();
   CLI::App* w = simc->add_subcommand(
       "walk", "High-level mode in closed loop: IS-MPC gait, whole-body QP controller, simulated iCub (exit 1 on a fall)");
@@ -81,7 +81,6 @@ void addSimCommands(CLI::App& app, Job& job) {
   w->add_option("--duration", opt->duration, "Simulated time, s")->capture_default_str()->check(CLI::PositiveNumber);
   w->add_option("--out", opt->out, "Output folder")->capture_default_str();
   w->callback([&job, opt] { job = [opt] { return runWalk(*opt); }; });
-  addSimSubcommands(*simc, job);
 }
 
 }  // namespace locoman::apps
