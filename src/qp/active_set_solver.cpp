@@ -28,6 +28,14 @@
 //   depends on q, l, u); otherwise the equality rows and then the previous inequality sides are
 //   re-added (not counted as iterations). The dual iterations start from lambda = 0, which is dual
 //   feasible for any working set, so warm and cold solves reach the same optimum.
+// * Without Q1 (DAQP's own way, for problems of kMinQless variables or more whose P or A values
+//   change from solve to solve, e.g. a receding-horizon MPC): only R is kept, R'R = M_WW. The
+//   re-added working set is factorised at once: X = P^-1 G_W' by one pass of the envelope
+//   triangular solves with all sides as right-hand sides, M_WW = G_W X from the sparse rows, one
+//   blocked Cholesky (column by column, skipping dependent sides, when a pivot is too small); a
+//   side appended later gets R'h = G_W P^-1 g_k, rho^2 = g_k'P^-1 g_k - |h|^2. This costs
+//   O(|W| (envelope + nnz of the rows) + |W|^3) instead of Gram-Schmidt's O(n |W|^2) per rebuild,
+//   and x always comes from the rows, x = x0 - P^-1 G_W lambda.
 // * What a warm solve re-uses (the common tick changes q or a few bounds and not the working set):
 //   - the values of P and A are compared bit for bit with cached copies; when they are the same,
 //     P's Cholesky factor and the Q1, R of the working set are kept;
@@ -107,6 +115,16 @@ constexpr double kExplicitResidual = 1e-3;
 /// The explicit inverses are formed once P (and A) were the same in this many consecutive solves
 /// after a change (forming them costs about ten solves).
 constexpr int kRepeatsForInverse = 2;
+/// Problems with at least this many variables whose P or A values changed since the previous solve
+/// factorise a new working set without Q1 (DAQP's way): R'R = M_WW = G_W P^-1 G_W', formed for all
+/// re-added sides at once (one pass of triangular solves with all of them as right-hand sides, the
+/// products with the sparse rows, one blocked Cholesky), and later sides appended from
+/// h = R^-T G_W P^-1 g_k; Q1 (n x |W|, O(n |W|^2) to rebuild) is then never formed.
+constexpr int kMinQless = 64;
+/// Without Q1 the part of a new scaled normal orthogonal to the working set comes from
+/// rho^2 = g'P^-1 g - |h|^2, accurate to about 1e-16 g'P^-1 g: a side with rho below this times
+/// ||n~|| counts as dependent.
+constexpr double kQlessDependenceTol = 1e-7;
 /// Triangular systems (with R, or with a dense U) of at least this size are solved with Eigen's
 /// blocked solves, smaller ones with column loops and the reciprocal diagonal (faster there).
 constexpr int kBlockedSolve = 192;
@@ -202,7 +220,7 @@ class ActiveSetSolver final : public Solver {
   // Whether x = x0 - P^-1 (G_W lambda) is cheaper than x0 - U^-1 Q1 (R lambda) for the working
   // set (and G_W lambda is needed for the dual residual anyway).
   [[nodiscard]] bool xByRows() const noexcept {
-    return nact_ > 0 && (pinv_valid_ || envelope_ <= static_cast<double>(n_) * nact_);
+    return nact_ > 0 && (qless_ || pinv_valid_ || envelope_ <= static_cast<double>(n_) * nact_);
   }
   [[nodiscard]] double sideBound(int k, int side) const noexcept {
     return side > 0 ? hi_[k] : -lo_[k];
@@ -210,6 +228,12 @@ class ActiveSetSolver final : public Solver {
   [[nodiscard]] bool isEquality(int k) const noexcept { return lo_[k] == hi_[k]; }
   // ---- working set ------------------------------------------------------------------------------
   bool tryAppend(int k, int side, double lambda) noexcept;  // false: dependent, h_ = Q1'n~
+  // tryAppend without Q1 (qless_): h_ = R^-T G_W P^-1 g_k.
+  bool tryAppendQless(int k, int side, double lambda) noexcept;
+  // Appends entry (k, side) with R's new column h_ (first nact_ entries) and diagonal rho.
+  void appendEntry(int k, int side, double lambda, double rho) noexcept;
+  // rebuildWorkingSet's re-adding of the candidates cand_k_, cand_side_ without Q1.
+  void rebuildQless(int count) noexcept;
   void remove(int j) noexcept;
   void clearWorkingSet() noexcept;
   void clearAside() noexcept;
@@ -284,6 +308,12 @@ class ActiveSetSolver final : public Solver {
   double rho_ = 0.0;
   // Working set: order of the columns of Q1 and R.
   Eigen::MatrixXd Q_, R_;
+  // The working set is factorised without Q1 (R only; see kMinQless).
+  bool qless_ = false;
+  // rebuildQless: the sides to re-add, P^-1 G_C' (n x |C|, row-major: row i holds variable i of
+  // every side) and M_CC = G_C P^-1 G_C' (row-major, |C| x |C|).
+  std::vector<int> cand_k_, cand_side_, cand_entry_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Xc_, Mc_;
   std::vector<int> ws_k_, ws_side_, prev_k_, prev_side_;
   // (m + n): 0 inactive, +1 / -1 upper / lower side active, or kSetAside.
   std::vector<std::int8_t> state_;
@@ -419,6 +449,12 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
   diag_.setZero(n_);
   Q_.setZero(n_, n_);
   R_.setZero(n_, n_);
+  qless_ = false;
+  cand_k_.assign(n_, 0);
+  cand_side_.assign(n_, 0);
+  cand_entry_.assign(n_, 0);
+  Xc_.setZero(n_ >= kMinQless ? n_ : 0, n_ >= kMinQless ? n_ : 0);
+  Mc_.setZero(n_ >= kMinQless ? n_ : 0, n_ >= kMinQless ? n_ : 0);
   ws_k_.assign(n_, 0);
   ws_side_.assign(n_, 0);
   prev_k_.assign(n_, 0);
@@ -721,6 +757,7 @@ void ActiveSetSolver::symmetricProduct(const double* pv, const double* x,
 // Appends side `side` of constraint k with multiplier `lambda` unless its scaled normal is
 // (numerically) in the span of the working set's; then h_ holds Q1'n~ and nothing changes.
 bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
+  if (qless_) return tryAppendQless(k, side, lambda);
   ensureX0();
   double* nt = nt_.data();
   std::fill(nt, nt + n_, 0.0);
@@ -751,6 +788,12 @@ bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
   }
   if (q >= n_ || !(rho > kDependenceTol * norm) || norm == 0.0) return false;
   Q_.col(q) = z_ / rho;
+  appendEntry(k, side, lambda, rho);
+  return true;
+}
+
+void ActiveSetSolver::appendEntry(int k, int side, double lambda, double rho) noexcept {
+  const int q = nact_;
   R_.col(q).head(q) = h_.head(q);
   R_(q, q) = rho;
   rinv_[q] = 1.0 / rho;
@@ -763,7 +806,138 @@ bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
   ++nact_;
   clearAside();
   g_valid_ = false;
+}
+
+// The column of R for g_k from M's column G_W P^-1 g_k: R'h = G_W P^-1 g_k (then h = Q1'n~), and
+// rho^2 = g_k'P^-1 g_k - |h|^2.
+bool ActiveSetSolver::tryAppendQless(int k, int side, double lambda) noexcept {
+  ensureX0();
+  double* nt = nt_.data();
+  std::fill(nt, nt + n_, 0.0);
+  int first = n_;
+  if (k < m_) {
+    const double s = static_cast<double>(side);
+    for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) nt[csr_col_[t]] = s * csr_val_[t];
+    if (csr_ptr_[k] < csr_ptr_[k + 1]) first = csr_col_[csr_ptr_[k]];
+  } else {
+    first = k - m_;
+    nt[first] = static_cast<double>(side);
+  }
+  forwardSolve(nt, first);  // n~ = U^-T g
+  const double norm2 = nt_.squaredNorm();
+  backSolve(nt);  // P^-1 g
+  const int q = nact_;
+  double* h = h_.data();
+  for (int i = 0; i < q; ++i) h[i] = static_cast<double>(ws_side_[i]) * rowDot(ws_k_[i], nt);
+  solveRt(h);
+  const double rho2 = norm2 - (q > 0 ? h_.head(q).squaredNorm() : 0.0);
+  if (q >= n_ || !(rho2 > kQlessDependenceTol * kQlessDependenceTol * norm2) || !(norm2 > 0.0)) {
+    return false;
+  }
+  appendEntry(k, side, lambda, std::sqrt(rho2));
   return true;
+}
+
+// Re-adds the candidates (cand_k_, cand_side_; count <= n) to an empty working set without Q1:
+// X = P^-1 G_C' by one pass of the triangular solves over all candidates, M_CC = G_C X from the
+// rows, then R from one blocked Cholesky of M_CC when every candidate is independent (pivots
+// above kQlessDependenceTol), else column by column, skipping the dependent ones as tryAppend
+// does.
+void ActiveSetSolver::rebuildQless(int count) noexcept {
+  if (count == 0) return;
+  ensureX0();
+  const int nc = count;
+  const std::ptrdiff_t ld = n_;  // row stride of Xc_ and Mc_
+  double* X = Xc_.data();
+  for (int i = 0; i < n_; ++i) std::fill(X + i * ld, X + i * ld + nc, 0.0);
+  for (int c = 0; c < nc; ++c) {
+    const int k = cand_k_[c];
+    const double s = static_cast<double>(cand_side_[c]);
+    if (k < m_) {
+      for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) X[csr_col_[t] * ld + c] = s * csr_val_[t];
+    } else {
+      X[(k - m_) * ld + c] = s;
+    }
+  }
+  // U'Y = G', then U X = Y, row by row with all candidates at once.
+  const double* U = U_.data();
+  for (int i = 0; i < n_; ++i) {
+    Map xi(X + i * ld, nc);
+    const double* ui = U + static_cast<std::ptrdiff_t>(i) * n_;
+    if (!diagonal_) {
+      for (int l = first_[i]; l < i; ++l) {
+        if (ui[l] != 0.0) xi -= ui[l] * ConstMap(X + l * ld, nc);
+      }
+    }
+    xi *= inv_diag_[i];
+  }
+  for (int j = n_ - 1; j >= 0; --j) {
+    Map xj(X + j * ld, nc);
+    xj *= inv_diag_[j];
+    if (diagonal_) continue;
+    const double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
+    for (int l = first_[j]; l < j; ++l) {
+      if (uj[l] != 0.0) Map(X + l * ld, nc) -= uj[l] * ConstMap(X + j * ld, nc);
+    }
+  }
+  // M(c, :) = g_c' X.
+  double* M = Mc_.data();
+  for (int c = 0; c < nc; ++c) {
+    const int k = cand_k_[c];
+    const double s = static_cast<double>(cand_side_[c]);
+    Map mc(M + c * ld, nc);
+    if (k < m_) {
+      mc.setZero();
+      for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) {
+        mc += (s * csr_val_[t]) * ConstMap(X + csr_col_[t] * ld, nc);
+      }
+    } else {
+      mc = s * ConstMap(X + (k - m_) * ld, nc);
+    }
+  }
+  const double tol2 = kQlessDependenceTol * kQlessDependenceTol;
+  // All at once: R = chol(M_CC) (upper; Eigen's blocked in-place LLT, stack buffers only).
+  for (int j = 0; j < nc; ++j) {
+    for (int i = 0; i <= j; ++i) R_(i, j) = M[i * ld + j];
+  }
+  bool all = false;
+  {
+    Eigen::Ref<Eigen::MatrixXd> block(R_.topLeftCorner(nc, nc));
+    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Upper> llt(block);
+    all = llt.info() == Eigen::Success;
+  }
+  for (int j = 0; all && j < nc; ++j) {
+    const double r = R_(j, j);
+    all = std::isfinite(r) && r * r > tol2 * M[j * ld + j];
+  }
+  if (all) {
+    for (int c = 0; c < nc; ++c) {
+      const int k = cand_k_[c];
+      const int side = cand_side_[c];
+      rinv_[c] = 1.0 / R_(c, c);
+      ws_k_[c] = k;
+      ws_side_[c] = side;
+      lam_[c] = 0.0;
+      gx0_[c] = static_cast<double>(side) * rowDot(k, x0_.data());
+      d_[c] = sideBound(k, side) - gx0_[c];
+      state_[k] = static_cast<std::int8_t>(side);
+    }
+    nact_ = nc;
+    g_valid_ = false;
+    return;
+  }
+  // Column by column; cand_entry_[i] is the candidate of working-set entry i.
+  for (int c = 0; c < nc; ++c) {
+    const int q = nact_;
+    double* h = h_.data();
+    for (int i = 0; i < q; ++i) h[i] = M[static_cast<std::ptrdiff_t>(cand_entry_[i]) * ld + c];
+    solveRt(h);
+    const double mcc = M[c * ld + c];
+    const double rho2 = mcc - (q > 0 ? h_.head(q).squaredNorm() : 0.0);
+    if (q >= n_ || !(rho2 > tol2 * mcc) || !(mcc > 0.0)) continue;
+    cand_entry_[q] = c;
+    appendEntry(cand_k_[c], cand_side_[c], 0.0, std::sqrt(rho2));
+  }
 }
 
 // Drops entry j of the working set: delete column j of R, restore the triangle with Givens
@@ -796,6 +970,7 @@ void ActiveSetSolver::remove(int j) noexcept {
       R_(c, col) = cs * r1 + sn * r2;
       R_(c + 1, col) = -sn * r1 + cs * r2;
     }
+    if (qless_) continue;
     double* q1 = Q_.col(c).data();
     double* q2 = Q_.col(c + 1).data();
     for (int i = 0; i < n_; ++i) {
@@ -840,6 +1015,31 @@ void ActiveSetSolver::rebuildWorkingSet(bool keep_inequalities) noexcept {
     }
   }
   clearWorkingSet();
+  if (qless_) {
+    // The same candidates in the same order as below, factorised together.
+    int count = 0;
+    for (int k = 0; k < nc_ && count <= n_; ++k) {
+      if (isEquality(k)) {
+        if (count < n_) {
+          cand_k_[count] = k;
+          cand_side_[count] = 1;
+        }
+        ++count;
+      }
+    }
+    for (int i = 0; i < nprev_ && count <= n_; ++i) {
+      if (count < n_) {
+        cand_k_[count] = prev_k_[i];
+        cand_side_[count] = prev_side_[i];
+      }
+      ++count;
+    }
+    if (count <= n_) {
+      rebuildQless(count);
+      factor_valid_ = true;
+      return;
+    }
+  }
   addEqualities();
   for (int i = 0; i < nprev_ && nact_ < n_; ++i) {
     if (state_[prev_k_[i]] == 0) (void)tryAppend(prev_k_[i], prev_side_[i], 0.0);
@@ -1241,6 +1441,7 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
   const Eigen::Index nnz_p = p.P.nonZeros();
   const Eigen::Index nnz_a = p.A.nonZeros();
   // Values bit-identical to the cached ones were checked when they were cached.
+  const bool had_values = values_cached_;
   const bool p_same = values_cached_ && sameBits(p.P.valuePtr(), p_values_.data(), nnz_p);
   const bool a_same = values_cached_ && sameBits(p.A.valuePtr(), a_values_.data(), nnz_a);
   if ((!p_same && !allFinite(p.P.valuePtr(), nnz_p)) ||
@@ -1327,6 +1528,9 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
   if (warm && factor_valid_) {
     refreshWorkingSet();
   } else {
+    // A new factorisation: without Q1 when the values change from solve to solve (it would be
+    // rebuilt again at the next one).
+    qless_ = n_ >= kMinQless && had_values && !(p_same && a_same);
     rebuildWorkingSet(warm);
   }
 

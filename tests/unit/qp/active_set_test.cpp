@@ -893,5 +893,145 @@ TEST(ActiveSet, LargeWorkingSetsUseTheBlockedTriangularSolves) {
   }
 }
 
+
+// ---- working sets factorised without Q1 --------------------------------------------------------
+//
+// From 64 variables on, a solve whose P or A values changed since the previous solve factorises
+// the re-added working set without Q1 (R'R = G_W P^-1 G_W', all sides at once) and appends sides
+// from R alone. These sequences change P and A at every solve and check each warm solve against
+// the KKT conditions recomputed from the data and against a cold solve of a fresh solver (whose
+// first solve factorises with Q1), and that the warm solves allocate nothing.
+
+// A gait-shaped QP: n = 2 N + 4 variables (two chains of N positions with a tridiagonal P, the
+// squared differences of consecutive samples, plus 4 footstep-like variables with a diagonal
+// weight), 2 N two-sided rows z_j - f in a band, two dense equality rows and a copy of the first
+// one (dependent whenever both are in the working set), a box on the footsteps.
+Problem chainQp(int N, double phase) {
+  const int n = 2 * N + 4;
+  const int m = 2 * N + 3;
+  Problem p;
+  p.name = "chain";
+  p.n = n;
+  p.m = m;
+  const double w = 1.0 + 0.1 * std::sin(phase);
+  std::vector<Eigen::Triplet<double>> pt;
+  for (int axis = 0; axis < 2; ++axis) {
+    for (int j = 0; j < N; ++j) {
+      const int v = axis * N + j;
+      pt.emplace_back(v, v, (j + 1 < N ? 2.0 : 1.0) * w);
+      if (j + 1 < N) pt.emplace_back(v, v + 1, -w);
+    }
+  }
+  for (int f = 0; f < 4; ++f) pt.emplace_back(2 * N + f, 2 * N + f, 0.5 + 0.1 * f);
+  p.P.resize(n, n);
+  p.P.setFromTriplets(pt.begin(), pt.end());
+  p.P.makeCompressed();
+  p.q = Eigen::VectorXd::Zero(n);
+  p.q[0] = -0.3 * w;  // the link to a fixed start at 0.3
+  p.q[N] = 0.1 * w;
+  for (int f = 0; f < 4; ++f) p.q[2 * N + f] = -(0.5 + 0.1 * f) * (0.2 * (f + 1));
+  std::vector<Eigen::Triplet<double>> at;
+  p.l.resize(m);
+  p.u.resize(m);
+  for (int axis = 0; axis < 2; ++axis) {
+    for (int j = 0; j < N; ++j) {
+      const int row = axis * N + j;
+      const int f = axis * 2 + (j < N / 2 ? 0 : 1);  // the support of this sample
+      const double c = std::cos(phase + 0.01 * j);
+      at.emplace_back(row, axis * N + j, c);
+      at.emplace_back(row, 2 * N + f, -c);
+      p.l[row] = -0.02;
+      p.u[row] = 0.02;
+    }
+  }
+  for (int e = 0; e < 3; ++e) {
+    const int row = 2 * N + e;
+    const int axis = e == 1 ? 1 : 0;
+    for (int j = 0; j < N; ++j) {
+      at.emplace_back(row, axis * N + j, std::exp(-0.05 * j) * (1.0 + 0.05 * std::sin(phase + j)));
+    }
+    p.l[row] = p.u[row] = axis == 0 ? 3.0 : -1.0;
+  }
+  p.A.resize(m, n);
+  p.A.setFromTriplets(at.begin(), at.end());
+  p.A.makeCompressed();
+  p.xl = Eigen::VectorXd::Constant(n, -kInf);
+  p.xu = Eigen::VectorXd::Constant(n, kInf);
+  for (int f = 0; f < 4; ++f) {
+    p.xl[2 * N + f] = -0.15;
+    p.xu[2 * N + f] = 0.15;
+  }
+  return p;
+}
+
+TEST(ActiveSet, ChangingLargeProblemsFactoriseWithoutQ1) {
+  std::mt19937 rng(41);
+  std::normal_distribution<double> N(0.0, 1.0);
+  struct Case {
+    std::string name;
+    Problem p;
+    bool unique;  // P positive definite: compare x too
+  };
+  std::vector<Case> cases;
+  cases.push_back({"chain", chainQp(50, 0.0), true});
+  cases.push_back({"general", randomQp(QpShape::kGeneral, 80, 60, 3), true});
+  cases.push_back({"degenerate", randomQp(QpShape::kDegenerate, 80, 60, 4), true});
+  cases.push_back({"rank_deficient", randomQp(QpShape::kRankDeficientP, 70, 40, 5), false});
+  for (Case& c : cases) {
+    Problem& p = c.p;
+    const Problem base = p;
+    auto solver = makeActiveSetSolver();
+    ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
+    ASSERT_EQ(solver->solve(p), Status::kSolved) << c.name;
+    std::size_t allocations = 0;
+    int largest = 0;
+    int warm_iterations = 0, cold_iterations = 0;
+    for (int tick = 1; tick <= 12; ++tick) {
+      if (c.name == "chain") {
+        p = chainQp(50, 0.05 * tick);  // same pattern, new values everywhere
+      } else {
+        const double scale = 1.0 + 0.02 * std::sin(tick);
+        for (int t = 0; t < p.P.nonZeros(); ++t) p.P.valuePtr()[t] = base.P.valuePtr()[t] * scale;
+        for (int t = 0; t < p.A.nonZeros(); ++t) {
+          p.A.valuePtr()[t] = base.A.valuePtr()[t] + 1e-3 * N(rng);
+        }
+        for (int i = 0; i < p.n; ++i) p.q[i] = base.q[i] + 0.05 * N(rng);
+      }
+      const std::string label = c.name + " tick " + std::to_string(tick);
+      {
+        testing::ScopedAllocationCount count;
+        ASSERT_EQ(solver->solve(p), Status::kSolved) << label;
+        allocations += count.count();
+      }
+      expectKkt(p, *solver, label);
+      auto cold = makeActiveSetSolver();
+      Settings s = tight();
+      s.warm_start = false;
+      ASSERT_EQ(cold->setup(p, s), Status::kSolved);
+      ASSERT_EQ(cold->solve(p), Status::kSolved) << label;
+      EXPECT_NEAR(solver->info().objective, cold->info().objective,
+                  1e-9 * (1.0 + std::abs(cold->info().objective)))
+          << label;
+      warm_iterations += solver->info().iterations;
+      cold_iterations += cold->info().iterations;
+      if (c.unique) {
+        EXPECT_LT((solver->x() - cold->x()).lpNorm<Eigen::Infinity>(), 1e-7) << label;
+      }
+      int active = 0;
+      for (int i = 0; i < p.m; ++i) active += solver->y()[i] != 0.0 ? 1 : 0;
+      for (int j = 0; j < solver->w().size(); ++j) active += solver->w()[j] != 0.0 ? 1 : 0;
+      largest = std::max(largest, active);
+    }
+    EXPECT_GT(largest, 5) << c.name;
+    // The re-added working set is the previous optimal one: far fewer iterations than cold.
+    EXPECT_LT(2 * warm_iterations, cold_iterations) << c.name;
+    std::cout << "[ info     ] " << c.name << ": warm " << warm_iterations << ", cold "
+              << cold_iterations << " iterations in 12 solves\n";
+    if (testing::allocationCountingAvailable()) {
+      EXPECT_EQ(allocations, 0u) << c.name;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace locoman::qp
