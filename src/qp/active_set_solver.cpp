@@ -311,7 +311,9 @@ class ActiveSetSolver final : public Solver {
   // The working set is factorised without Q1 (R only; see kMinQless).
   bool qless_ = false;
   // rebuildQless: the sides to re-add, P^-1 G_C' (n x |C|, row-major: row i holds variable i of
-  // every side) and M_CC = G_C P^-1 G_C' (row-major, |C| x |C|).
+  // every side) and M_CC = G_C P^-1 G_C' (row-major, |C| x |C|). Xc_ then keeps
+  // X_W = P^-1 G_W' in the order of the working set (x = x0 - X_W lambda is one matrix-vector
+  // product instead of two latency-bound triangular solves).
   std::vector<int> cand_k_, cand_side_, cand_entry_;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Xc_, Mc_;
   std::vector<int> ws_k_, ws_side_, prev_k_, prev_side_;
@@ -834,6 +836,7 @@ bool ActiveSetSolver::tryAppendQless(int k, int side, double lambda) noexcept {
   if (q >= n_ || !(rho2 > kQlessDependenceTol * kQlessDependenceTol * norm2) || !(norm2 > 0.0)) {
     return false;
   }
+  Xc_.col(q) = nt_;  // P^-1 g_k
   appendEntry(k, side, lambda, std::sqrt(rho2));
   return true;
 }
@@ -936,6 +939,7 @@ void ActiveSetSolver::rebuildQless(int count) noexcept {
     const double rho2 = mcc - (q > 0 ? h_.head(q).squaredNorm() : 0.0);
     if (q >= n_ || !(rho2 > tol2 * mcc) || !(mcc > 0.0)) continue;
     cand_entry_[q] = c;
+    if (q != c) Xc_.col(q) = Xc_.col(c);
     appendEntry(cand_k_[c], cand_side_[c], 0.0, std::sqrt(rho2));
   }
 }
@@ -982,6 +986,13 @@ void ActiveSetSolver::remove(int j) noexcept {
   }
   --nact_;
   for (int c = j; c < nact_; ++c) rinv_[c] = 1.0 / R_(c, c);
+  if (qless_ && j < nact_) {
+    // Columns j+1 .. q-1 of X_W one to the left, row by row.
+    const std::ptrdiff_t ld = n_;
+    double* X = Xc_.data();
+    const std::size_t len = static_cast<std::size_t>(nact_ - j) * sizeof(double);
+    for (int i = 0; i < n_; ++i) std::memmove(X + i * ld + j, X + i * ld + j + 1, len);
+  }
 }
 
 void ActiveSetSolver::clearWorkingSet() noexcept {
@@ -1115,7 +1126,10 @@ void ActiveSetSolver::computeX() noexcept {
     ax_valid_ = false;
     return;
   }
-  if (xByRows()) {
+  if (qless_ && q > 0) {
+    g_valid_ = false;
+    work_.noalias() = Xc_.topLeftCorner(n_, q) * lam_.head(q);  // P^-1 G_W lambda
+  } else if (xByRows()) {
     combineNormals(lam_.data(), g_.data());
     g_valid_ = true;
     applyInverse(g_.data(), work_.data());
@@ -1155,7 +1169,10 @@ void ActiveSetSolver::refine() noexcept {
   solveRt(t.data());  // R't = -r
   mu = t;
   solveR(mu.data());  // R mu = t
-  if (xByRows()) {
+  if (qless_) {
+    g_valid_ = false;
+    work_.noalias() = Xc_.topLeftCorner(n_, q) * mu;  // P^-1 G_W mu
+  } else if (xByRows()) {
     combineNormals(mu.data(), z_.data());  // G_W mu
     if (g_valid_) g_ -= z_;
     applyInverse(z_.data(), work_.data());
