@@ -271,13 +271,20 @@ class ActiveSetSolver final : public Solver {
   std::vector<int> p_outer_, p_inner_, a_outer_, a_inner_;
   Eigen::VectorXd p_values_, a_values_;
   bool values_cached_ = false;
-  // A by rows (CSR) with the current values.
-  std::vector<int> csr_ptr_, csr_col_, csr_from_csc_;
+  // A's pattern by rows: row i is pattern_col_[pattern_ptr_[i] ...], csr_from_csc_[slot] the CSC
+  // value index of a slot.
+  std::vector<int> pattern_ptr_, pattern_col_, csr_from_csc_;
+  // A by rows (CSR) with the current values, without the entries whose value is zero (a pattern
+  // fixed for every configuration the problem can take, e.g. the footsteps of every ZMP row of an
+  // MPC, holds mostly explicit zeros); rebuilt when A's values change.
+  std::vector<int> csr_ptr_, csr_col_;
   Eigen::VectorXd csr_val_;
-  // Runs of consecutive columns of the rows of A: the runs of row k are run_ptr_[k] to
+  // Runs of consecutive columns of the rows of that CSR: the runs of row k are run_ptr_[k] to
   // run_ptr_[k + 1] - 1, run r covers the columns run_col_[r] .. run_col_[r] + run_len_[r] - 1
   // with the values csr_val_[run_off_[r] ...]. A row without runs is read entry by entry.
   std::vector<int> run_ptr_, run_col_, run_len_, run_off_;
+  // csr_* and run_* (and norm_ of the rows) from the values in a_values_.
+  void compactRows() noexcept;
   // Combined bounds of rows and box, (m + n); infinite for the box when the problem has none.
   Eigen::VectorXd lo_, hi_, norm_;
   // Cholesky factor of P (+ rho I): upper triangular, column envelope first_[j] <= i <= j.
@@ -372,44 +379,28 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
 
   // CSR copy of A's pattern: csr_from_csc_[slot] is the CSC value index of CSR slot.
   const int nnz_a = static_cast<int>(p.A.nonZeros());
-  csr_ptr_.assign(m_ + 1, 0);
-  for (int t = 0; t < nnz_a; ++t) ++csr_ptr_[a_inner_[t] + 1];
-  for (int i = 0; i < m_; ++i) csr_ptr_[i + 1] += csr_ptr_[i];
-  csr_col_.assign(nnz_a, 0);
+  pattern_ptr_.assign(m_ + 1, 0);
+  for (int t = 0; t < nnz_a; ++t) ++pattern_ptr_[a_inner_[t] + 1];
+  for (int i = 0; i < m_; ++i) pattern_ptr_[i + 1] += pattern_ptr_[i];
+  pattern_col_.assign(nnz_a, 0);
   csr_from_csc_.assign(nnz_a, 0);
-  std::vector<int> fill(csr_ptr_.begin(), csr_ptr_.end() - 1);
+  std::vector<int> fill(pattern_ptr_.begin(), pattern_ptr_.end() - 1);
   for (int j = 0; j < n_; ++j) {
     for (int t = a_outer_[j]; t < a_outer_[j + 1]; ++t) {
       const int slot = fill[a_inner_[t]]++;
-      csr_col_[slot] = j;
+      pattern_col_[slot] = j;
       csr_from_csc_[slot] = t;
     }
   }
+  // The value CSR and its runs are filled by compactRows() at the first solve (empty rows until
+  // then).
+  csr_ptr_.assign(m_ + 1, 0);
+  csr_col_.assign(nnz_a, 0);
   csr_val_.setZero(nnz_a);
   run_ptr_.assign(m_ + 1, 0);
-  run_col_.clear();
-  run_len_.clear();
-  run_off_.clear();
-  for (int i = 0; i < m_; ++i) {
-    const int begin = csr_ptr_[i];
-    const int end = csr_ptr_[i + 1];
-    int runs = 0;
-    for (int t = begin; t < end; ++t) {
-      if (t == begin || csr_col_[t] != csr_col_[t - 1] + 1) ++runs;
-    }
-    if (runs > 0 && end - begin >= kMinMeanRun * runs) {
-      for (int t = begin; t < end; ++t) {
-        if (t == begin || csr_col_[t] != csr_col_[t - 1] + 1) {
-          run_col_.push_back(csr_col_[t]);
-          run_len_.push_back(1);
-          run_off_.push_back(t);
-        } else {
-          ++run_len_.back();
-        }
-      }
-    }
-    run_ptr_[i + 1] = static_cast<int>(run_col_.size());
-  }
+  run_col_.assign(nnz_a, 0);
+  run_len_.assign(nnz_a, 0);
+  run_off_.assign(nnz_a, 0);
 
   // Envelope of P's upper triangle: the Cholesky factor has no entry above the first stored row of
   // a column.
@@ -486,6 +477,44 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
   info_.setup_time = setup_time_;
   info_.status = Status::kSolved;
   return info_.status;
+}
+
+void ActiveSetSolver::compactRows() noexcept {
+  const double* av = a_values_.data();
+  int w = 0;
+  int r = 0;
+  csr_ptr_[0] = 0;
+  run_ptr_[0] = 0;
+  for (int i = 0; i < m_; ++i) {
+    const int begin = w;
+    double s = 0.0;
+    int runs = 0;
+    for (int t = pattern_ptr_[i]; t < pattern_ptr_[i + 1]; ++t) {
+      const double v = av[csr_from_csc_[t]];
+      if (v == 0.0) continue;
+      const int col = pattern_col_[t];
+      runs += (w == begin || col != csr_col_[w - 1] + 1) ? 1 : 0;
+      csr_col_[w] = col;
+      csr_val_[w] = v;
+      s += v * v;
+      ++w;
+    }
+    csr_ptr_[i + 1] = w;
+    norm_[i] = s > 0.0 ? std::sqrt(s) : 1.0;
+    if (runs > 0 && w - begin >= kMinMeanRun * runs) {
+      for (int t = begin; t < w; ++t) {
+        if (t == begin || csr_col_[t] != csr_col_[t - 1] + 1) {
+          run_col_[r] = csr_col_[t];
+          run_len_[r] = 1;
+          run_off_[r] = t;
+          ++r;
+        } else {
+          ++run_len_[r - 1];
+        }
+      }
+    }
+    run_ptr_[i + 1] = r;
+  }
 }
 
 bool ActiveSetSolver::samePattern(const Problem& p) const noexcept {
@@ -1504,17 +1533,12 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
   }
   if (!a_same) {
     a_values_ = ConstMap(p.A.valuePtr(), nnz_a);  // same size: no allocation
-    for (int t = 0; t < static_cast<int>(nnz_a); ++t) csr_val_[t] = a_values_[csr_from_csc_[t]];
+    compactRows();
     ap_valid_ = false;
     if (a_dense_) {
       for (int j = 0; j < n_; ++j) {
         for (int t = a_outer_[j]; t < a_outer_[j + 1]; ++t) Ad_(a_inner_[t], j) = a_values_[t];
       }
-    }
-    for (int i = 0; i < m_; ++i) {
-      double s = 0.0;
-      for (int t = csr_ptr_[i]; t < csr_ptr_[i + 1]; ++t) s += csr_val_[t] * csr_val_[t];
-      norm_[i] = s > 0.0 ? std::sqrt(s) : 1.0;
     }
   }
   values_cached_ = true;

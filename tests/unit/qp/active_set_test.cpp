@@ -905,7 +905,9 @@ TEST(ActiveSet, LargeWorkingSetsUseTheBlockedTriangularSolves) {
 // A gait-shaped QP: n = 2 N + 4 variables (two chains of N positions with a tridiagonal P, the
 // squared differences of consecutive samples, plus 4 footstep-like variables with a diagonal
 // weight), 2 N two-sided rows z_j - f in a band, two dense equality rows and a copy of the first
-// one (dependent whenever both are in the working set), a box on the footsteps.
+// one (dependent whenever both are in the working set), a box on the footsteps. Every band row
+// holds both footsteps of its axis in the pattern, the one that is not its support as an explicit
+// zero; the sample where the support changes moves with the phase.
 Problem chainQp(int N, double phase) {
   const int n = 2 * N + 4;
   const int m = 2 * N + 3;
@@ -936,10 +938,11 @@ Problem chainQp(int N, double phase) {
   for (int axis = 0; axis < 2; ++axis) {
     for (int j = 0; j < N; ++j) {
       const int row = axis * N + j;
-      const int f = axis * 2 + (j < N / 2 ? 0 : 1);  // the support of this sample
+      const int split = N / 2 + static_cast<int>(std::lround(10.0 * std::sin(phase)));
+      const int f = j < split ? 0 : 1;  // the support of this sample
       const double c = std::cos(phase + 0.01 * j);
       at.emplace_back(row, axis * N + j, c);
-      at.emplace_back(row, 2 * N + f, -c);
+      for (int g = 0; g < 2; ++g) at.emplace_back(row, 2 * N + 2 * axis + g, g == f ? -c : 0.0);
       p.l[row] = -0.02;
       p.u[row] = 0.02;
     }
@@ -974,6 +977,7 @@ TEST(ActiveSet, ChangingLargeProblemsFactoriseWithoutQ1) {
   };
   std::vector<Case> cases;
   cases.push_back({"chain", chainQp(50, 0.0), true});
+  ASSERT_EQ(cases[0].p.A.nonZeros(), 2 * 50 * 3 + 3 * 50);  // the explicit zeros are stored
   cases.push_back({"general", randomQp(QpShape::kGeneral, 80, 60, 3), true});
   cases.push_back({"degenerate", randomQp(QpShape::kDegenerate, 80, 60, 4), true});
   cases.push_back({"rank_deficient", randomQp(QpShape::kRankDeficientP, 70, 40, 5), false});
