@@ -154,7 +154,13 @@ struct GaitGenerator::Impl {
   bool have_previous = false;
 
   void buildTimeline(double t, const std::vector<Footstep>& feet, const GaitSettings& s) noexcept;
-  BoxAt boxAt(double tau) const noexcept;
+  BoxAt boxAt(double tau) const noexcept {
+    int from = 0;
+    return boxAt(tau, from);
+  }
+  // The same, for a non-decreasing sequence of times: the search for the segment starts at `from`
+  // (0 at first), which is then moved to the segment found.
+  BoxAt boxAt(double tau, int& from) const noexcept;
   // The ring slot of absolute sample index s.
   [[nodiscard]] static int slot(long s, int C) noexcept { return static_cast<int>(s % C); }
   // Hessian values and the ZMP part of the gradient for tick k (current ZMP z0x, z0y).
@@ -406,15 +412,18 @@ void GaitGenerator::Impl::buildTimeline(double t, const std::vector<Footstep>& f
   }
 }
 
-BoxAt GaitGenerator::Impl::boxAt(double tau) const noexcept {
+BoxAt GaitGenerator::Impl::boxAt(double tau, int& from) const noexcept {
   BoxAt out;
+  // The segments are in time order (non-decreasing t1): the first one ending after tau is at or
+  // after the one of an earlier time.
   int sidx = num_segments - 1;
-  for (int i = 0; i < num_segments; ++i) {
+  for (int i = std::max(0, from); i < num_segments; ++i) {
     if (tau < segments[i].t1) {
       sidx = i;
       break;
     }
   }
+  from = sidx;
   const Segment& sg = segments[std::max(0, sidx)];
   auto accumulate = [&](const Ref& r, double w) {
     if (w == 0.0) return;
@@ -592,10 +601,16 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
   // fixed part plus weights times footstep variables.
   const int row_len = 2 + 2 * F;
   const double dz[2] = {s.zmp_box_x, s.zmp_box_y};
+  double theta_prev = 0.0, cs = 1.0, sn = 0.0;  // the orientation repeats over a single support
+  int segment = 0;
   for (int i = 0; i < C_; ++i) {
     const int j = Impl::slot(k_now + i + 1, C_);
-    const BoxAt box = d.boxAt(t + (i + 1) * s.dt);
-    const double cs = std::cos(box.theta), sn = std::sin(box.theta);
+    const BoxAt box = d.boxAt(t + (i + 1) * s.dt, segment);
+    if (i == 0 || box.theta != theta_prev) {
+      cs = std::cos(box.theta);
+      sn = std::sin(box.theta);
+      theta_prev = box.theta;
+    }
     for (int r = 0; r < 2; ++r) {
       const double ax = r == 0 ? cs : -sn;
       const double ay = r == 0 ? sn : cs;
@@ -634,11 +649,12 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
     if (P_ > C_) {
       const int last = Impl::slot(k_now + C_, C_);
       d.a_stab[last] = (d.decay[C_ - 1] - d.decay[C_]) / s.dt;
-      const BoxAt end = d.boxAt(t + C_ * s.dt);
+      int segment_tail = 0;
+      const BoxAt end = d.boxAt(t + C_ * s.dt, segment_tail);
       bool holding = true;
       for (int i = C_ + 1; i <= P_; ++i) {
         const double w = (i < P_ ? d.decay[i - 1] - d.decay[i] : d.decay[P_ - 1]) / s.dt;
-        const BoxAt box = d.boxAt(t + i * s.dt);
+        const BoxAt box = d.boxAt(t + i * s.dt, segment_tail);
         holding = holding && end.standing && sameBox(box, end);
         if (holding) {
           d.a_stab[last] += w;  // standing: the ZMP stays where the horizon leaves it

@@ -318,11 +318,20 @@ class ActiveSetSolver final : public Solver {
   // The working set is factorised without Q1 (R only; see kMinQless).
   bool qless_ = false;
   // rebuildQless: the sides to re-add, P^-1 G_C' (n x |C|, row-major: row i holds variable i of
-  // every side) and M_CC = G_C P^-1 G_C' (row-major, |C| x |C|). Xc_ then keeps
-  // X_W = P^-1 G_W' in the order of the working set (x = x0 - X_W lambda is one matrix-vector
-  // product instead of two latency-bound triangular solves).
+  // every side) and M_CC = G_C P^-1 G_C' (row-major, |C| x |C|). Xc_ then keeps the columns
+  // P^-1 g_k of the working set, entry i in column xslot_[i] (slots freed by a drop are re-used by
+  // the next append; nslots_ bounds the slots in use): x = x0 - X_W lambda is one matrix-vector
+  // product instead of two latency-bound triangular solves, and a drop moves no column.
   std::vector<int> cand_k_, cand_side_, cand_entry_;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Xc_, Mc_;
+  std::vector<int> xslot_;
+  std::vector<std::uint8_t> slot_used_;
+  int nslots_ = 0;
+  Eigen::VectorXd lam_slot_;  // lambda (or a correction) scattered to the slots
+  // The lowest free slot of Xc_, marked used.
+  int takeSlot() noexcept;
+  // work_ = X_W c (c over the working set).
+  void multiplyXw(const double* c) noexcept;
   std::vector<int> ws_k_, ws_side_, prev_k_, prev_side_;
   // (m + n): 0 inactive, +1 / -1 upper / lower side active, or kSetAside.
   std::vector<std::int8_t> state_;
@@ -447,6 +456,10 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
   cand_side_.assign(n_, 0);
   cand_entry_.assign(n_, 0);
   Xc_.setZero(n_ >= kMinQless ? n_ : 0, n_ >= kMinQless ? n_ : 0);
+  xslot_.assign(n_, 0);
+  slot_used_.assign(n_, 0);
+  nslots_ = 0;
+  lam_slot_.setZero(n_);
   Mc_.setZero(n_ >= kMinQless ? n_ : 0, n_ >= kMinQless ? n_ : 0);
   ws_k_.assign(n_, 0);
   ws_side_.assign(n_, 0);
@@ -613,7 +626,18 @@ void ActiveSetSolver::forwardSolve(double* y, int first) const noexcept {
   for (int i = first; i < n_; ++i) {
     const double* ui = U + static_cast<std::ptrdiff_t>(i) * n_;
     const int lo = std::max(first_[i], first);
-    y[i] = (y[i] - dot(ui + lo, y + lo, i - lo)) * inv_diag_[i];
+    const int len = i - lo;
+    // A banded factor's rows are mostly short: those without the set-up of a dot product (this
+    // loop is a chain of dependent rows, so its latency is the cost).
+    double s = y[i];
+    if (len == 1) {
+      s -= ui[lo] * y[lo];
+    } else if (len == 2) {
+      s -= ui[lo] * y[lo] + ui[lo + 1] * y[lo + 1];
+    } else if (len > 2) {
+      s -= dot(ui + lo, y + lo, len);
+    }
+    y[i] = s * inv_diag_[i];
   }
 }
 
@@ -633,7 +657,12 @@ void ActiveSetSolver::backSolve(double* y) const noexcept {
     const double xj = y[j] * inv_diag_[j];
     y[j] = xj;
     const int lo = first_[j];
-    if (j > lo) Map(y + lo, j - lo) -= xj * ConstMap(uj + lo, j - lo);
+    const int len = j - lo;
+    if (len == 1) {
+      y[lo] -= xj * uj[lo];
+    } else if (len > 1) {
+      Map(y + lo, len) -= xj * ConstMap(uj + lo, len);
+    }
   }
 }
 
@@ -865,7 +894,8 @@ bool ActiveSetSolver::tryAppendQless(int k, int side, double lambda) noexcept {
   if (q >= n_ || !(rho2 > kQlessDependenceTol * kQlessDependenceTol * norm2) || !(norm2 > 0.0)) {
     return false;
   }
-  Xc_.col(q) = nt_;  // P^-1 g_k
+  xslot_[q] = takeSlot();
+  Xc_.col(xslot_[q]) = nt_;  // P^-1 g_k
   appendEntry(k, side, lambda, std::sqrt(rho2));
   return true;
 }
@@ -914,35 +944,44 @@ void ActiveSetSolver::rebuildQless(int count) noexcept {
   }
   // M(c, :) = g_c' X.
   double* M = Mc_.data();
-  for (int c = 0; c < nc; ++c) {
-    const int k = cand_k_[c];
-    const double s = static_cast<double>(cand_side_[c]);
-    Map mc(M + c * ld, nc);
-    if (k < m_) {
-      mc.setZero();
-      for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) {
-        mc += (s * csr_val_[t]) * ConstMap(X + csr_col_[t] * ld, nc);
+  auto formM = [&]() {
+    for (int c = 0; c < nc; ++c) {
+      const int k = cand_k_[c];
+      const double s = static_cast<double>(cand_side_[c]);
+      Map mc(M + c * ld, nc);
+      if (k < m_) {
+        mc.setZero();
+        for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) {
+          mc += (s * csr_val_[t]) * ConstMap(X + csr_col_[t] * ld, nc);
+        }
+      } else {
+        mc = s * ConstMap(X + (k - m_) * ld, nc);
       }
-    } else {
-      mc = s * ConstMap(X + (k - m_) * ld, nc);
     }
-  }
+  };
+  formM();
   const double tol2 = kQlessDependenceTol * kQlessDependenceTol;
-  // All at once: R = chol(M_CC) (upper; Eigen's blocked in-place LLT, stack buffers only).
-  for (int j = 0; j < nc; ++j) {
-    for (int i = 0; i <= j; ++i) R_(i, j) = M[i * ld + j];
-  }
+  // All at once: R = chol(M_CC), Eigen's blocked LLT in place in Mc_ (upper triangle of a
+  // row-major matrix: its fast lower-triangular kernel on the transpose; stack buffers only).
+  for (int j = 0; j < nc; ++j) work_[j] = M[j * ld + j];
   bool all = false;
   {
-    Eigen::Ref<Eigen::MatrixXd> block(R_.topLeftCorner(nc, nc));
-    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Upper> llt(block);
+    Eigen::Ref<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> block(
+        Mc_.topLeftCorner(nc, nc));
+    const Eigen::LLT<
+        Eigen::Ref<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>,
+        Eigen::Upper>
+        llt(block);
     all = llt.info() == Eigen::Success;
   }
   for (int j = 0; all && j < nc; ++j) {
-    const double r = R_(j, j);
-    all = std::isfinite(r) && r * r > tol2 * M[j * ld + j];
+    const double r = M[j * ld + j];
+    all = std::isfinite(r) && r * r > tol2 * work_[j];
   }
   if (all) {
+    for (int j = 0; j < nc; ++j) {
+      for (int i = 0; i <= j; ++i) R_(i, j) = M[i * ld + j];
+    }
     for (int c = 0; c < nc; ++c) {
       const int k = cand_k_[c];
       const int side = cand_side_[c];
@@ -954,11 +993,17 @@ void ActiveSetSolver::rebuildQless(int count) noexcept {
       d_[c] = sideBound(k, side) - gx0_[c];
       state_[k] = static_cast<std::int8_t>(side);
     }
+    for (int c = 0; c < nc; ++c) {
+      xslot_[c] = c;
+      slot_used_[c] = 1;
+    }
+    nslots_ = nc;
     nact_ = nc;
     g_valid_ = false;
     return;
   }
   // Column by column; cand_entry_[i] is the candidate of working-set entry i.
+  formM();  // the factorisation above overwrote it
   for (int c = 0; c < nc; ++c) {
     const int q = nact_;
     double* h = h_.data();
@@ -968,7 +1013,9 @@ void ActiveSetSolver::rebuildQless(int count) noexcept {
     const double rho2 = mcc - (q > 0 ? h_.head(q).squaredNorm() : 0.0);
     if (q >= n_ || !(rho2 > tol2 * mcc) || !(mcc > 0.0)) continue;
     cand_entry_[q] = c;
-    if (q != c) Xc_.col(q) = Xc_.col(c);
+    xslot_[q] = c;  // the candidate's column of X stays where it is
+    slot_used_[c] = 1;
+    nslots_ = c + 1;
     appendEntry(cand_k_[c], cand_side_[c], 0.0, std::sqrt(rho2));
   }
 }
@@ -980,6 +1027,11 @@ void ActiveSetSolver::remove(int j) noexcept {
   state_[ws_k_[j]] = 0;
   clearAside();
   g_valid_ = false;
+  if (qless_) {
+    slot_used_[xslot_[j]] = 0;
+    while (nslots_ > 0 && slot_used_[nslots_ - 1] == 0) --nslots_;
+    for (int c = j; c + 1 < q; ++c) xslot_[c] = xslot_[c + 1];
+  }
   for (int c = j; c + 1 < q; ++c) {
     R_.col(c).head(c + 2) = R_.col(c + 1).head(c + 2);
     ws_k_[c] = ws_k_[c + 1];
@@ -1015,18 +1067,27 @@ void ActiveSetSolver::remove(int j) noexcept {
   }
   --nact_;
   for (int c = j; c < nact_; ++c) rinv_[c] = 1.0 / R_(c, c);
-  if (qless_ && j < nact_) {
-    // Columns j+1 .. q-1 of X_W one to the left, row by row.
-    const std::ptrdiff_t ld = n_;
-    double* X = Xc_.data();
-    const std::size_t len = static_cast<std::size_t>(nact_ - j) * sizeof(double);
-    for (int i = 0; i < n_; ++i) std::memmove(X + i * ld + j, X + i * ld + j + 1, len);
-  }
+}
+
+int ActiveSetSolver::takeSlot() noexcept {
+  int slot = 0;
+  while (slot < nslots_ && slot_used_[slot] != 0) ++slot;
+  slot_used_[slot] = 1;
+  nslots_ = std::max(nslots_, slot + 1);
+  return slot;
+}
+
+void ActiveSetSolver::multiplyXw(const double* c) noexcept {
+  lam_slot_.head(nslots_).setZero();
+  for (int i = 0; i < nact_; ++i) lam_slot_[xslot_[i]] = c[i];
+  work_.noalias() = Xc_.topLeftCorner(n_, nslots_) * lam_slot_.head(nslots_);
 }
 
 void ActiveSetSolver::clearWorkingSet() noexcept {
   for (int i = 0; i < nact_; ++i) state_[ws_k_[i]] = 0;
   nact_ = 0;
+  std::fill(slot_used_.begin(), slot_used_.begin() + nslots_, std::uint8_t{0});
+  nslots_ = 0;
   clearAside();
 }
 
@@ -1157,7 +1218,7 @@ void ActiveSetSolver::computeX() noexcept {
   }
   if (qless_ && q > 0) {
     g_valid_ = false;
-    work_.noalias() = Xc_.topLeftCorner(n_, q) * lam_.head(q);  // P^-1 G_W lambda
+    multiplyXw(lam_.data());  // P^-1 G_W lambda
   } else if (xByRows()) {
     combineNormals(lam_.data(), g_.data());
     g_valid_ = true;
@@ -1200,7 +1261,7 @@ void ActiveSetSolver::refine() noexcept {
   solveR(mu.data());  // R mu = t
   if (qless_) {
     g_valid_ = false;
-    work_.noalias() = Xc_.topLeftCorner(n_, q) * mu;  // P^-1 G_W mu
+    multiplyXw(mu.data());  // P^-1 G_W mu
   } else if (xByRows()) {
     combineNormals(mu.data(), z_.data());  // G_W mu
     if (g_valid_) g_ -= z_;
