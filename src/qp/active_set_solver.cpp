@@ -1043,7 +1043,9 @@ void ActiveSetSolver::remove(int j) noexcept {
   for (int c = j; c + 1 < q; ++c) {
     const double a = R_(c, c);
     const double b = R_(c + 1, c);
-    const double r = std::hypot(a, b);
+    // sqrt(a^2 + b^2) unless that could overflow or underflow (std::hypot is much slower).
+    const double big = std::max(std::abs(a), std::abs(b));
+    const double r = big > 1e-150 && big < 1e150 ? std::sqrt(a * a + b * b) : std::hypot(a, b);
     if (r == 0.0) continue;
     const double cs = a / r;
     const double sn = b / r;
