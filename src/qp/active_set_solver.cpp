@@ -135,8 +135,17 @@ double infNorm(const double* v, int n) noexcept {
   return r;
 }
 
+// No infinity or NaN: an exponent field of all ones. Integer operations, which the compiler
+// vectorises (Eigen's allFinite is a scalar loop of floating-point compares here).
 bool allFinite(const double* v, Eigen::Index n) noexcept {
-  return n == 0 || ConstMap(v, n).allFinite();
+  constexpr std::uint64_t kExponent = 0x7ff0000000000000ULL;
+  std::uint64_t bad = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, v + i, sizeof(bits));
+    bad |= static_cast<std::uint64_t>((bits & kExponent) == kExponent);
+  }
+  return bad == 0;
 }
 
 bool sameBits(const double* a, const double* b, Eigen::Index n) noexcept {
@@ -502,15 +511,18 @@ void ActiveSetSolver::compactRows() noexcept {
     const int begin = w;
     double s = 0.0;
     int runs = 0;
+    int last = -2;  // column of the last nonzero
+    // Branch-free: every entry is written, the write position advances past the nonzero ones.
     for (int t = pattern_ptr_[i]; t < pattern_ptr_[i + 1]; ++t) {
       const double v = av[csr_from_csc_[t]];
-      if (v == 0.0) continue;
       const int col = pattern_col_[t];
-      runs += (w == begin || col != csr_col_[w - 1] + 1) ? 1 : 0;
+      const int nonzero = v != 0.0 ? 1 : 0;
+      runs += nonzero & (col != last + 1 ? 1 : 0);
+      last = nonzero != 0 ? col : last;
       csr_col_[w] = col;
       csr_val_[w] = v;
       s += v * v;
-      ++w;
+      w += nonzero;
     }
     csr_ptr_[i + 1] = w;
     norm_[i] = s > 0.0 ? std::sqrt(s) : 1.0;
