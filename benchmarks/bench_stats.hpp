@@ -1,8 +1,9 @@
 #pragma once
-// Per-iteration latency statistics for Google Benchmark: each iteration is timed on its own, and the median,
-// the 99th percentile and the maximum are reported as counters (microseconds), in wall-clock time (median_us,
-// p99_us, max_us) and in the thread's CPU time (cpu_median_us, cpu_p99_us, cpu_max_us; CLOCK_THREAD_CPUTIME_ID,
-// which leaves out the time the thread is preempted on a loaded machine).
+// Per-iteration latency statistics for Google Benchmark: each iteration is timed on its own, and
+// the median, the 99th percentile and the maximum are reported as counters (microseconds), in
+// wall-clock time (median_us, p99_us, max_us) and in the thread's CPU time (cpu_median_us,
+// cpu_p99_us, cpu_max_us; CLOCK_THREAD_CPUTIME_ID, which leaves out the time the thread is
+// preempted on a loaded machine).
 #include <benchmark/benchmark.h>
 #include <time.h>
 
@@ -42,7 +43,9 @@ class LatencyRecorder {
  private:
   static void put(benchmark::State& state, std::vector<double>& v, const std::string& prefix) {
     std::sort(v.begin(), v.end());
-    auto at = [&](double p) { return v[std::min(v.size() - 1, static_cast<size_t>(p * v.size()))]; };
+    auto at = [&](double p) {
+      return v[std::min(v.size() - 1, static_cast<size_t>(p * v.size()))];
+    };
     state.counters[prefix + "median_us"] = at(0.5);
     state.counters[prefix + "p99_us"] = at(0.99);
     state.counters[prefix + "max_us"] = v.back();

@@ -34,8 +34,9 @@
 //   triangular solves with all sides as right-hand sides, M_WW = G_W X from the sparse rows, one
 //   blocked Cholesky (column by column, skipping dependent sides, when a pivot is too small); a
 //   side appended later gets R'h = G_W P^-1 g_k, rho^2 = g_k'P^-1 g_k - |h|^2. This costs
-//   O(|W| (envelope + nnz of the rows) + |W|^3) instead of Gram-Schmidt's O(n |W|^2) per rebuild,
-//   and x always comes from the rows, x = x0 - P^-1 G_W lambda.
+//   O(|W| (envelope + nnz of the rows) + |W|^3) instead of Gram-Schmidt's O(n |W|^2) per rebuild.
+//   The columns P^-1 g_k of the working set are kept (X_W), so x = x0 - X_W lambda is a
+//   matrix-vector product rather than two latency-bound triangular solves.
 // * What a warm solve re-uses (the common tick changes q or a few bounds and not the working set):
 //   - the values of P and A are compared bit for bit with cached copies; when they are the same,
 //     P's Cholesky factor and the Q1, R of the working set are kept;
@@ -49,7 +50,8 @@
 //     G_W lambda = A'y + w is kept for the dual residual of Info;
 //   - one pass over the rows of A checks the constraints; its values also give the residuals of
 //     the refinement step and the primal residual of Info.
-//   A is stored by rows (CSR) with the runs of consecutive columns of each row, so that row
+//   A is stored by rows (CSR, without the entries whose current value is zero: the fixed pattern
+//   of an MPC holds many) with the runs of consecutive columns of each row, so that row
 //   products are dense loops, and, when at least kDenseA of it is nonzero, as a dense row-major
 //   matrix for matrix-vector products with all rows.
 // * A semidefinite or ill-conditioned P is handled with proximal-point outer iterations (DAQP's
