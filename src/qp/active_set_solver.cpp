@@ -355,6 +355,10 @@ class ActiveSetSolver final : public Solver {
   bool factor_valid_ = false;  // Q_, R_ match the working set for the current U_ and A
   Eigen::VectorXd lam_, lam_star_, d_;
   Eigen::VectorXd t_;    // R't = -d_W, i.e. t = R lambda* (set by computeLambdaStar)
+  // t_ holds R't = -d_W for the current working set: kept through appends (one more entry) and
+  // drops (the drop's Givens rotations of R's rows applied to it), so that lambda* costs one
+  // triangular solve instead of two.
+  bool t_valid_ = false;
   Eigen::VectorXd gx0_;  // g_k'x0 of each working-set entry
   // x0_ = -(P + rho I)^-1 x0_q_ for the current factor when x0_valid_.
   Eigen::VectorXd x0_q_;
@@ -876,6 +880,7 @@ void ActiveSetSolver::appendEntry(int k, int side, double lambda, double rho) no
   lam_[q] = lambda;
   gx0_[q] = static_cast<double>(side) * rowDot(k, x0_.data());
   d_[q] = sideBound(k, side) - gx0_[q];
+  if (t_valid_) t_[q] = (-d_[q] - dot(R_.col(q).data(), t_.data(), q)) * rinv_[q];
   state_[k] = static_cast<std::int8_t>(side);
   ++nact_;
   clearAside();
@@ -1014,6 +1019,7 @@ void ActiveSetSolver::rebuildQless(int count) noexcept {
     nslots_ = nc;
     nact_ = nc;
     g_valid_ = false;
+    t_valid_ = false;
     return;
   }
   // Column by column; cand_entry_[i] is the candidate of working-set entry i.
@@ -1065,6 +1071,12 @@ void ActiveSetSolver::remove(int j) noexcept {
     const double sn = b / r;
     R_(c, c) = r;
     R_(c + 1, c) = 0.0;
+    if (t_valid_) {
+      const double t1 = t_[c];
+      const double t2 = t_[c + 1];
+      t_[c] = cs * t1 + sn * t2;
+      t_[c + 1] = -sn * t1 + cs * t2;
+    }
     for (int col = c + 1; col + 1 < q; ++col) {
       const double r1 = R_(c, col);
       const double r2 = R_(c + 1, col);
@@ -1185,8 +1197,11 @@ void ActiveSetSolver::computeLambdaStar() noexcept {
   const int q = nact_;
   if (q == 0) return;
   Map t(t_.data(), q);
-  t = -d_.head(q);
-  solveRt(t.data());
+  if (!t_valid_) {
+    t = -d_.head(q);
+    solveRt(t.data());
+    t_valid_ = true;
+  }
   lam_star_.head(q) = t;
   solveR(lam_star_.data());
 }
@@ -1431,6 +1446,7 @@ Status ActiveSetSolver::runDual(const double* q) noexcept {
     d_[i] = sideBound(ws_k_[i], ws_side_[i]) - gx0_[i];
     lam_[i] = 0.0;
   }
+  t_valid_ = false;
   clearAside();
   const bool timed = std::isfinite(settings_.time_limit);
   for (;;) {
