@@ -198,7 +198,9 @@ class ActiveSetSolver final : public Solver {
   // ---- data ------------------------------------------------------------------------------------
   bool samePattern(const Problem& p) const noexcept;
   bool readValues(const Problem& p) noexcept;
-  bool factorise(const Problem& p, double shift) noexcept;
+  // Columns `from` .. n-1 of U (the columns before depend only on the columns of P before, which
+  // did not change since U was formed).
+  bool factorise(const Problem& p, double shift, int from = 0) noexcept;
   // ---- dense kernels ----------------------------------------------------------------------------
   // U' y = g in place, g zero before `first`.
   void forwardSolve(double* y, int first) const noexcept;
@@ -300,6 +302,7 @@ class ActiveSetSolver final : public Solver {
   Eigen::VectorXd lo_, hi_, norm_;
   // Cholesky factor of P (+ rho I): upper triangular, column envelope first_[j] <= i <= j.
   Eigen::MatrixXd U_;
+  bool u_exact_ = false;  // U_ factorises P (no shift) with the values in p_values_
   Eigen::VectorXd inv_diag_;  // 1 / U_jj
   Eigen::VectorXd diag_;      // P_jj (+ rho)
   std::vector<int> first_;
@@ -400,6 +403,7 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
   p_values_.resize(p.P.nonZeros());
   a_values_.resize(p.A.nonZeros());
   values_cached_ = false;
+  u_exact_ = false;
 
   // CSR copy of A's pattern: csr_from_csc_[slot] is the CSC value index of CSR slot.
   const int nnz_a = static_cast<int>(p.A.nonZeros());
@@ -588,10 +592,11 @@ bool ActiveSetSolver::readValues(const Problem& p) noexcept {
 }
 
 // U'U = P + shift I restricted to the envelope; false when a pivot is not safely positive.
-bool ActiveSetSolver::factorise(const Problem& p, double shift) noexcept {
+bool ActiveSetSolver::factorise(const Problem& p, double shift, int from) noexcept {
   double* U = U_.data();
   const double* pv = p.P.valuePtr();
-  for (int j = 0; j < n_; ++j) {
+  if (dense_) from = 0;
+  for (int j = from; j < n_; ++j) {
     double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
     std::fill(uj + first_[j], uj + j + 1, 0.0);
     for (int t = p_outer_[j]; t < p_outer_[j + 1]; ++t) uj[p_inner_[t]] = pv[t];
@@ -609,7 +614,7 @@ bool ActiveSetSolver::factorise(const Problem& p, double shift) noexcept {
     }
     return true;
   }
-  for (int j = 0; j < n_; ++j) {
+  for (int j = from; j < n_; ++j) {
     double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
     const int fj = first_[j];
     for (int i = fj; i < j; ++i) {
@@ -1588,6 +1593,16 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
     return done(Status::kInvalidInput);
   }
   if (!p_same) {
+    // The first column of P whose values changed: U's columns before it stay.
+    int from = 0;
+    if (u_exact_) {
+      const double* pv = p.P.valuePtr();
+      while (from < n_ && sameBits(pv + p_outer_[from], p_values_.data() + p_outer_[from],
+                                   p_outer_[from + 1] - p_outer_[from])) {
+        ++from;
+      }
+    }
+    u_exact_ = false;
     p_values_ = ConstMap(p.P.valuePtr(), nnz_p);  // same size: no allocation
     if (dense_) {
       for (int j = 0; j < n_; ++j) {
@@ -1603,7 +1618,8 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
     ap_valid_ = false;
     prox_ = false;
     rho_ = 0.0;
-    if (!factorise(p, 0.0)) {
+    u_exact_ = factorise(p, 0.0, from);
+    if (!u_exact_) {
       // ||P||_inf of the symmetric matrix.
       double* rs = work_.data();
       std::fill(rs, rs + n_, 0.0);

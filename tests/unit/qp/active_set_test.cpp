@@ -1037,5 +1037,37 @@ TEST(ActiveSet, ChangingLargeProblemsFactoriseWithoutQ1) {
   }
 }
 
+TEST(ActiveSet, ChangesInTheLastColumnsOfPRefactoriseFromThere) {
+  // A tridiagonal P whose values change only from column `from` on between solves (the factor's
+  // columns before are kept): each solve against the KKT conditions and a fresh solver.
+  const int n = 40;
+  const int m = 12;
+  Problem p = randomQp(QpShape::kGeneral, n, m, 9);
+  auto band = [&](double scale, int from) {
+    std::vector<Eigen::Triplet<double>> t;
+    for (int j = 0; j < n; ++j) {
+      const double s = j >= from ? scale : 1.0;
+      t.emplace_back(j, j, 2.0 * s + 0.1 * (j % 3));
+      if (j > 0) t.emplace_back(j - 1, j, -0.9 * s);
+    }
+    SparseMatrix P(n, n);
+    P.setFromTriplets(t.begin(), t.end());
+    P.makeCompressed();
+    return P;
+  };
+  p.P = band(1.0, n);
+  auto solver = makeActiveSetSolver();
+  ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
+  ASSERT_EQ(solver->solve(p), Status::kSolved);
+  for (const auto& [scale, from] : {std::pair{1.3, 30}, std::pair{0.8, 5}, std::pair{1.1, 39},
+                                    std::pair{1.1, 20}, std::pair{2.0, 0}}) {
+    p.P = band(scale, from);
+    const std::string label = "scale " + std::to_string(scale) + " from " + std::to_string(from);
+    ASSERT_EQ(solver->solve(p), Status::kSolved) << label;
+    expectKkt(p, *solver, label);
+    EXPECT_LT((solver->x() - coldReference(p)).lpNorm<Eigen::Infinity>(), 1e-8) << label;
+  }
+}
+
 }  // namespace
 }  // namespace locoman::qp
