@@ -28,6 +28,15 @@
 //   depends on q, l, u); otherwise the equality rows and then the previous inequality sides are
 //   re-added (not counted as iterations). The dual iterations start from lambda = 0, which is dual
 //   feasible for any working set, so warm and cold solves reach the same optimum.
+// * Without Q1 (DAQP's own way, for problems of kMinQless variables or more whose P or A values
+//   change from solve to solve, e.g. a receding-horizon MPC): only R is kept, R'R = M_WW. The
+//   re-added working set is factorised at once: X = P^-1 G_W' by one pass of the envelope
+//   triangular solves with all sides as right-hand sides, M_WW = G_W X from the sparse rows, one
+//   blocked Cholesky (column by column, skipping dependent sides, when a pivot is too small); a
+//   side appended later gets R'h = G_W P^-1 g_k, rho^2 = g_k'P^-1 g_k - |h|^2. This costs
+//   O(|W| (envelope + nnz of the rows) + |W|^3) instead of Gram-Schmidt's O(n |W|^2) per rebuild.
+//   The columns P^-1 g_k of the working set are kept (X_W), so x = x0 - X_W lambda is a
+//   matrix-vector product rather than two latency-bound triangular solves.
 // * What a warm solve re-uses (the common tick changes q or a few bounds and not the working set):
 //   - the values of P and A are compared bit for bit with cached copies; when they are the same,
 //     P's Cholesky factor and the Q1, R of the working set are kept;
@@ -41,7 +50,8 @@
 //     G_W lambda = A'y + w is kept for the dual residual of Info;
 //   - one pass over the rows of A checks the constraints; its values also give the residuals of
 //     the refinement step and the primal residual of Info.
-//   A is stored by rows (CSR) with the runs of consecutive columns of each row, so that row
+//   A is stored by rows (CSR, without the entries whose current value is zero: the fixed pattern
+//   of an MPC holds many) with the runs of consecutive columns of each row, so that row
 //   products are dense loops, and, when at least kDenseA of it is nonzero, as a dense row-major
 //   matrix for matrix-vector products with all rows.
 // * A semidefinite or ill-conditioned P is handled with proximal-point outer iterations (DAQP's
@@ -107,6 +117,16 @@ constexpr double kExplicitResidual = 1e-3;
 /// The explicit inverses are formed once P (and A) were the same in this many consecutive solves
 /// after a change (forming them costs about ten solves).
 constexpr int kRepeatsForInverse = 2;
+/// Problems with at least this many variables whose P or A values changed since the previous solve
+/// factorise a new working set without Q1 (DAQP's way): R'R = M_WW = G_W P^-1 G_W', formed for all
+/// re-added sides at once (one pass of triangular solves with all of them as right-hand sides, the
+/// products with the sparse rows, one blocked Cholesky), and later sides appended from
+/// h = R^-T G_W P^-1 g_k; Q1 (n x |W|, O(n |W|^2) to rebuild) is then never formed.
+constexpr int kMinQless = 64;
+/// Without Q1 the part of a new scaled normal orthogonal to the working set comes from
+/// rho^2 = g'P^-1 g - |h|^2, accurate to about 1e-16 g'P^-1 g: a side with rho below this times
+/// ||n~|| counts as dependent.
+constexpr double kQlessDependenceTol = 1e-7;
 /// Triangular systems (with R, or with a dense U) of at least this size are solved with Eigen's
 /// blocked solves, smaller ones with column loops and the reciprocal diagonal (faster there).
 constexpr int kBlockedSolve = 192;
@@ -117,8 +137,17 @@ double infNorm(const double* v, int n) noexcept {
   return r;
 }
 
+// No infinity or NaN: an exponent field of all ones. Integer operations, which the compiler
+// vectorises (Eigen's allFinite is a scalar loop of floating-point compares here).
 bool allFinite(const double* v, Eigen::Index n) noexcept {
-  return n == 0 || ConstMap(v, n).allFinite();
+  constexpr std::uint64_t kExponent = 0x7ff0000000000000ULL;
+  std::uint64_t bad = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, v + i, sizeof(bits));
+    bad |= static_cast<std::uint64_t>((bits & kExponent) == kExponent);
+  }
+  return bad == 0;
 }
 
 bool sameBits(const double* a, const double* b, Eigen::Index n) noexcept {
@@ -169,7 +198,9 @@ class ActiveSetSolver final : public Solver {
   // ---- data ------------------------------------------------------------------------------------
   bool samePattern(const Problem& p) const noexcept;
   bool readValues(const Problem& p) noexcept;
-  bool factorise(const Problem& p, double shift) noexcept;
+  // Columns `from` .. n-1 of U (the columns before depend only on the columns of P before, which
+  // did not change since U was formed).
+  bool factorise(const Problem& p, double shift, int from = 0) noexcept;
   // ---- dense kernels ----------------------------------------------------------------------------
   // U' y = g in place, g zero before `first`.
   void forwardSolve(double* y, int first) const noexcept;
@@ -202,7 +233,7 @@ class ActiveSetSolver final : public Solver {
   // Whether x = x0 - P^-1 (G_W lambda) is cheaper than x0 - U^-1 Q1 (R lambda) for the working
   // set (and G_W lambda is needed for the dual residual anyway).
   [[nodiscard]] bool xByRows() const noexcept {
-    return nact_ > 0 && (pinv_valid_ || envelope_ <= static_cast<double>(n_) * nact_);
+    return nact_ > 0 && (qless_ || pinv_valid_ || envelope_ <= static_cast<double>(n_) * nact_);
   }
   [[nodiscard]] double sideBound(int k, int side) const noexcept {
     return side > 0 ? hi_[k] : -lo_[k];
@@ -210,6 +241,12 @@ class ActiveSetSolver final : public Solver {
   [[nodiscard]] bool isEquality(int k) const noexcept { return lo_[k] == hi_[k]; }
   // ---- working set ------------------------------------------------------------------------------
   bool tryAppend(int k, int side, double lambda) noexcept;  // false: dependent, h_ = Q1'n~
+  // tryAppend without Q1 (qless_): h_ = R^-T G_W P^-1 g_k.
+  bool tryAppendQless(int k, int side, double lambda) noexcept;
+  // Appends entry (k, side) with R's new column h_ (first nact_ entries) and diagonal rho.
+  void appendEntry(int k, int side, double lambda, double rho) noexcept;
+  // rebuildWorkingSet's re-adding of the candidates cand_k_, cand_side_ without Q1.
+  void rebuildQless(int count) noexcept;
   void remove(int j) noexcept;
   void clearWorkingSet() noexcept;
   void clearAside() noexcept;
@@ -247,17 +284,25 @@ class ActiveSetSolver final : public Solver {
   std::vector<int> p_outer_, p_inner_, a_outer_, a_inner_;
   Eigen::VectorXd p_values_, a_values_;
   bool values_cached_ = false;
-  // A by rows (CSR) with the current values.
-  std::vector<int> csr_ptr_, csr_col_, csr_from_csc_;
+  // A's pattern by rows: row i is pattern_col_[pattern_ptr_[i] ...], csr_from_csc_[slot] the CSC
+  // value index of a slot.
+  std::vector<int> pattern_ptr_, pattern_col_, csr_from_csc_;
+  // A by rows (CSR) with the current values, without the entries whose value is zero (a pattern
+  // fixed for every configuration the problem can take, e.g. the footsteps of every ZMP row of an
+  // MPC, holds mostly explicit zeros); rebuilt when A's values change.
+  std::vector<int> csr_ptr_, csr_col_;
   Eigen::VectorXd csr_val_;
-  // Runs of consecutive columns of the rows of A: the runs of row k are run_ptr_[k] to
+  // Runs of consecutive columns of the rows of that CSR: the runs of row k are run_ptr_[k] to
   // run_ptr_[k + 1] - 1, run r covers the columns run_col_[r] .. run_col_[r] + run_len_[r] - 1
   // with the values csr_val_[run_off_[r] ...]. A row without runs is read entry by entry.
   std::vector<int> run_ptr_, run_col_, run_len_, run_off_;
+  // csr_* and run_* (and norm_ of the rows) from the values in a_values_.
+  void compactRows() noexcept;
   // Combined bounds of rows and box, (m + n); infinite for the box when the problem has none.
   Eigen::VectorXd lo_, hi_, norm_;
   // Cholesky factor of P (+ rho I): upper triangular, column envelope first_[j] <= i <= j.
   Eigen::MatrixXd U_;
+  bool u_exact_ = false;  // U_ factorises P (no shift) with the values in p_values_
   Eigen::VectorXd inv_diag_;  // 1 / U_jj
   Eigen::VectorXd diag_;      // P_jj (+ rho)
   std::vector<int> first_;
@@ -284,6 +329,23 @@ class ActiveSetSolver final : public Solver {
   double rho_ = 0.0;
   // Working set: order of the columns of Q1 and R.
   Eigen::MatrixXd Q_, R_;
+  // The working set is factorised without Q1 (R only; see kMinQless).
+  bool qless_ = false;
+  // rebuildQless: the sides to re-add, P^-1 G_C' (n x |C|, row-major: row i holds variable i of
+  // every side) and M_CC = G_C P^-1 G_C' (row-major, |C| x |C|). Xc_ then keeps the columns
+  // P^-1 g_k of the working set, entry i in column xslot_[i] (slots freed by a drop are re-used by
+  // the next append; nslots_ bounds the slots in use): x = x0 - X_W lambda is one matrix-vector
+  // product instead of two latency-bound triangular solves, and a drop moves no column.
+  std::vector<int> cand_k_, cand_side_, cand_entry_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Xc_, Mc_;
+  std::vector<int> xslot_;
+  std::vector<std::uint8_t> slot_used_;
+  int nslots_ = 0;
+  Eigen::VectorXd lam_slot_;  // lambda (or a correction) scattered to the slots
+  // The lowest free slot of Xc_, marked used.
+  int takeSlot() noexcept;
+  // work_ = X_W c (c over the working set).
+  void multiplyXw(const double* c) noexcept;
   std::vector<int> ws_k_, ws_side_, prev_k_, prev_side_;
   // (m + n): 0 inactive, +1 / -1 upper / lower side active, or kSetAside.
   std::vector<std::int8_t> state_;
@@ -296,6 +358,10 @@ class ActiveSetSolver final : public Solver {
   bool factor_valid_ = false;  // Q_, R_ match the working set for the current U_ and A
   Eigen::VectorXd lam_, lam_star_, d_;
   Eigen::VectorXd t_;    // R't = -d_W, i.e. t = R lambda* (set by computeLambdaStar)
+  // t_ holds R't = -d_W for the current working set: kept through appends (one more entry) and
+  // drops (the drop's Givens rotations of R's rows applied to it), so that lambda* costs one
+  // triangular solve instead of two.
+  bool t_valid_ = false;
   Eigen::VectorXd gx0_;  // g_k'x0 of each working-set entry
   // x0_ = -(P + rho I)^-1 x0_q_ for the current factor when x0_valid_.
   Eigen::VectorXd x0_q_;
@@ -337,47 +403,32 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
   p_values_.resize(p.P.nonZeros());
   a_values_.resize(p.A.nonZeros());
   values_cached_ = false;
+  u_exact_ = false;
 
   // CSR copy of A's pattern: csr_from_csc_[slot] is the CSC value index of CSR slot.
   const int nnz_a = static_cast<int>(p.A.nonZeros());
-  csr_ptr_.assign(m_ + 1, 0);
-  for (int t = 0; t < nnz_a; ++t) ++csr_ptr_[a_inner_[t] + 1];
-  for (int i = 0; i < m_; ++i) csr_ptr_[i + 1] += csr_ptr_[i];
-  csr_col_.assign(nnz_a, 0);
+  pattern_ptr_.assign(m_ + 1, 0);
+  for (int t = 0; t < nnz_a; ++t) ++pattern_ptr_[a_inner_[t] + 1];
+  for (int i = 0; i < m_; ++i) pattern_ptr_[i + 1] += pattern_ptr_[i];
+  pattern_col_.assign(nnz_a, 0);
   csr_from_csc_.assign(nnz_a, 0);
-  std::vector<int> fill(csr_ptr_.begin(), csr_ptr_.end() - 1);
+  std::vector<int> fill(pattern_ptr_.begin(), pattern_ptr_.end() - 1);
   for (int j = 0; j < n_; ++j) {
     for (int t = a_outer_[j]; t < a_outer_[j + 1]; ++t) {
       const int slot = fill[a_inner_[t]]++;
-      csr_col_[slot] = j;
+      pattern_col_[slot] = j;
       csr_from_csc_[slot] = t;
     }
   }
+  // The value CSR and its runs are filled by compactRows() at the first solve (empty rows until
+  // then).
+  csr_ptr_.assign(m_ + 1, 0);
+  csr_col_.assign(nnz_a, 0);
   csr_val_.setZero(nnz_a);
   run_ptr_.assign(m_ + 1, 0);
-  run_col_.clear();
-  run_len_.clear();
-  run_off_.clear();
-  for (int i = 0; i < m_; ++i) {
-    const int begin = csr_ptr_[i];
-    const int end = csr_ptr_[i + 1];
-    int runs = 0;
-    for (int t = begin; t < end; ++t) {
-      if (t == begin || csr_col_[t] != csr_col_[t - 1] + 1) ++runs;
-    }
-    if (runs > 0 && end - begin >= kMinMeanRun * runs) {
-      for (int t = begin; t < end; ++t) {
-        if (t == begin || csr_col_[t] != csr_col_[t - 1] + 1) {
-          run_col_.push_back(csr_col_[t]);
-          run_len_.push_back(1);
-          run_off_.push_back(t);
-        } else {
-          ++run_len_.back();
-        }
-      }
-    }
-    run_ptr_[i + 1] = static_cast<int>(run_col_.size());
-  }
+  run_col_.assign(nnz_a, 0);
+  run_len_.assign(nnz_a, 0);
+  run_off_.assign(nnz_a, 0);
 
   // Envelope of P's upper triangle: the Cholesky factor has no entry above the first stored row of
   // a column.
@@ -419,6 +470,16 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
   diag_.setZero(n_);
   Q_.setZero(n_, n_);
   R_.setZero(n_, n_);
+  qless_ = false;
+  cand_k_.assign(n_, 0);
+  cand_side_.assign(n_, 0);
+  cand_entry_.assign(n_, 0);
+  Xc_.setZero(n_ >= kMinQless ? n_ : 0, n_ >= kMinQless ? n_ : 0);
+  xslot_.assign(n_, 0);
+  slot_used_.assign(n_, 0);
+  nslots_ = 0;
+  lam_slot_.setZero(n_);
+  Mc_.setZero(n_ >= kMinQless ? n_ : 0, n_ >= kMinQless ? n_ : 0);
   ws_k_.assign(n_, 0);
   ws_side_.assign(n_, 0);
   prev_k_.assign(n_, 0);
@@ -448,6 +509,47 @@ Status ActiveSetSolver::setup(const Problem& p, const Settings& settings) {
   info_.setup_time = setup_time_;
   info_.status = Status::kSolved;
   return info_.status;
+}
+
+void ActiveSetSolver::compactRows() noexcept {
+  const double* av = a_values_.data();
+  int w = 0;
+  int r = 0;
+  csr_ptr_[0] = 0;
+  run_ptr_[0] = 0;
+  for (int i = 0; i < m_; ++i) {
+    const int begin = w;
+    double s = 0.0;
+    int runs = 0;
+    int last = -2;  // column of the last nonzero
+    // Branch-free: every entry is written, the write position advances past the nonzero ones.
+    for (int t = pattern_ptr_[i]; t < pattern_ptr_[i + 1]; ++t) {
+      const double v = av[csr_from_csc_[t]];
+      const int col = pattern_col_[t];
+      const int nonzero = v != 0.0 ? 1 : 0;
+      runs += nonzero & (col != last + 1 ? 1 : 0);
+      last = nonzero != 0 ? col : last;
+      csr_col_[w] = col;
+      csr_val_[w] = v;
+      s += v * v;
+      w += nonzero;
+    }
+    csr_ptr_[i + 1] = w;
+    norm_[i] = s > 0.0 ? std::sqrt(s) : 1.0;
+    if (runs > 0 && w - begin >= kMinMeanRun * runs) {
+      for (int t = begin; t < w; ++t) {
+        if (t == begin || csr_col_[t] != csr_col_[t - 1] + 1) {
+          run_col_[r] = csr_col_[t];
+          run_len_[r] = 1;
+          run_off_[r] = t;
+          ++r;
+        } else {
+          ++run_len_[r - 1];
+        }
+      }
+    }
+    run_ptr_[i + 1] = r;
+  }
 }
 
 bool ActiveSetSolver::samePattern(const Problem& p) const noexcept {
@@ -490,10 +592,11 @@ bool ActiveSetSolver::readValues(const Problem& p) noexcept {
 }
 
 // U'U = P + shift I restricted to the envelope; false when a pivot is not safely positive.
-bool ActiveSetSolver::factorise(const Problem& p, double shift) noexcept {
+bool ActiveSetSolver::factorise(const Problem& p, double shift, int from) noexcept {
   double* U = U_.data();
   const double* pv = p.P.valuePtr();
-  for (int j = 0; j < n_; ++j) {
+  if (dense_) from = 0;
+  for (int j = from; j < n_; ++j) {
     double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
     std::fill(uj + first_[j], uj + j + 1, 0.0);
     for (int t = p_outer_[j]; t < p_outer_[j + 1]; ++t) uj[p_inner_[t]] = pv[t];
@@ -511,7 +614,7 @@ bool ActiveSetSolver::factorise(const Problem& p, double shift) noexcept {
     }
     return true;
   }
-  for (int j = 0; j < n_; ++j) {
+  for (int j = from; j < n_; ++j) {
     double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
     const int fj = first_[j];
     for (int i = fj; i < j; ++i) {
@@ -546,7 +649,18 @@ void ActiveSetSolver::forwardSolve(double* y, int first) const noexcept {
   for (int i = first; i < n_; ++i) {
     const double* ui = U + static_cast<std::ptrdiff_t>(i) * n_;
     const int lo = std::max(first_[i], first);
-    y[i] = (y[i] - dot(ui + lo, y + lo, i - lo)) * inv_diag_[i];
+    const int len = i - lo;
+    // A banded factor's rows are mostly short: those without the set-up of a dot product (this
+    // loop is a chain of dependent rows, so its latency is the cost).
+    double s = y[i];
+    if (len == 1) {
+      s -= ui[lo] * y[lo];
+    } else if (len == 2) {
+      s -= ui[lo] * y[lo] + ui[lo + 1] * y[lo + 1];
+    } else if (len > 2) {
+      s -= dot(ui + lo, y + lo, len);
+    }
+    y[i] = s * inv_diag_[i];
   }
 }
 
@@ -566,7 +680,12 @@ void ActiveSetSolver::backSolve(double* y) const noexcept {
     const double xj = y[j] * inv_diag_[j];
     y[j] = xj;
     const int lo = first_[j];
-    if (j > lo) Map(y + lo, j - lo) -= xj * ConstMap(uj + lo, j - lo);
+    const int len = j - lo;
+    if (len == 1) {
+      y[lo] -= xj * uj[lo];
+    } else if (len > 1) {
+      Map(y + lo, len) -= xj * ConstMap(uj + lo, len);
+    }
   }
 }
 
@@ -721,6 +840,7 @@ void ActiveSetSolver::symmetricProduct(const double* pv, const double* x,
 // Appends side `side` of constraint k with multiplier `lambda` unless its scaled normal is
 // (numerically) in the span of the working set's; then h_ holds Q1'n~ and nothing changes.
 bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
+  if (qless_) return tryAppendQless(k, side, lambda);
   ensureX0();
   double* nt = nt_.data();
   std::fill(nt, nt + n_, 0.0);
@@ -751,6 +871,12 @@ bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
   }
   if (q >= n_ || !(rho > kDependenceTol * norm) || norm == 0.0) return false;
   Q_.col(q) = z_ / rho;
+  appendEntry(k, side, lambda, rho);
+  return true;
+}
+
+void ActiveSetSolver::appendEntry(int k, int side, double lambda, double rho) noexcept {
+  const int q = nact_;
   R_.col(q).head(q) = h_.head(q);
   R_(q, q) = rho;
   rinv_[q] = 1.0 / rho;
@@ -759,11 +885,164 @@ bool ActiveSetSolver::tryAppend(int k, int side, double lambda) noexcept {
   lam_[q] = lambda;
   gx0_[q] = static_cast<double>(side) * rowDot(k, x0_.data());
   d_[q] = sideBound(k, side) - gx0_[q];
+  if (t_valid_) t_[q] = (-d_[q] - dot(R_.col(q).data(), t_.data(), q)) * rinv_[q];
   state_[k] = static_cast<std::int8_t>(side);
   ++nact_;
   clearAside();
   g_valid_ = false;
+}
+
+// The column of R for g_k from M's column G_W P^-1 g_k: R'h = G_W P^-1 g_k (then h = Q1'n~), and
+// rho^2 = g_k'P^-1 g_k - |h|^2.
+bool ActiveSetSolver::tryAppendQless(int k, int side, double lambda) noexcept {
+  ensureX0();
+  double* nt = nt_.data();
+  std::fill(nt, nt + n_, 0.0);
+  int first = n_;
+  if (k < m_) {
+    const double s = static_cast<double>(side);
+    for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) nt[csr_col_[t]] = s * csr_val_[t];
+    if (csr_ptr_[k] < csr_ptr_[k + 1]) first = csr_col_[csr_ptr_[k]];
+  } else {
+    first = k - m_;
+    nt[first] = static_cast<double>(side);
+  }
+  forwardSolve(nt, first);  // n~ = U^-T g
+  const double norm2 = nt_.squaredNorm();
+  backSolve(nt);  // P^-1 g
+  const int q = nact_;
+  double* h = h_.data();
+  for (int i = 0; i < q; ++i) h[i] = static_cast<double>(ws_side_[i]) * rowDot(ws_k_[i], nt);
+  solveRt(h);
+  const double rho2 = norm2 - (q > 0 ? h_.head(q).squaredNorm() : 0.0);
+  if (q >= n_ || !(rho2 > kQlessDependenceTol * kQlessDependenceTol * norm2) || !(norm2 > 0.0)) {
+    return false;
+  }
+  xslot_[q] = takeSlot();
+  Xc_.col(xslot_[q]) = nt_;  // P^-1 g_k
+  appendEntry(k, side, lambda, std::sqrt(rho2));
   return true;
+}
+
+// Re-adds the candidates (cand_k_, cand_side_; count <= n) to an empty working set without Q1:
+// X = P^-1 G_C' by one pass of the triangular solves over all candidates, M_CC = G_C X from the
+// rows, then R from one blocked Cholesky of M_CC when every candidate is independent (pivots
+// above kQlessDependenceTol), else column by column, skipping the dependent ones as tryAppend
+// does.
+void ActiveSetSolver::rebuildQless(int count) noexcept {
+  if (count == 0) return;
+  ensureX0();
+  const int nc = count;
+  const std::ptrdiff_t ld = n_;  // row stride of Xc_ and Mc_
+  double* X = Xc_.data();
+  for (int i = 0; i < n_; ++i) std::fill(X + i * ld, X + i * ld + nc, 0.0);
+  for (int c = 0; c < nc; ++c) {
+    const int k = cand_k_[c];
+    const double s = static_cast<double>(cand_side_[c]);
+    if (k < m_) {
+      for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) X[csr_col_[t] * ld + c] = s * csr_val_[t];
+    } else {
+      X[(k - m_) * ld + c] = s;
+    }
+  }
+  // U'Y = G', then U X = Y, row by row with all candidates at once.
+  const double* U = U_.data();
+  for (int i = 0; i < n_; ++i) {
+    Map xi(X + i * ld, nc);
+    const double* ui = U + static_cast<std::ptrdiff_t>(i) * n_;
+    if (!diagonal_) {
+      for (int l = first_[i]; l < i; ++l) {
+        if (ui[l] != 0.0) xi -= ui[l] * ConstMap(X + l * ld, nc);
+      }
+    }
+    xi *= inv_diag_[i];
+  }
+  for (int j = n_ - 1; j >= 0; --j) {
+    Map xj(X + j * ld, nc);
+    xj *= inv_diag_[j];
+    if (diagonal_) continue;
+    const double* uj = U + static_cast<std::ptrdiff_t>(j) * n_;
+    for (int l = first_[j]; l < j; ++l) {
+      if (uj[l] != 0.0) Map(X + l * ld, nc) -= uj[l] * ConstMap(X + j * ld, nc);
+    }
+  }
+  // M(c, :) = g_c' X.
+  double* M = Mc_.data();
+  auto formM = [&]() {
+    for (int c = 0; c < nc; ++c) {
+      const int k = cand_k_[c];
+      const double s = static_cast<double>(cand_side_[c]);
+      Map mc(M + c * ld, nc);
+      if (k < m_) {
+        mc.setZero();
+        for (int t = csr_ptr_[k]; t < csr_ptr_[k + 1]; ++t) {
+          mc += (s * csr_val_[t]) * ConstMap(X + csr_col_[t] * ld, nc);
+        }
+      } else {
+        mc = s * ConstMap(X + (k - m_) * ld, nc);
+      }
+    }
+  };
+  formM();
+  const double tol2 = kQlessDependenceTol * kQlessDependenceTol;
+  // All at once: R = chol(M_CC), Eigen's blocked LLT in place in Mc_ (upper triangle of a
+  // row-major matrix: its fast lower-triangular kernel on the transpose; stack buffers only).
+  for (int j = 0; j < nc; ++j) work_[j] = M[j * ld + j];
+  bool all = false;
+  {
+    Eigen::Ref<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> block(
+        Mc_.topLeftCorner(nc, nc));
+    const Eigen::LLT<
+        Eigen::Ref<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>,
+        Eigen::Upper>
+        llt(block);
+    all = llt.info() == Eigen::Success;
+  }
+  for (int j = 0; all && j < nc; ++j) {
+    const double r = M[j * ld + j];
+    all = std::isfinite(r) && r * r > tol2 * work_[j];
+  }
+  if (all) {
+    for (int j = 0; j < nc; ++j) {
+      for (int i = 0; i <= j; ++i) R_(i, j) = M[i * ld + j];
+    }
+    for (int c = 0; c < nc; ++c) {
+      const int k = cand_k_[c];
+      const int side = cand_side_[c];
+      rinv_[c] = 1.0 / R_(c, c);
+      ws_k_[c] = k;
+      ws_side_[c] = side;
+      lam_[c] = 0.0;
+      gx0_[c] = static_cast<double>(side) * rowDot(k, x0_.data());
+      d_[c] = sideBound(k, side) - gx0_[c];
+      state_[k] = static_cast<std::int8_t>(side);
+    }
+    for (int c = 0; c < nc; ++c) {
+      xslot_[c] = c;
+      slot_used_[c] = 1;
+    }
+    nslots_ = nc;
+    nact_ = nc;
+    g_valid_ = false;
+    t_valid_ = false;
+    return;
+  }
+  // Column by column; cand_entry_[i] is the candidate of working-set entry i.
+  formM();  // the factorisation above overwrote it
+  for (int c = 0; c < nc; ++c) {
+    const int q = nact_;
+    double* h = h_.data();
+    for (int i = 0; i < q; ++i) h[i] = M[static_cast<std::ptrdiff_t>(cand_entry_[i]) * ld + c];
+    solveRt(h);
+    const double mcc = M[c * ld + c];
+    const double rho2 = mcc - (q > 0 ? h_.head(q).squaredNorm() : 0.0);
+    if (q >= n_ || !(rho2 > tol2 * mcc) || !(mcc > 0.0)) continue;
+    cand_entry_[q] = c;
+    xslot_[q] = c;  // the candidate's column of X stays where it is
+    slot_used_[c] = 1;
+    nslots_ = c + 1;
+    appendEntry(cand_k_[c], cand_side_[c], 0.0, std::sqrt(rho2));
+  }
 }
 
 // Drops entry j of the working set: delete column j of R, restore the triangle with Givens
@@ -773,6 +1052,11 @@ void ActiveSetSolver::remove(int j) noexcept {
   state_[ws_k_[j]] = 0;
   clearAside();
   g_valid_ = false;
+  if (qless_) {
+    slot_used_[xslot_[j]] = 0;
+    while (nslots_ > 0 && slot_used_[nslots_ - 1] == 0) --nslots_;
+    for (int c = j; c + 1 < q; ++c) xslot_[c] = xslot_[c + 1];
+  }
   for (int c = j; c + 1 < q; ++c) {
     R_.col(c).head(c + 2) = R_.col(c + 1).head(c + 2);
     ws_k_[c] = ws_k_[c + 1];
@@ -784,18 +1068,27 @@ void ActiveSetSolver::remove(int j) noexcept {
   for (int c = j; c + 1 < q; ++c) {
     const double a = R_(c, c);
     const double b = R_(c + 1, c);
-    const double r = std::hypot(a, b);
+    // sqrt(a^2 + b^2) unless that could overflow or underflow (std::hypot is much slower).
+    const double big = std::max(std::abs(a), std::abs(b));
+    const double r = big > 1e-150 && big < 1e150 ? std::sqrt(a * a + b * b) : std::hypot(a, b);
     if (r == 0.0) continue;
     const double cs = a / r;
     const double sn = b / r;
     R_(c, c) = r;
     R_(c + 1, c) = 0.0;
+    if (t_valid_) {
+      const double t1 = t_[c];
+      const double t2 = t_[c + 1];
+      t_[c] = cs * t1 + sn * t2;
+      t_[c + 1] = -sn * t1 + cs * t2;
+    }
     for (int col = c + 1; col + 1 < q; ++col) {
       const double r1 = R_(c, col);
       const double r2 = R_(c + 1, col);
       R_(c, col) = cs * r1 + sn * r2;
       R_(c + 1, col) = -sn * r1 + cs * r2;
     }
+    if (qless_) continue;
     double* q1 = Q_.col(c).data();
     double* q2 = Q_.col(c + 1).data();
     for (int i = 0; i < n_; ++i) {
@@ -809,9 +1102,25 @@ void ActiveSetSolver::remove(int j) noexcept {
   for (int c = j; c < nact_; ++c) rinv_[c] = 1.0 / R_(c, c);
 }
 
+int ActiveSetSolver::takeSlot() noexcept {
+  int slot = 0;
+  while (slot < nslots_ && slot_used_[slot] != 0) ++slot;
+  slot_used_[slot] = 1;
+  nslots_ = std::max(nslots_, slot + 1);
+  return slot;
+}
+
+void ActiveSetSolver::multiplyXw(const double* c) noexcept {
+  lam_slot_.head(nslots_).setZero();
+  for (int i = 0; i < nact_; ++i) lam_slot_[xslot_[i]] = c[i];
+  work_.noalias() = Xc_.topLeftCorner(n_, nslots_) * lam_slot_.head(nslots_);
+}
+
 void ActiveSetSolver::clearWorkingSet() noexcept {
   for (int i = 0; i < nact_; ++i) state_[ws_k_[i]] = 0;
   nact_ = 0;
+  std::fill(slot_used_.begin(), slot_used_.begin() + nslots_, std::uint8_t{0});
+  nslots_ = 0;
   clearAside();
 }
 
@@ -840,6 +1149,31 @@ void ActiveSetSolver::rebuildWorkingSet(bool keep_inequalities) noexcept {
     }
   }
   clearWorkingSet();
+  if (qless_) {
+    // The same candidates in the same order as below, factorised together.
+    int count = 0;
+    for (int k = 0; k < nc_ && count <= n_; ++k) {
+      if (isEquality(k)) {
+        if (count < n_) {
+          cand_k_[count] = k;
+          cand_side_[count] = 1;
+        }
+        ++count;
+      }
+    }
+    for (int i = 0; i < nprev_ && count <= n_; ++i) {
+      if (count < n_) {
+        cand_k_[count] = prev_k_[i];
+        cand_side_[count] = prev_side_[i];
+      }
+      ++count;
+    }
+    if (count <= n_) {
+      rebuildQless(count);
+      factor_valid_ = true;
+      return;
+    }
+  }
   addEqualities();
   for (int i = 0; i < nprev_ && nact_ < n_; ++i) {
     if (state_[prev_k_[i]] == 0) (void)tryAppend(prev_k_[i], prev_side_[i], 0.0);
@@ -868,8 +1202,11 @@ void ActiveSetSolver::computeLambdaStar() noexcept {
   const int q = nact_;
   if (q == 0) return;
   Map t(t_.data(), q);
-  t = -d_.head(q);
-  solveRt(t.data());
+  if (!t_valid_) {
+    t = -d_.head(q);
+    solveRt(t.data());
+    t_valid_ = true;
+  }
   lam_star_.head(q) = t;
   solveR(lam_star_.data());
 }
@@ -915,7 +1252,10 @@ void ActiveSetSolver::computeX() noexcept {
     ax_valid_ = false;
     return;
   }
-  if (xByRows()) {
+  if (qless_ && q > 0) {
+    g_valid_ = false;
+    multiplyXw(lam_.data());  // P^-1 G_W lambda
+  } else if (xByRows()) {
     combineNormals(lam_.data(), g_.data());
     g_valid_ = true;
     applyInverse(g_.data(), work_.data());
@@ -955,7 +1295,10 @@ void ActiveSetSolver::refine() noexcept {
   solveRt(t.data());  // R't = -r
   mu = t;
   solveR(mu.data());  // R mu = t
-  if (xByRows()) {
+  if (qless_) {
+    g_valid_ = false;
+    multiplyXw(mu.data());  // P^-1 G_W mu
+  } else if (xByRows()) {
     combineNormals(mu.data(), z_.data());  // G_W mu
     if (g_valid_) g_ -= z_;
     applyInverse(z_.data(), work_.data());
@@ -1108,6 +1451,7 @@ Status ActiveSetSolver::runDual(const double* q) noexcept {
     d_[i] = sideBound(ws_k_[i], ws_side_[i]) - gx0_[i];
     lam_[i] = 0.0;
   }
+  t_valid_ = false;
   clearAside();
   const bool timed = std::isfinite(settings_.time_limit);
   for (;;) {
@@ -1241,6 +1585,7 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
   const Eigen::Index nnz_p = p.P.nonZeros();
   const Eigen::Index nnz_a = p.A.nonZeros();
   // Values bit-identical to the cached ones were checked when they were cached.
+  const bool had_values = values_cached_;
   const bool p_same = values_cached_ && sameBits(p.P.valuePtr(), p_values_.data(), nnz_p);
   const bool a_same = values_cached_ && sameBits(p.A.valuePtr(), a_values_.data(), nnz_a);
   if ((!p_same && !allFinite(p.P.valuePtr(), nnz_p)) ||
@@ -1248,6 +1593,16 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
     return done(Status::kInvalidInput);
   }
   if (!p_same) {
+    // The first column of P whose values changed: U's columns before it stay.
+    int from = 0;
+    if (u_exact_) {
+      const double* pv = p.P.valuePtr();
+      while (from < n_ && sameBits(pv + p_outer_[from], p_values_.data() + p_outer_[from],
+                                   p_outer_[from + 1] - p_outer_[from])) {
+        ++from;
+      }
+    }
+    u_exact_ = false;
     p_values_ = ConstMap(p.P.valuePtr(), nnz_p);  // same size: no allocation
     if (dense_) {
       for (int j = 0; j < n_; ++j) {
@@ -1263,7 +1618,8 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
     ap_valid_ = false;
     prox_ = false;
     rho_ = 0.0;
-    if (!factorise(p, 0.0)) {
+    u_exact_ = factorise(p, 0.0, from);
+    if (!u_exact_) {
       // ||P||_inf of the symmetric matrix.
       double* rs = work_.data();
       std::fill(rs, rs + n_, 0.0);
@@ -1286,17 +1642,12 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
   }
   if (!a_same) {
     a_values_ = ConstMap(p.A.valuePtr(), nnz_a);  // same size: no allocation
-    for (int t = 0; t < static_cast<int>(nnz_a); ++t) csr_val_[t] = a_values_[csr_from_csc_[t]];
+    compactRows();
     ap_valid_ = false;
     if (a_dense_) {
       for (int j = 0; j < n_; ++j) {
         for (int t = a_outer_[j]; t < a_outer_[j + 1]; ++t) Ad_(a_inner_[t], j) = a_values_[t];
       }
-    }
-    for (int i = 0; i < m_; ++i) {
-      double s = 0.0;
-      for (int t = csr_ptr_[i]; t < csr_ptr_[i + 1]; ++t) s += csr_val_[t] * csr_val_[t];
-      norm_[i] = s > 0.0 ? std::sqrt(s) : 1.0;
     }
   }
   values_cached_ = true;
@@ -1327,6 +1678,9 @@ Status ActiveSetSolver::solve(const Problem& p) noexcept {
   if (warm && factor_valid_) {
     refreshWorkingSet();
   } else {
+    // A new factorisation: without Q1 when the values change from solve to solve (it would be
+    // rebuilt again at the next one).
+    qless_ = n_ >= kMinQless && had_values && !(p_same && a_same);
     rebuildWorkingSet(warm);
   }
 
