@@ -41,11 +41,12 @@ class LatencyRecorder {
   void report(benchmark::State& state) {
     if (samples_.empty()) return;
     put(state, samples_, "");
-    put(state, cpu_samples_, "cpu_");
+    if (!cpu_samples_.empty()) put(state, cpu_samples_, "cpu_");  // record() gives wall time only
   }
 
  private:
   static void put(benchmark::State& state, std::vector<double>& v, const std::string& prefix) {
+    if (v.empty()) return;
     std::sort(v.begin(), v.end());
     auto at = [&](double p) {
       return v[std::min(v.size() - 1, static_cast<size_t>(p * v.size()))];

@@ -3,13 +3,17 @@
 // control tick of the high-level mode (kinematics update, gait-generator tick, controller step) on a kinematic loop.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <memory>
 
 #include "bench_stats.hpp"
 #include "locoman/gait/gait_generator.hpp"
 #include "locoman/io/gait_config.hpp"
 #include "locoman/io/robot_config.hpp"
+#include "locoman/io/retarget_sim_config.hpp"
 #include "locoman/io/walk_config.hpp"
+#include "locoman/mocap/recording.hpp"
+#include "locoman/sim/retargeting.hpp"
 #include "locoman/sim/walking.hpp"
 #include "locoman/qp/solver.hpp"
 #include "locoman/wbc/whole_body_controller.hpp"
@@ -141,6 +145,37 @@ void BM_ClosedLoopControlTick(benchmark::State& state) {
   state.counters["fallen"] = fallen;
 }
 BENCHMARK(BM_ClosedLoopControlTick)->Iterations(1500)->Unit(benchmark::kMillisecond);
+
+// One full control tick of the low-level mode in the closed loop (locoman sim retarget, problems/icub/retarget.yaml,
+// the N-shift recording: weight shifts with upper-body motion): the newest mocap sample, retargeting, support rule,
+// CoM stabiliser, whole-body step and servo references. The physics steps between ticks are run but not timed.
+void BM_LowLevelControlTick(benchmark::State& state) {
+  const io::RetargetSimConfig config =
+      io::loadRetargetSimConfig(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/retarget.yaml");
+  const auto samples =
+      mocap::readRecording(std::string(LOCOMAN_SOURCE_DIR) + "/data/xsens_recordings/N-shift", 0).samples;
+  sim::RetargetingSimulation loop(*config.robot.model, config.settings);
+  sim::SamplePlayer player(samples, config.settings.settle_time);
+  bench::LatencyRecorder rec;
+  int fallen = 0;
+  for (auto _ : state) {
+    if (player.finished()) {
+      state.SkipWithError("recording ended");
+      break;
+    }
+    const mocap::HumanSample* sample = player.next(loop.time());
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool ok = loop.control(sample);
+    rec.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (!ok || !loop.advance()) {
+      ++fallen;
+      break;
+    }
+  }
+  rec.report(state);
+  state.counters["fallen"] = fallen;
+}
+BENCHMARK(BM_LowLevelControlTick)->Iterations(900)->Unit(benchmark::kMillisecond);
 
 // Kinematics update + gait tick + controller step on a kinematic loop (no physics): the feet stay in double
 // support while the gait walks on, so the controller also works against its limits and torque rows.
