@@ -45,7 +45,7 @@ locoman_add_module(mocap
   PRIVATE_DEPS PkgConfig::TINYXML2)
 
 locoman_add_module(sim
-  SOURCES sim/simulator.cpp sim/walking.cpp sim/retargeting.cpp
+  SOURCES sim/simulator.cpp sim/closed_loop.cpp sim/walking.cpp sim/retargeting.cpp
   PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::mocap
   PRIVATE_DEPS dart)
 

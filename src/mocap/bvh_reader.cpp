@@ -236,32 +236,6 @@ constexpr NamePair kNameMap[] = {
     {"lFoot", Segment::kLeftFoot},
 };
 
-// The parent and child MVN segment of each MVN joint (as in the MVN model; see
-// mxtp::kJointSegments).
-constexpr std::array<std::pair<Segment, Segment>, kNumJoints> kJointParentChild = {{
-    {Segment::kPelvis, Segment::kL5},
-    {Segment::kL5, Segment::kL3},
-    {Segment::kL3, Segment::kT12},
-    {Segment::kT12, Segment::kT8},
-    {Segment::kT8, Segment::kNeck},
-    {Segment::kNeck, Segment::kHead},
-    {Segment::kT8, Segment::kRightShoulder},
-    {Segment::kRightShoulder, Segment::kRightUpperArm},
-    {Segment::kRightUpperArm, Segment::kRightForeArm},
-    {Segment::kRightForeArm, Segment::kRightHand},
-    {Segment::kT8, Segment::kLeftShoulder},
-    {Segment::kLeftShoulder, Segment::kLeftUpperArm},
-    {Segment::kLeftUpperArm, Segment::kLeftForeArm},
-    {Segment::kLeftForeArm, Segment::kLeftHand},
-    {Segment::kPelvis, Segment::kRightUpperLeg},
-    {Segment::kRightUpperLeg, Segment::kRightLowerLeg},
-    {Segment::kRightLowerLeg, Segment::kRightFoot},
-    {Segment::kRightFoot, Segment::kRightToe},
-    {Segment::kPelvis, Segment::kLeftUpperLeg},
-    {Segment::kLeftUpperLeg, Segment::kLeftLowerLeg},
-    {Segment::kLeftLowerLeg, Segment::kLeftFoot},
-    {Segment::kLeftFoot, Segment::kLeftToe},
-}};
 
 }  // namespace
 
@@ -452,7 +426,7 @@ BvhMvnMap mapBvhToMvn(const BvhMotion& m) {
     }
   }
   for (int k = 0; k < kNumJoints; ++k) {
-    const auto [parent, child] = kJointParentChild[static_cast<std::size_t>(k)];
+    const auto [parent, child] = kJointSegments[static_cast<std::size_t>(k)];
     const int bp = map.segment[static_cast<std::size_t>(parent)];
     const int bc = map.segment[static_cast<std::size_t>(child)];
     if (bp >= 0 && bc >= 0) map.joint[static_cast<std::size_t>(k)] = bc;
@@ -505,7 +479,7 @@ std::vector<HumanSample> toHumanSamples(const BvhMotion& m, const BvhConversion&
     s.has_segment_poses = all_segments;
     for (int k = 0; k < kNumJoints; ++k) {
       if (map.joint[static_cast<std::size_t>(k)] < 0) continue;
-      const auto [parent, child] = kJointParentChild[static_cast<std::size_t>(k)];
+      const auto [parent, child] = kJointSegments[static_cast<std::size_t>(k)];
       const auto bp = static_cast<std::size_t>(map.segment[static_cast<std::size_t>(parent)]);
       const auto bc = static_cast<std::size_t>(map.segment[static_cast<std::size_t>(child)]);
       const Eigen::Matrix3d rel = pose.rotation[bp].transpose() * pose.rotation[bc];

@@ -10,30 +10,6 @@
 
 namespace locoman::mocap::mxtp {
 
-const std::array<JointSegments, kNumJoints> kJointSegments = {{
-    {Segment::kPelvis, Segment::kL5},
-    {Segment::kL5, Segment::kL3},
-    {Segment::kL3, Segment::kT12},
-    {Segment::kT12, Segment::kT8},
-    {Segment::kT8, Segment::kNeck},
-    {Segment::kNeck, Segment::kHead},
-    {Segment::kT8, Segment::kRightShoulder},
-    {Segment::kRightShoulder, Segment::kRightUpperArm},
-    {Segment::kRightUpperArm, Segment::kRightForeArm},
-    {Segment::kRightForeArm, Segment::kRightHand},
-    {Segment::kT8, Segment::kLeftShoulder},
-    {Segment::kLeftShoulder, Segment::kLeftUpperArm},
-    {Segment::kLeftUpperArm, Segment::kLeftForeArm},
-    {Segment::kLeftForeArm, Segment::kLeftHand},
-    {Segment::kPelvis, Segment::kRightUpperLeg},
-    {Segment::kRightUpperLeg, Segment::kRightLowerLeg},
-    {Segment::kRightLowerLeg, Segment::kRightFoot},
-    {Segment::kRightFoot, Segment::kRightToe},
-    {Segment::kPelvis, Segment::kLeftUpperLeg},
-    {Segment::kLeftUpperLeg, Segment::kLeftLowerLeg},
-    {Segment::kLeftLowerLeg, Segment::kLeftFoot},
-    {Segment::kLeftFoot, Segment::kLeftToe},
-}};
 
 namespace {
 

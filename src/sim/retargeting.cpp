@@ -11,32 +11,12 @@
 #include <stdexcept>
 #include <vector>
 
+#include "sim/closed_loop.hpp"
+
 namespace locoman::sim {
 
-namespace {
-
-double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
-
-// A flat pose on the ground: the yaw of `pose`, z = height.
-Eigen::Isometry3d flatten(const Eigen::Isometry3d& pose, double height) {
-  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
-  out.linear() = Eigen::AngleAxisd(yawOf(pose.linear()), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  out.translation() << pose.translation().x(), pose.translation().y(), height;
-  return out;
-}
-
-double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double pos = p * static_cast<double>(values.size() - 1);
-  const auto i = static_cast<std::size_t>(pos);
-  const double f = pos - static_cast<double>(i);
-  return i + 1 < values.size() ? values[i] * (1.0 - f) + values[i + 1] * f : values[i];
-}
-
-constexpr std::size_t kTimeLogCapacity = 60000;  // 10 min of 10 ms ticks (a ring beyond)
-
-}  // namespace
+using detail::flatten;
+using detail::yawOf;
 
 const char* toString(SupportSource s) noexcept {
   switch (s) {
@@ -255,23 +235,14 @@ struct RetargetingSimulation::Impl {
   Eigen::VectorXd posture_target;        // nj
   std::vector<int> leg_joints[2];        // joints between the waist and each sole
   RetargetSample sample;
-  bool fallen = false;
-  double fall_time = -1.0;
-  std::array<char, 160> fall_reason{};
+  detail::LoopMonitor monitor;  // physics period, logged state, fall checks, common summary statistics
 
-  // Statistics.
-  double com_sq = 0.0, com_max = 0.0;
-  long com_n = 0;
+  // Retargeting statistics.
   double retarget_sq = 0.0;
   long retarget_n = 0;
-  long zmp_steps = 0, zmp_inside = 0;
-  double worst_position = 1e9, worst_torque = 1e9, worst_effort = 0.0;
   long saturated = 0;
   double single_support_time = 0.0;
   int releases = 0;
-  std::vector<double> controller_times;
-  std::size_t time_cursor = 0;
-  double wall = 0.0;
 
   Impl(const model::RobotModel& m, const RetargetSimSettings& settings) : model(m), s(settings) {}
 
@@ -284,9 +255,6 @@ struct RetargetingSimulation::Impl {
 
   void updateHumanSupport(const mocap::HumanSample* h) noexcept;
   void updateRobotSupport(const Eigen::Isometry3d* soles, const Eigen::Vector2d& com) noexcept;
-  void setFallReason(const char* text) noexcept {
-    std::snprintf(fall_reason.data(), fall_reason.size(), "%s", text);
-  }
 };
 
 void RetargetingSimulation::Impl::updateHumanSupport(const mocap::HumanSample* h) noexcept {
@@ -488,7 +456,7 @@ RetargetingSimulation::RetargetingSimulation(const model::RobotModel& model, con
   }
   d.com_cmd = d.kin.com().head<2>();
   d.prev_com_z = d.home_com_z;
-  d.controller_times.reserve(kTimeLogCapacity);
+  d.monitor.configure(model, settings.sole, settings.frames, settings.fall);
 }
 
 RetargetingSimulation::~RetargetingSimulation() = default;
@@ -497,7 +465,7 @@ bool RetargetingSimulation::tick(const mocap::HumanSample* human) noexcept { ret
 
 bool RetargetingSimulation::control(const mocap::HumanSample* human) noexcept {
   Impl& d = *impl_;
-  if (d.fallen) return false;
+  if (d.monitor.fallen()) return false;
   const auto wall0 = std::chrono::steady_clock::now();
   const model::RobotModel& model = d.model;
   const double t0 = d.sim->time();
@@ -632,7 +600,7 @@ bool RetargetingSimulation::control(const mocap::HumanSample* human) noexcept {
 
 bool RetargetingSimulation::advance() noexcept {
   Impl& d = *impl_;
-  if (d.fallen || !d.controlled) return false;
+  if (d.monitor.fallen() || !d.controlled) return false;
   d.controlled = false;
   const model::RobotModel& model = d.model;
   const retarget::RetargetOutput& r = d.rout;
@@ -643,35 +611,7 @@ bool RetargetingSimulation::advance() noexcept {
   const auto wall0 = d.tick_wall0;
 
   // --- physics over the control period.
-  Eigen::Vector2d moment = Eigen::Vector2d::Zero();
-  double force = 0.0, effort_ratio = 0.0;
-  bool all_inside = true;
-  bool other_link = false;
-  for (int k = 0; k < d.steps_per_tick; ++k) {
-    d.sim->step();
-    const ContactState& c = d.sim->contacts();
-    moment += c.total_force * c.zmp;
-    force += c.total_force;
-    for (int j = 0; j < d.nj; ++j) {
-      effort_ratio = std::max(effort_ratio, std::abs(d.sim->jointEfforts()[j]) / d.sim->effortLimit()[j]);
-    }
-    if (c.foot_contact[0] || c.foot_contact[1]) {
-      d.sim->state(d.q, d.v);
-      d.kin.update(model, d.q, d.v);
-      const bool inside = insideSupport(c.zmp, d.s.sole, c.foot_contact[0], d.kin.framePose(model, d.sole[0]),
-                                        c.foot_contact[1], d.kin.framePose(model, d.sole[1]), 1e-6);
-      ++d.zmp_steps;
-      if (inside) ++d.zmp_inside;
-      all_inside = all_inside && inside;
-    }
-    if (c.other_contact && !other_link) {
-      other_link = true;
-      if (!d.fallen) {
-        std::snprintf(d.fall_reason.data(), d.fall_reason.size(), "link '%s' touches the ground",
-                      c.other_link.c_str());
-      }
-    }
-  }
+  d.monitor.physics(*d.sim, d.steps_per_tick);
   ++d.tick_count;
 
   // --- log and fall checks on the state after the period.
@@ -679,28 +619,11 @@ bool RetargetingSimulation::advance() noexcept {
   d.kin.update(model, d.q, d.v);
   RetargetSample& out = d.sample;
   WalkSample& s = out.walk;
-  s.t = d.sim->time();
-  s.base_position = d.q.head<3>();
-  const Eigen::Matrix3d Rb = Eigen::Quaterniond(d.q[6], d.q[3], d.q[4], d.q[5]).normalized().toRotationMatrix();
-  s.base_rpy = Eigen::Vector3d(std::atan2(Rb(2, 1), Rb(2, 2)), std::asin(std::clamp(-Rb(2, 0), -1.0, 1.0)),
-                               std::atan2(Rb(1, 0), Rb(0, 0)));
   s.com_ref = com_ref;
-  s.com = d.kin.com();
   s.zmp_ref = d.stab_out.zmp;
-  s.zmp = force > 0.0 ? Eigen::Vector2d(moment / force) : Eigen::Vector2d(s.com.head<2>());
-  s.contact[0] = d.sim->contacts().foot_contact[0];
-  s.contact[1] = d.sim->contacts().foot_contact[1];
-  s.zmp_in_support = all_inside;
   s.controller_time = controller_time;
   s.torque_margin = cmd.torque_margin;
-  s.servo_effort_ratio = effort_ratio;
-  double margin = 1e9;
-  const auto& lim = model.limits();
-  for (int j = 0; j < d.nj; ++j) {
-    if (std::isfinite(lim.lower[j])) margin = std::min(margin, d.q[7 + j] - lim.lower[j]);
-    if (std::isfinite(lim.upper[j])) margin = std::min(margin, lim.upper[j] - d.q[7 + j]);
-  }
-  s.position_margin = margin;
+  d.monitor.observe(*d.sim, d.q, d.kin.com(), s);
   out.com_retarget = ref;
   out.zmp_unstabilised = d.stab_out.zmp_reference;
   out.support[0] = d.contact[0];
@@ -716,51 +639,21 @@ bool RetargetingSimulation::advance() noexcept {
     out.support_upper.setConstant(std::numeric_limits<double>::quiet_NaN());
   }
 
-  const double tilt = std::acos(std::clamp(Rb(2, 2), -1.0, 1.0));
-  bool fall = other_link;
-  if (!fall && s.base_position.z() < d.s.fall.min_base_height) {
-    std::snprintf(d.fall_reason.data(), d.fall_reason.size(), "base height %.4f m below %.4f m", s.base_position.z(),
-                  d.s.fall.min_base_height);
-    fall = true;
-  }
-  if (!fall && tilt > d.s.fall.max_base_tilt) {
-    std::snprintf(d.fall_reason.data(), d.fall_reason.size(), "base tilt %.4f rad above %.4f rad", tilt,
-                  d.s.fall.max_base_tilt);
-    fall = true;
-  }
-  s.fallen = fall;
-  if (fall) {
-    d.fallen = true;
-    d.fall_time = s.t;
-  }
-
   // --- statistics.
-  const double e = (s.com - s.com_ref).norm();
-  d.com_sq += e * e;
-  d.com_max = std::max(d.com_max, e);
-  ++d.com_n;
+  d.monitor.record(s);
   if (r.state == retarget::RetargetState::kTracking) {
     d.retarget_sq += (s.com.head<2>() - ref).squaredNorm();
     ++d.retarget_n;
   }
   if (out.stabilizer_saturated) ++d.saturated;
   if (!d.contact[0] || !d.contact[1]) d.single_support_time += d.dt;
-  d.worst_position = std::min(d.worst_position, margin);
-  d.worst_torque = std::min(d.worst_torque, cmd.torque_margin);
-  d.worst_effort = std::max(d.worst_effort, effort_ratio);
-  if (d.controller_times.size() < kTimeLogCapacity) {
-    d.controller_times.push_back(controller_time);
-  } else {
-    d.controller_times[d.time_cursor] = controller_time;
-    d.time_cursor = (d.time_cursor + 1) % kTimeLogCapacity;
-  }
-  d.wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  return !d.fallen;
+  d.monitor.addWallTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+  return !d.monitor.fallen();
 }
 
 const RetargetSample& RetargetingSimulation::sample() const noexcept { return impl_->sample; }
 double RetargetingSimulation::time() const noexcept { return impl_->sim->time(); }
-bool RetargetingSimulation::fallen() const noexcept { return impl_->fallen; }
+bool RetargetingSimulation::fallen() const noexcept { return impl_->monitor.fallen(); }
 const retarget::Retargeter& RetargetingSimulation::retargeter() const noexcept { return impl_->retargeter; }
 const wbc::WholeBodyController& RetargetingSimulation::controller() const noexcept { return *impl_->wbc; }
 const Simulator& RetargetingSimulation::simulator() const noexcept { return *impl_->sim; }
@@ -769,24 +662,8 @@ const RetargetSimSettings& RetargetingSimulation::settings() const noexcept { re
 RetargetSummary RetargetingSimulation::summary() const {
   const Impl& d = *impl_;
   RetargetSummary out;
-  out.duration = d.sim->time();
-  out.fell = d.fallen;
-  out.fall_time = d.fall_time;
-  if (d.fallen) out.fall_reason = d.fall_reason.data();
-  out.com_rms_error = d.com_n > 0 ? std::sqrt(d.com_sq / static_cast<double>(d.com_n)) : 0.0;
-  out.com_max_error = d.com_max;
+  d.monitor.fill(out, d.sim->time());
   out.com_retarget_rms_error = d.retarget_n > 0 ? std::sqrt(d.retarget_sq / static_cast<double>(d.retarget_n)) : 0.0;
-  out.zmp_in_support_share =
-      d.zmp_steps > 0 ? static_cast<double>(d.zmp_inside) / static_cast<double>(d.zmp_steps) : 0.0;
-  out.worst_position_margin = d.worst_position;
-  out.worst_torque_margin = d.worst_torque;
-  out.worst_servo_effort_ratio = d.worst_effort;
-  out.controller_median = percentile(d.controller_times, 0.5);
-  out.controller_p99 = percentile(d.controller_times, 0.99);
-  out.controller_max = d.controller_times.empty()
-                           ? 0.0
-                           : *std::max_element(d.controller_times.begin(), d.controller_times.end());
-  out.real_time_factor = d.wall > 0.0 ? out.duration / d.wall : 0.0;
   out.controller_failures = d.wbc->failures();
   out.stabilizer_saturated = d.saturated;
   out.stabilizer_fallbacks = d.stab.counters().fallbacks;

@@ -7,33 +7,19 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sim/closed_loop.hpp"
+
 namespace locoman::sim {
+
+using detail::flatten;
+using detail::yawOf;
 
 namespace {
 
 Eigen::Matrix3d yawRotation(double yaw) { return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
 
-double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
-
-// A flat pose on the ground: the yaw of `pose`, z = height.
-Eigen::Isometry3d flatten(const Eigen::Isometry3d& pose, double height) {
-  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
-  out.linear() = yawRotation(yawOf(pose.linear()));
-  out.translation() << pose.translation().x(), pose.translation().y(), height;
-  return out;
-}
-
 double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-}
-
-double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double pos = p * static_cast<double>(values.size() - 1);
-  const auto i = static_cast<std::size_t>(pos);
-  const double f = pos - static_cast<double>(i);
-  return i + 1 < values.size() ? values[i] * (1.0 - f) + values[i + 1] * f : values[i];
 }
 
 }  // namespace
@@ -170,19 +156,11 @@ struct WalkingSimulation::Impl {
   stabilizer::SupportPolygon polygon;
   stabilizer::FootRectangle foot_rect;
   WalkSample sample;
-  bool fallen = false;
-  double fall_time = -1.0;
-  std::string fall_reason;
-  // Statistics.
+  detail::LoopMonitor monitor;  // physics period, logged state, fall checks, summary statistics
+  // Walking statistics.
   Eigen::Vector2d start_xy = Eigen::Vector2d::Zero(), last_xy = Eigen::Vector2d::Zero();
   double start_heading = 0.0;
   double distance = 0.0;
-  double com_sq = 0.0, com_max = 0.0;
-  long com_n = 0;
-  long zmp_steps = 0, zmp_inside = 0;
-  double worst_position = 1e9, worst_torque = 1e9, worst_effort = 0.0;
-  std::vector<double> controller_times;
-  double wall = 0.0;
 
   Impl(const model::RobotModel& m, const WalkSettings& settings, gait::CommandSchedule c)
       : model(m), s(settings), commands(std::move(c)) {}
@@ -288,14 +266,14 @@ WalkingSimulation::WalkingSimulation(const model::RobotModel& model, const WalkS
   d.start_xy = d.q.head<2>();
   d.last_xy = d.start_xy;
   d.start_heading = 0.5 * (settings.left_foot.z() + settings.right_foot.z());
-  d.controller_times.reserve(1 << 16);
+  d.monitor.configure(model, settings.sole, settings.frames, settings.fall);
 }
 
 WalkingSimulation::~WalkingSimulation() = default;
 
 bool WalkingSimulation::tick() {
   Impl& d = *impl_;
-  if (d.fallen) return false;
+  if (d.monitor.fallen()) return false;
   const auto wall0 = std::chrono::steady_clock::now();
   const model::RobotModel& model = d.model;
   d.sim->state(d.q, d.v);
@@ -439,27 +417,7 @@ bool WalkingSimulation::tick() {
   double controller_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
 
   // --- physics over the control period.
-  Eigen::Vector2d moment = Eigen::Vector2d::Zero();
-  double force = 0.0, effort_ratio = 0.0;
-  bool all_inside = true;
-  std::string reason;
-  for (int k = 0; k < d.steps_per_tick; ++k) {
-    d.sim->step();
-    const ContactState& c = d.sim->contacts();
-    moment += c.total_force * c.zmp;
-    force += c.total_force;
-    for (int j = 0; j < d.nj; ++j) {
-      effort_ratio = std::max(effort_ratio, std::abs(d.sim->jointEfforts()[j]) / d.sim->effortLimit()[j]);
-    }
-    if (c.foot_contact[0] || c.foot_contact[1]) {
-      const bool inside = insideSupport(c.zmp, d.s.sole, c.foot_contact[0], d.sim->framePose(d.s.frames.left_sole),
-                                        c.foot_contact[1], d.sim->framePose(d.s.frames.right_sole), 1e-6);
-      ++d.zmp_steps;
-      if (inside) ++d.zmp_inside;
-      all_inside = all_inside && inside;
-    }
-    if (c.other_contact && reason.empty()) reason = "link '" + c.other_link + "' touches the ground";
-  }
+  d.monitor.physics(*d.sim, d.steps_per_tick);
 
   // --- the gait generator advances to the next reference.
   const auto g0 = std::chrono::steady_clock::now();
@@ -471,57 +429,19 @@ bool WalkingSimulation::tick() {
   d.sim->state(d.q, d.v);
   d.kin.update(model, d.q, d.v);
   WalkSample& s = d.sample;
-  s.t = d.sim->time();
-  s.base_position = d.q.head<3>();
-  const Eigen::Matrix3d Rb = Eigen::Quaterniond(d.q[6], d.q[3], d.q[4], d.q[5]).normalized().toRotationMatrix();
-  s.base_rpy = Eigen::Vector3d(std::atan2(Rb(2, 1), Rb(2, 2)), std::asin(std::clamp(-Rb(2, 0), -1.0, 1.0)),
-                               std::atan2(Rb(1, 0), Rb(0, 0)));
   s.com_ref = com_ref;
-  s.com = d.kin.com();
   s.zmp_ref = zmp_ref;
-  s.zmp = force > 0.0 ? Eigen::Vector2d(moment / force) : Eigen::Vector2d(s.com.head<2>());
-  s.contact[0] = d.sim->contacts().foot_contact[0];
-  s.contact[1] = d.sim->contacts().foot_contact[1];
-  s.zmp_in_support = all_inside;
   s.controller_time = controller_time;
   s.torque_margin = cmd.torque_margin;
-  s.servo_effort_ratio = effort_ratio;
-  double margin = 1e9;
-  const auto& lim = model.limits();
-  for (int j = 0; j < d.nj; ++j) {
-    if (std::isfinite(lim.lower[j])) margin = std::min(margin, d.q[7 + j] - lim.lower[j]);
-    if (std::isfinite(lim.upper[j])) margin = std::min(margin, lim.upper[j] - d.q[7 + j]);
-  }
-  s.position_margin = margin;
-  const double tilt = std::acos(std::clamp(Rb(2, 2), -1.0, 1.0));
-  if (reason.empty() && s.base_position.z() < d.s.fall.min_base_height) {
-    reason = "base height " + std::to_string(s.base_position.z()) + " m below " +
-             std::to_string(d.s.fall.min_base_height) + " m";
-  }
-  if (reason.empty() && tilt > d.s.fall.max_base_tilt) {
-    reason = "base tilt " + std::to_string(tilt) + " rad above " + std::to_string(d.s.fall.max_base_tilt) + " rad";
-  }
-  s.fallen = !reason.empty();
-  if (s.fallen) {
-    d.fallen = true;
-    d.fall_time = s.t;
-    d.fall_reason = reason;
-  }
+  d.monitor.observe(*d.sim, d.q, d.kin.com(), s);
 
   // --- statistics.
   const Eigen::Vector2d xy = s.base_position.head<2>();
   d.distance += (xy - d.last_xy).norm();
   d.last_xy = xy;
-  const double e = (s.com - s.com_ref).norm();
-  d.com_sq += e * e;
-  d.com_max = std::max(d.com_max, e);
-  ++d.com_n;
-  d.worst_position = std::min(d.worst_position, margin);
-  d.worst_torque = std::min(d.worst_torque, cmd.torque_margin);
-  d.worst_effort = std::max(d.worst_effort, effort_ratio);
-  d.controller_times.push_back(controller_time);
-  d.wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  return !d.fallen;
+  d.monitor.record(s);
+  d.monitor.addWallTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+  return !d.monitor.fallen();
 }
 
 void WalkingSimulation::run(double duration, const std::function<void(const WalkSample&)>& on_sample) {
@@ -558,24 +478,9 @@ WalkSummary WalkingSimulation::summary() const {
     path += std::hypot(c.vx, c.vy) * h;
   }
   out.unicycle_end = Eigen::Vector3d(x, y, th);
+  d.monitor.fill(out, out.duration);
   out.unicycle_path = path;
   out.end_error = (d.last_xy - Eigen::Vector2d(x, y)).norm();
-  out.fell = d.fallen;
-  out.fall_time = d.fall_time;
-  out.fall_reason = d.fall_reason;
-  out.com_rms_error = d.com_n > 0 ? std::sqrt(d.com_sq / static_cast<double>(d.com_n)) : 0.0;
-  out.com_max_error = d.com_max;
-  out.zmp_in_support_share =
-      d.zmp_steps > 0 ? static_cast<double>(d.zmp_inside) / static_cast<double>(d.zmp_steps) : 0.0;
-  out.worst_position_margin = d.worst_position;
-  out.worst_torque_margin = d.worst_torque;
-  out.worst_servo_effort_ratio = d.worst_effort;
-  out.controller_median = percentile(d.controller_times, 0.5);
-  out.controller_p99 = percentile(d.controller_times, 0.99);
-  out.controller_max = d.controller_times.empty()
-                           ? 0.0
-                           : *std::max_element(d.controller_times.begin(), d.controller_times.end());
-  out.real_time_factor = d.wall > 0.0 ? out.duration / d.wall : 0.0;
   out.controller_failures = d.wbc->failures();
   out.gait_failures = d.gait.qpFailures();
   out.gait_saturations = d.gait.saturations();

@@ -45,6 +45,37 @@ inline constexpr std::array<std::string_view, kNumJoints> kJointNames = {
     "jRightHip", "jRightKnee", "jRightAnkle", "jRightBallFoot",
     "jLeftHip", "jLeftKnee", "jLeftAnkle", "jLeftBallFoot"};
 
+/// \brief The parent and child segment of each MVN joint (MVN's model; the network stream's type 20 identifies
+/// joints by these connection points), in joint order.
+struct JointSegments {
+  Segment parent;
+  Segment child;
+};
+inline constexpr std::array<JointSegments, kNumJoints> kJointSegments = {{
+    {Segment::kPelvis, Segment::kL5},
+    {Segment::kL5, Segment::kL3},
+    {Segment::kL3, Segment::kT12},
+    {Segment::kT12, Segment::kT8},
+    {Segment::kT8, Segment::kNeck},
+    {Segment::kNeck, Segment::kHead},
+    {Segment::kT8, Segment::kRightShoulder},
+    {Segment::kRightShoulder, Segment::kRightUpperArm},
+    {Segment::kRightUpperArm, Segment::kRightForeArm},
+    {Segment::kRightForeArm, Segment::kRightHand},
+    {Segment::kT8, Segment::kLeftShoulder},
+    {Segment::kLeftShoulder, Segment::kLeftUpperArm},
+    {Segment::kLeftUpperArm, Segment::kLeftForeArm},
+    {Segment::kLeftForeArm, Segment::kLeftHand},
+    {Segment::kPelvis, Segment::kRightUpperLeg},
+    {Segment::kRightUpperLeg, Segment::kRightLowerLeg},
+    {Segment::kRightLowerLeg, Segment::kRightFoot},
+    {Segment::kRightFoot, Segment::kRightToe},
+    {Segment::kPelvis, Segment::kLeftUpperLeg},
+    {Segment::kLeftUpperLeg, Segment::kLeftLowerLeg},
+    {Segment::kLeftLowerLeg, Segment::kLeftFoot},
+    {Segment::kLeftFoot, Segment::kLeftToe},
+}};
+
 /// \brief One sample of the human motion. A source fills what it has and says so in the has_* flags.
 struct HumanSample {
   double t = 0.0;  ///< s, from the start of the stream (or the source's own clock)

@@ -30,13 +30,8 @@ inline constexpr int kMaxDatagramsPerSample = 64;  ///< datagram indices 0..63 a
 enum class MessageType : std::uint8_t { kPose = 0, kJointAngles = 1, kCenterOfMass = 2 };
 inline constexpr int kNumMessageTypes = 3;
 
-/// \brief The parent and child segment of each MVN joint (types 20 identify joints by their
-/// connection points, whose segment is point ID / 256, segment ID = index + 1).
-struct JointSegments {
-  Segment parent;
-  Segment child;
-};
-extern const std::array<JointSegments, kNumJoints> kJointSegments;
+// Types 20 identify joints by their connection points, whose segment is point ID / 256 (segment ID = index + 1):
+// mocap::kJointSegments (human_motion.hpp) maps them back.
 
 /// \brief The 24-byte datagram header, decoded.
 struct Header {

@@ -1,0 +1,83 @@
+#pragma once
+// Private to module sim: what both closed loops (WalkingSimulation, RetargetingSimulation) measure in the same
+// way: the physics steps of a control period (centre of pressure, ZMP inside the support, servo efforts, other
+// links on the ground), the logged state and the fall checks, and the statistics of the summaries.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "locoman/model/robot_description.hpp"
+#include "locoman/model/robot_model.hpp"
+#include "locoman/sim/simulator.hpp"
+#include "locoman/sim/walking.hpp"
+
+namespace locoman::sim::detail {
+
+[[nodiscard]] double yawOf(const Eigen::Matrix3d& R) noexcept;
+/// \brief A flat pose on the ground: the yaw of `pose`, z = height.
+[[nodiscard]] Eigen::Isometry3d flatten(const Eigen::Isometry3d& pose, double height) noexcept;
+/// \brief Linear interpolation between order statistics, p in [0, 1]; 0 for no values.
+[[nodiscard]] double percentile(std::vector<double> values, double p);
+
+class LoopMonitor {
+ public:
+  /// \brief Setup (allocates the timing log: `time_log` ticks, a ring beyond).
+  void configure(const model::RobotModel& model, const model::SoleGeometry& sole, const model::RobotFrames& frames,
+                 const FallSettings& fall, std::size_t time_log = 60000);
+
+  /// \brief Runs `steps` physics steps of one control period. Allocation-free.
+  void physics(Simulator& sim, int steps) noexcept;
+  /// \brief Fills the measured fields of `s` from the state after the period (q: nq, com: world) and checks for a
+  /// fall; returns true once fallen. Allocation-free.
+  bool observe(const Simulator& sim, const Eigen::VectorXd& q, const Eigen::Vector3d& com, WalkSample& s) noexcept;
+  /// \brief Accumulates the summary statistics of a logged tick. Allocation-free.
+  void record(const WalkSample& s) noexcept;
+  void addWallTime(double seconds) noexcept { wall_ += seconds; }
+
+  [[nodiscard]] bool fallen() const noexcept { return fallen_; }
+  /// \brief The common fields of a summary (WalkSummary, RetargetSummary), duration = simulated time.
+  template <class Summary>
+  void fill(Summary& out, double duration) const {
+    out.duration = duration;
+    out.fell = fallen_;
+    out.fall_time = fall_time_;
+    if (fallen_) out.fall_reason = fall_reason_.data();
+    out.com_rms_error = com_n_ > 0 ? std::sqrt(com_sq_ / static_cast<double>(com_n_)) : 0.0;
+    out.com_max_error = com_max_;
+    out.zmp_in_support_share =
+        zmp_steps_ > 0 ? static_cast<double>(zmp_inside_) / static_cast<double>(zmp_steps_) : 0.0;
+    out.worst_position_margin = worst_position_;
+    out.worst_torque_margin = worst_torque_;
+    out.worst_servo_effort_ratio = worst_effort_;
+    out.controller_median = percentile(controller_times_, 0.5);
+    out.controller_p99 = percentile(controller_times_, 0.99);
+    out.controller_max = percentile(controller_times_, 1.0);
+    out.real_time_factor = wall_ > 0.0 ? duration / wall_ : 0.0;
+  }
+
+ private:
+  const model::RobotModel* model_ = nullptr;
+  model::SoleGeometry sole_;
+  model::RobotFrames frames_;
+  FallSettings fall_;
+  // The period being measured.
+  Eigen::Vector2d moment_ = Eigen::Vector2d::Zero();
+  double force_ = 0.0, effort_ratio_ = 0.0;
+  bool all_inside_ = true, other_link_ = false;
+  // Fall.
+  bool fallen_ = false;
+  double fall_time_ = -1.0;
+  std::array<char, 160> fall_reason_{};
+  // Statistics.
+  double com_sq_ = 0.0, com_max_ = 0.0;
+  long com_n_ = 0, zmp_steps_ = 0, zmp_inside_ = 0;
+  double worst_position_ = 1e9, worst_torque_ = 1e9, worst_effort_ = 0.0;
+  std::vector<double> controller_times_;
+  std::size_t time_capacity_ = 0, time_cursor_ = 0;
+  double wall_ = 0.0;
+};
+
+}  // namespace locoman::sim::detail
