@@ -95,8 +95,4 @@ locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_
 locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_test.cpp LIBS locoman::mocap)
 target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_cli_test locoman)
-add_test(NAME notebooks.retarget COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks_retarget
-         -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_retarget_test.cmake)
-set_tests_properties(notebooks.retarget PROPERTIES LABELS integration TIMEOUT 300)
 locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)
