@@ -2,7 +2,6 @@
 """Plot a `locoman sim walk` output folder: desired and measured CoM and ZMP over the footsteps (top), and the same
 against time (bottom), with the fall marked. Usage: plot_walk.py DIR [--out FILE.png]. Needs matplotlib and pandas."""
 import argparse
-import math
 import os
 import sys
 
@@ -12,13 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-
-def footprint(ax, x, y, theta, length, width, dx, dy, color):
-    c, s = math.cos(theta), math.sin(theta)
-    corners = [(-length / 2, -width / 2), (length / 2, -width / 2), (length / 2, width / 2), (-length / 2, width / 2)]
-    pts = [(x + c * (px + dx) - s * (py + dy), y + s * (px + dx) + c * (py + dy)) for px, py in corners]
-    pts.append(pts[0])
-    ax.plot([p[0] for p in pts], [p[1] for p in pts], color=color, linewidth=0.8)
+from plot_gait import footprint  # noqa: E402  (same folder)
 
 
 def plot(directory, out, sole=(0.195, 0.095, 0.0315, 0.004)):
