@@ -22,35 +22,17 @@ namespace {
 
 using namespace locoman;
 
-const io::Robot& robot() {
-  static const io::Robot r = io::loadRobot(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/robot.yaml");
-  return r;
+// The shipped walking configuration: its robot and its controller tasks (problems/icub/walk.yaml).
+const io::WalkConfig& walkConfig() {
+  static const io::WalkConfig c = io::loadWalkConfig(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/walk.yaml");
+  return c;
 }
-
-wbc::ControllerSettings walkingTasks() {
-  auto task = [](const char* name, wbc::TaskType type, const char* frame, double gain, double weight) {
-    wbc::TaskSettings t;
-    t.name = name;
-    t.type = type;
-    t.frame = frame;
-    t.gain = gain;
-    t.weight = weight;
-    return t;
-  };
-  wbc::ControllerSettings s;
-  s.tasks = {task("com", wbc::TaskType::kCom, "", 10, 10), task("left_foot", wbc::TaskType::kPose, "l_sole", 10, 10),
-             task("right_foot", wbc::TaskType::kPose, "r_sole", 10, 10),
-             task("waist", wbc::TaskType::kOrientation, "root_link", 5, 1),
-             task("torso", wbc::TaskType::kOrientation, "chest", 5, 1),
-             task("head", wbc::TaskType::kOrientation, "head", 5, 0.1),
-             task("posture", wbc::TaskType::kPosture, "", 5, 0.01)};
-  return s;
-}
+const io::Robot& robot() { return walkConfig().robot; }
 
 // A controller in single support on the left foot, its right foot and CoM moving along slow sinusoids.
 struct Scenario {
   const model::RobotModel& m = *robot().model;
-  wbc::WholeBodyController c{m, walkingTasks()};
+  wbc::WholeBodyController c{m, walkConfig().settings.wbc};
   model::KinematicsData kin = m.createData();
   Eigen::VectorXd q = robot().description.home->q, v = Eigen::VectorXd::Zero(m.nv());
   Eigen::Isometry3d L, R;
@@ -128,7 +110,7 @@ BENCHMARK(BM_WbcStep)->Iterations(5000);
 // walking forward at 0.15 m/s): kinematics update of the simulated state, reference and task targets, whole-body
 // step, gait-generator tick. The physics steps between ticks are run but not timed.
 void BM_ClosedLoopControlTick(benchmark::State& state) {
-  const io::WalkConfig config = io::loadWalkConfig(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/walk.yaml");
+  const io::WalkConfig& config = walkConfig();
   sim::WalkingSimulation walk(*config.robot.model, config.settings,
                               gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
   for (int k = 0; k < 150; ++k) (void)walk.tick();  // past the initial double support
