@@ -119,6 +119,10 @@ TEST_F(SimTest, StandingStillCarriesTheWeightUnderTheCom) {
   EXPECT_LT(v2.norm(), 0.05);
   // The servos hold the weight within their effort limits.
   for (int j = 0; j < m.nj(); ++j) EXPECT_LE(std::abs(sim.jointEfforts()[j]), sim.effortLimit()[j] + 1e-9);
+  // ... and none of them saturates: standing still needs well under the limits (the knees about half).
+  for (int j = 0; j < m.nj(); ++j) {
+    EXPECT_LT(std::abs(sim.jointEfforts()[j]), 0.9 * sim.effortLimit()[j]) << m.jointNames()[j];
+  }
 }
 
 TEST_F(SimTest, SupportPolygonTest) {

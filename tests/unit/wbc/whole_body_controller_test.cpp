@@ -216,8 +216,9 @@ void setHomeTargets(WholeBodyController& c, const model::RobotModel& m, const Ei
   c.setPostureTarget(c.taskIndex("posture"), q.tail(m.nj()));
 }
 
-// The controller's QP, handed to Ipopt, has the same optimum; the KKT conditions hold at the controller's answer.
-TEST_F(WbcTest, LevelQpAgreesWithIpoptAndSatisfiesKkt) {
+// The controller's QP is the task cost rebuilt here from the task Jacobians and errors (checked against finite
+// differences above), the gains, weights and feed-forwards; handed to Ipopt it has the same optimum.
+TEST_F(WbcTest, LevelQpIsTheTaskCostAndAgreesWithIpopt) {
   const auto& m = model();
   for (bool strict : {false, true}) {
     WholeBodyController c(m, walkingTasks(strict));
@@ -226,6 +227,26 @@ TEST_F(WbcTest, LevelQpAgreesWithIpoptAndSatisfiesKkt) {
     const Command& cmd = c.step(q, Eigen::VectorXd::Zero(m.nv()));
     ASSERT_FALSE(cmd.held);
     ASSERT_EQ(cmd.levels_solved, c.numLevels());
+    if (!strict) {
+      // P = sum_i w_i J_i'J_i + reg I, q = -sum_i w_i J_i' r_i with r_i = feed-forward + gain_i e_i.
+      const ControllerSettings settings = walkingTasks(false);
+      Eigen::MatrixXd P = settings.regularization * Eigen::MatrixXd::Identity(m.nv(), m.nv());
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(m.nv());
+      for (int i = 0; i < c.numTasks(); ++i) {
+        if (!c.enabled(i)) continue;
+        const auto& t = c.task(i);
+        const Eigen::MatrixXd J = c.taskJacobian(i);
+        Eigen::VectorXd r = t.gain * c.taskError(i);
+        if (t.type == TaskType::kCom) r += Eigen::Vector3d(0.05, 0.0, 0.0);
+        P += t.weight * J.transpose() * J;
+        g -= t.weight * J.transpose() * r;
+      }
+      const qp::Problem& level = c.levelProblem(0);
+      const Eigen::MatrixXd upper = Eigen::MatrixXd(level.P);
+      const Eigen::MatrixXd full = upper + upper.transpose() - Eigen::MatrixXd(upper.diagonal().asDiagonal());
+      EXPECT_LT((full - P).lpNorm<Eigen::Infinity>(), 1e-9 * std::max(1.0, P.lpNorm<Eigen::Infinity>()));
+      EXPECT_LT((level.q - g).lpNorm<Eigen::Infinity>(), 1e-9 * std::max(1.0, g.lpNorm<Eigen::Infinity>()));
+    }
     const qp::Problem& last = c.levelProblem(c.numLevels() - 1);
     auto ipopt = qp::makeSolver("ipopt");
     qp::Settings s;
