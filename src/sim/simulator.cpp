@@ -13,6 +13,7 @@
 #include <dart/simulation/World.hpp>
 
 #include <cmath>
+#include <limits>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -37,6 +38,10 @@ void SimulatorSettings::validate() const {
   positive(contact_force_threshold, "contact_force_threshold");
   positive(default_effort_limit, "default_effort_limit");
   positive(default_velocity_limit, "default_velocity_limit");
+  if (servo != "contact_chains" && servo != "all" && servo != "implicit_pd") {
+    throw std::invalid_argument("sim: servo must be contact_chains, all or implicit_pd, got '" + servo + "'");
+  }
+  positive(servo_position_gain, "servo_position_gain");
   positive(servo_full_effort_error, "servo_full_effort_error");
   positive(servo_time_constant, "servo_time_constant");
   if (!(joint_damping >= 0.0)) throw std::invalid_argument("sim: joint_damping must be >= 0");
@@ -56,6 +61,7 @@ struct Simulator::Impl {
   Eigen::VectorXd command, effort, vmax, efforts;
   std::vector<double> urdf_damping;
   std::vector<bool> saturated;
+  std::vector<bool> constraint_servo;  // configuration order
   Eigen::VectorXd q_ref, kp, kd;  // servo reference (rad) and gains (N m/rad, N m s/rad)
   ContactState contacts;
   Impl(const model::RobotModel& m, const SimulatorSettings& settings) : model(m), s(settings) {}
@@ -169,14 +175,32 @@ void Simulator::Impl::build() {
     urdf_damping.push_back(joint->getDampingCoefficient(0) + s.joint_damping);
   }
   robot->setSelfCollisionCheck(false);
+  std::vector<bool> chain(nj, false);
 
   for (int side = 0; side < 2; ++side) {
     const std::string& link = side == 0 ? s.left_foot_link : s.right_foot_link;
     auto it = links.find(link);
     if (it == links.end()) throw std::runtime_error("sim: unknown foot link '" + link + "'");
     foot_body[side] = it->second.first;
+    // The joints of the chain from this foot up to the floating base.
+    for (dd::BodyNode* b = foot_body[side]; b != nullptr && b->getParentJoint() != root; b = b->getParentBodyNode()) {
+      for (int j = 0; j < nj; ++j) {
+        if (joints[j] == b->getParentJoint()) chain[j] = true;
+      }
+    }
     for (const std::string& frame : {s.left_sole_frame, s.right_sole_frame}) {
       if (links.find(frame) == links.end()) throw std::runtime_error("sim: unknown sole frame '" + frame + "'");
+    }
+  }
+  constraint_servo.assign(nj, false);
+  for (int j = 0; j < nj; ++j) {
+    constraint_servo[j] = s.servo == "all" || (s.servo == "contact_chains" && chain[j]);
+    if (constraint_servo[j]) {
+      // A velocity servo in the constraint solver; its force bounds are the effort limits.
+      joints[j]->setActuatorType(dd::Joint::SERVO);
+      const double bound = s.servo_saturation ? effort[j] : std::numeric_limits<double>::infinity();
+      joints[j]->setForceLowerLimit(0, -bound);
+      joints[j]->setForceUpperLimit(0, bound);
     }
   }
 
@@ -252,9 +276,11 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
     d.kp[j] = d.effort[j] / d.s.servo_full_effort_error;
     d.kd[j] = d.kp[j] * d.s.servo_time_constant;
     d.q_ref[j] = q[7 + j];
-    d.joints[j]->setSpringStiffness(0, d.kp[j]);
-    d.joints[j]->setDampingCoefficient(0, d.kd[j] + d.urdf_damping[j]);
+    const bool pd = !d.constraint_servo[j];
+    d.joints[j]->setSpringStiffness(0, pd ? d.kp[j] : 0.0);
+    d.joints[j]->setDampingCoefficient(0, (pd ? d.kd[j] : 0.0) + d.urdf_damping[j]);
     d.joints[j]->setRestPosition(0, d.q_ref[j]);
+    d.joints[j]->setCommand(0, 0.0);
   }
   d.saturated.assign(d.joints.size(), false);
   d.world->reset();
@@ -290,6 +316,12 @@ void Simulator::step() noexcept {
     const double qd = d.robot->getVelocity(d.dof[i]);
     // The reference integrates the velocity command, within the joint's range.
     d.q_ref[j] = std::clamp(d.q_ref[j] + dt * d.command[j], lim.lower[j], lim.upper[j]);
+    if (d.constraint_servo[i]) {
+      // The constraint solver holds the joint velocity at the command (within the effort limits); DART resets commands after every step: the servo velocity is set each step.
+      joint->setCommand(0, std::clamp(d.command[j] + d.s.servo_position_gain * (d.q_ref[j] - q), -d.vmax[j],
+                                      d.vmax[j]));
+      continue;
+    }
     // tau = kp (q_ref - q) + kd (qdot_cmd - qdot). In the linear range DART integrates the spring -kp (q - q_ref)
     // and the damper -kd qdot implicitly (stiff servos stay stable) and kd qdot_cmd is applied as a force; where
     // the PD would exceed the effort limit the actuator is saturated: a constant torque at the limit.
@@ -310,6 +342,9 @@ void Simulator::step() noexcept {
     }
   }
   d.world->step();
+  for (std::size_t i = 0; i < d.joints.size(); ++i) {
+    if (d.constraint_servo[i]) d.efforts[static_cast<int>(i)] = d.joints[i]->getConstraintImpulse(0) / dt;
+  }
   d.updateContacts();
 }
 
@@ -373,6 +408,7 @@ const ContactState& Simulator::contacts() const noexcept { return impl_->contact
 double Simulator::time() const noexcept { return impl_->world->getTime(); }
 const Eigen::VectorXd& Simulator::jointEfforts() const noexcept { return impl_->efforts; }
 const Eigen::VectorXd& Simulator::effortLimit() const noexcept { return impl_->effort; }
+const std::vector<bool>& Simulator::constraintServos() const noexcept { return impl_->constraint_servo; }
 const Eigen::VectorXd& Simulator::velocityLimit() const noexcept { return impl_->vmax; }
 int Simulator::numBodies() const noexcept { return static_cast<int>(impl_->robot->getNumBodyNodes()); }
 double Simulator::totalMass() const noexcept { return impl_->robot->getMass(); }

@@ -1,7 +1,16 @@
 #pragma once
 /// \file
 /// \brief A DART physics world for a locoman robot: a ground plane, the robot with a free floating base, contacts
-/// on its collision shapes, and joints driven by velocity servos within the URDF effort limits.
+/// on its collision shapes, and joints driven by position servos within the URDF effort limits.
+///
+/// Servos. A joint of a chain that the ground closes (from the floating base to a foot link) is a velocity servo
+/// solved by DART's constraint solver together with the contacts (Joint::SERVO: the joint velocity equals
+/// v_ff + servo_position_gain (q_ref - q) unless that needs more than the effort limit, which then bounds the
+/// force), so its stiffness holds while the foot is loaded. DART's implicit joint spring-damper is not seen by the
+/// contact LCP: measured on iCub standing, a knee delivered 9.4 N m where its spring was deflected by 20.7 N m, and
+/// a stance ankle roll in single support 14 N m where its spring was deflected by 205 N m (the robot rolled over
+/// its stance foot). Joints of free subtrees (arms, head, torso) keep the cheaper implicit PD, where that error is
+/// below 5 %: every servo row costs one impulse propagation through the skeleton per step.
 ///
 /// The robot is DART's skeleton of the URDF with every fixed joint merged into its parent (one body per movable
 /// joint, masses, centres of mass, inertias and collision shapes combined exactly), so the dynamics runs on
@@ -29,9 +38,13 @@ struct SimulatorSettings {
   double contact_force_threshold = 10.0;   ///< N: a foot is in contact above this normal force
   double default_effort_limit = 40.0;      ///< N m for joints whose URDF gives none
   double default_velocity_limit = 3.0;     ///< rad/s for joints whose URDF gives none
-  double servo_full_effort_error = 0.01;   ///< rad: the servo's P term reaches the effort limit at this error
-  double servo_time_constant = 0.005;      ///< s: kd = kp * this
-  bool servo_saturation = true;            ///< saturate the servo torque at the effort limit
+  /// Which joints are constraint (velocity) servos: "contact_chains" (the joints from the floating base to the
+  /// foot links; the others implicit PD), "all", or "implicit_pd" (none; not stiff inside the contact chains).
+  std::string servo = "contact_chains";
+  double servo_position_gain = 100.0;      ///< 1/s: constraint servos, v = v_ff + gain (q_ref - q)
+  double servo_full_effort_error = 0.01;   ///< rad: implicit PD servos, the P term reaches the effort limit here
+  double servo_time_constant = 0.005;      ///< s: implicit PD servos, kd = kp * this
+  bool servo_saturation = true;            ///< bound the servo torque by the effort limit (false: unbounded)
   double joint_damping = 0.0;              ///< N m s/rad added to every joint (the URDF's own damping is kept)
   void validate() const;  ///< throws std::invalid_argument naming the bad field
 };
@@ -69,10 +82,14 @@ class Simulator {
   void state(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v) const noexcept;
   [[nodiscard]] const ContactState& contacts() const noexcept;
   [[nodiscard]] double time() const noexcept;
-  /// \brief Joint efforts (N m) the servos applied in the last step.
+  /// \brief Joint efforts (N m) of the last step: constraint servos, the impulse the constraint solver applied
+  /// (exact, joint-limit impulses included); implicit PD servos, kp (q_ref - q) + kd (v_ff - qdot) at the start of
+  /// the step (not what DART applied where the joint is inside a contact chain, see the file comment).
   [[nodiscard]] const Eigen::VectorXd& jointEfforts() const noexcept;
   [[nodiscard]] const Eigen::VectorXd& effortLimit() const noexcept;
   [[nodiscard]] const Eigen::VectorXd& velocityLimit() const noexcept;
+  /// \brief Per joint (configuration order): true where the joint is a constraint servo.
+  [[nodiscard]] const std::vector<bool>& constraintServos() const noexcept;
   /// \brief Bodies of the merged skeleton (for tests): total mass (kg) and CoM (world) at the current state.
   [[nodiscard]] int numBodies() const noexcept;
   [[nodiscard]] double totalMass() const noexcept;
