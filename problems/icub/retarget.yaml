@@ -65,9 +65,14 @@ sim:                               # include/locoman/sim/simulator.hpp
   time_step: 0.001                 # s
   friction: 1.0
   contact_force_threshold: 10.0    # N
-  servo_full_effort_error: 0.01    # rad: the servo's P term reaches the effort limit at this error
+  servo: contact_chains            # the joints from the base to the feet are velocity servos in DART's
+                                   # constraint solver, force-bounded by the effort limits; the others implicit PD
+                                   # (or all | implicit_pd: DART's implicit spring is not seen by the contact
+                                   # solver, the stance leg is ~10x softer; include/locoman/sim/simulator.hpp)
+  servo_position_gain: 100.0       # 1/s: constraint servos track v_ff + gain (q_ref - q)
+  servo_full_effort_error: 0.01    # rad: implicit PD servos, P term reaches the effort limit at this error
   servo_time_constant: 0.005       # s: kd = kp * this
-  servo_saturation: true           # optional: the servo torque saturates at the URDF effort limit
+  servo_saturation: true           # optional: the servo torque is bounded by the URDF effort limit
 
 fall:
   min_base_height: 0.35            # m

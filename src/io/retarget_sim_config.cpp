@@ -167,10 +167,17 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
     sm.time_step = m.positive("time_step");
     sm.friction = m.positive("friction");
     sm.contact_force_threshold = m.positive("contact_force_threshold");
+    sm.servo = m.string("servo");
+    sm.servo_position_gain = m.positive("servo_position_gain");
     sm.servo_full_effort_error = m.positive("servo_full_effort_error");
     sm.servo_time_constant = m.positive("servo_time_constant");
     sm.servo_saturation = m.boolean("servo_saturation", true);
     m.finish();
+    try {
+      sm.validate();
+    } catch (const std::invalid_argument& e) {
+      throw m.error("servo", e.what());
+    }
   }
   {
     MapReader m = root.map("fall");

@@ -105,6 +105,8 @@ WalkConfig loadWalkConfig(const std::string& path) {
     p.time_step = m.positive("time_step");
     p.friction = m.positive("friction");
     p.contact_force_threshold = m.positive("contact_force_threshold");
+    p.servo = m.string("servo");
+    p.servo_position_gain = m.positive("servo_position_gain");
     p.servo_full_effort_error = m.positive("servo_full_effort_error");
     p.servo_time_constant = m.positive("servo_time_constant");
     p.servo_saturation = m.boolean("servo_saturation", true);
@@ -123,10 +125,10 @@ WalkConfig loadWalkConfig(const std::string& path) {
       const std::string what = e.what();
       std::string key = "time_step";
       for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
-                            "joint_damping"}) {
+                            "joint_damping", "servo_position_gain", "servo must"}) {
         if (what.find(k) != std::string::npos) key = k;
       }
-      throw m.error(key, what);
+      throw m.error(key == "servo must" ? "servo" : key, what);
     }
   }
   {
@@ -172,6 +174,8 @@ std::string walkConfigYaml(const WalkConfig& c) {
     << "  time_step: " << s.sim.time_step << "\n"
     << "  friction: " << s.sim.friction << "\n"
     << "  contact_force_threshold: " << s.sim.contact_force_threshold << "\n"
+    << "  servo: " << s.sim.servo << "\n"
+    << "  servo_position_gain: " << s.sim.servo_position_gain << "\n"
     << "  servo_full_effort_error: " << s.sim.servo_full_effort_error << "\n"
     << "  servo_time_constant: " << s.sim.servo_time_constant << "\n"
     << "  servo_saturation: " << (s.sim.servo_saturation ? "true" : "false") << "\n"

@@ -351,6 +351,8 @@ void Simulator::step() noexcept {
 void Simulator::Impl::updateContacts() noexcept {
   ContactState& c = contacts;
   c.foot_force[0] = c.foot_force[1] = 0.0;
+  c.foot_wrench[0].setZero();
+  c.foot_wrench[1].setZero();
   Eigen::Vector2d moment[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   Eigen::Vector2d total_moment = Eigen::Vector2d::Zero();
   c.total_force = 0.0;
@@ -374,6 +376,10 @@ void Simulator::Impl::updateContacts() noexcept {
       const int side = body == foot_body[0] ? 0 : 1;
       c.foot_force[side] += fz;
       moment[side] += fz * p;
+      // The constraint force of one contact, turned so that its normal component pushes the foot up.
+      const Eigen::Vector3d f = contact.force.z() >= 0.0 ? contact.force : Eigen::Vector3d(-contact.force);
+      c.foot_wrench[side].head<3>() += f;
+      c.foot_wrench[side].tail<3>() += contact.point.cross(f);
     } else if (!c.other_contact) {
       c.other_contact = true;
       c.other_link.append(body->getName());

@@ -153,7 +153,7 @@ expect_contains("walk_typo.yaml:")
 expect_contains("simulation.servo_time_constnt")
 
 # The README's main job, as written there, succeeds (the robot does not fall).
-set(main_walk "sim walk --config problems/icub/walk.yaml --commands problems/icub/commands/walk_demo.csv --duration 16 --out out/walk")
+set(main_walk "sim walk --config problems/icub/walk.yaml --commands problems/icub/commands/walk_demo.csv --duration 33 --out out/walk")
 string(FIND "${readme}" "locoman ${main_walk} && /usr/bin/python3 scripts/plot_walk.py out/walk" pos)
 if(pos EQUAL -1)
   message(FATAL_ERROR "README.md's main command no longer runs: locoman ${main_walk}")

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "locoman/io/walk_config.hpp"
 #include "../support/test_paths.hpp"
@@ -18,20 +19,47 @@ struct Outcome {
   WalkSummary summary;
   double com_drift = 0.0;  // max |com - com at the first tick|, m
   bool limits_held = true;
+  double base_turn = 0.0;  // rad, the base's yaw change from the first tick to the last (unwrapped)
+  double feet_heading = 0.0;  // rad, the mean orientation of the gait's last left and right footsteps
 };
 
-Outcome simulate(const gait::CommandSchedule& commands, double duration) {
-  WalkingSimulation walk(*config().robot.model, config().settings, commands);
+Outcome simulate(const gait::CommandSchedule& commands, double duration, bool state_feedback = false) {
+  WalkSettings settings = config().settings;
+  settings.state_feedback = state_feedback;
+  WalkingSimulation walk(*config().robot.model, settings, commands);
   Outcome r;
   Eigen::Vector3d com0 = Eigen::Vector3d::Zero();
+  double last_yaw = 0.0;
   int n = 0;
   walk.run(duration, [&](const WalkSample& s) {
-    if (n++ == 0) com0 = s.com;
+    if (n++ == 0) {
+      com0 = s.com;
+      last_yaw = s.base_rpy.z();
+    }
     r.com_drift = std::max(r.com_drift, (s.com - com0).norm());
     r.limits_held = r.limits_held && s.position_margin >= 0.0;
+    r.base_turn += std::remainder(s.base_rpy.z() - last_yaw, 2.0 * M_PI);
+    last_yaw = s.base_rpy.z();
   });
   r.summary = walk.summary();
+  const auto& steps = walk.gait().footsteps();
+  if (steps.size() >= 2) r.feet_heading = 0.5 * (steps[steps.size() - 1].theta + steps[steps.size() - 2].theta);
   return r;
+}
+
+// The acceptance for every walking scenario: no fall, joint limits never exceeded, CoM tracked within 2 cm
+// RMS, the measured ZMP inside the support polygon in at least 95 % of the samples, the base ends within 0.2 m or
+// a quarter of the path (whichever is larger) of the commanded unicycle's end, no failed solve.
+void expectWalked(const Outcome& r) {
+  const WalkSummary& s = r.summary;
+  ASSERT_FALSE(s.fell) << s.fall_reason << " at " << s.fall_time;
+  EXPECT_TRUE(r.limits_held);
+  EXPECT_GT(s.worst_position_margin, 0.0);
+  EXPECT_LT(s.com_rms_error, 0.02);
+  EXPECT_GE(s.zmp_in_support_share, 0.95);
+  EXPECT_LT(s.end_error, std::max(0.2, 0.25 * s.unicycle_path));
+  EXPECT_EQ(s.controller_failures, 0);
+  EXPECT_EQ(s.gait_failures, 0);
 }
 
 TEST(WalkingSim, StandingStillForTenSecondsKeepsTheComWithinOneCentimetre) {
@@ -44,22 +72,52 @@ TEST(WalkingSim, StandingStillForTenSecondsKeepsTheComWithinOneCentimetre) {
   EXPECT_EQ(r.summary.controller_failures, 0);
 }
 
-// 3 m forward at 0.15 m/s, then a stop: no fall, joint limits never exceeded, CoM tracked within 2 cm RMS, the
-// measured ZMP inside the support polygon in at least 95 % of the samples, and the base ends within 0.2 m or a
-// quarter of the path (whichever is larger) of the commanded unicycle's end.
+// 3 m forward at 0.15 m/s, then a stop.
 TEST(WalkingSim, ThreeMetresForward) {
   const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 26.0);
-  const WalkSummary& s = r.summary;
-  ASSERT_FALSE(s.fell) << s.fall_reason << " at " << s.fall_time;
-  EXPECT_TRUE(r.limits_held);
-  EXPECT_GT(s.worst_position_margin, 0.0);
-  EXPECT_LT(s.com_rms_error, 0.02);
-  EXPECT_GE(s.zmp_in_support_share, 0.95);
-  EXPECT_NEAR(s.unicycle_path, 3.0, 1e-6);
-  EXPECT_LT(s.end_error, std::max(0.2, 0.25 * s.unicycle_path));
-  EXPECT_GT(s.displacement.x(), 2.0);
-  EXPECT_EQ(s.controller_failures, 0);
-  EXPECT_EQ(s.gait_failures, 0);
+  expectWalked(r);
+  EXPECT_NEAR(r.summary.unicycle_path, 3.0, 1e-6);
+  EXPECT_GT(r.summary.displacement.x(), 2.5);
+}
+
+// The same with the controller on the measured state (state_feedback) instead of its integrated reference.
+TEST(WalkingSim, ThreeMetresForwardOnTheMeasuredState) {
+  const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 26.0, true);
+  expectWalked(r);
+  EXPECT_GT(r.summary.displacement.x(), 2.5);
+}
+
+// A 180 degree turn in place (0.15 rad/s for 21 s = 3.15 rad), then a stop: the base turns by pi within 0.15 rad
+// and stays within 0.2 m of where it started.
+TEST(WalkingSim, TurnsHalfACircleInPlace) {
+  const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.0, 0.0, 0.15}, {21.0, 0.0, 0.0, 0.0}}), 24.0);
+  expectWalked(r);
+  EXPECT_NEAR(r.summary.unicycle_end.z(), 3.15, 1e-6);
+  EXPECT_NEAR(r.base_turn, 3.15, 0.15);
+  EXPECT_NEAR(r.base_turn, r.feet_heading, 0.1);
+  EXPECT_LT(r.summary.displacement.norm(), 0.2);
+}
+
+// Half a metre sideways to the left (0.015 m/s for 33.4 s, iCub's timing rule and kinematic box allow ~0.018 m/s).
+TEST(WalkingSim, HalfAMetreSideways) {
+  const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.0, 0.015, 0.0}, {33.4, 0.0, 0.0, 0.0}}), 36.0);
+  expectWalked(r);
+  EXPECT_NEAR(r.summary.unicycle_path, 0.501, 1e-6);
+  EXPECT_GT(r.summary.displacement.y(), 0.4);
+  EXPECT_LT(std::abs(r.summary.displacement.x()), 0.1);
+  EXPECT_LT(std::abs(r.base_turn), 0.1);
+}
+
+// The cusp: forward on a curve (vx 0.2 m/s, omega 0.2 rad/s) for 10 s, then backwards (vx -0.2 m/s) for 10 s.
+// The gait's footsteps turn by 1.8 of the commanded 2 rad (their orientations follow the command step by step and
+// freeze when omega drops); the base ends on its feet's heading.
+TEST(WalkingSim, Cusp) {
+  const Outcome r = simulate(
+      gait::CommandSchedule({{0.0, 0.2, 0.0, 0.2}, {10.0, -0.2, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 22.0);
+  expectWalked(r);
+  EXPECT_NEAR(r.summary.unicycle_path, 4.0, 1e-6);
+  EXPECT_GT(r.feet_heading, 1.7);
+  EXPECT_NEAR(r.base_turn, r.feet_heading, 0.1);
 }
 
 }  // namespace

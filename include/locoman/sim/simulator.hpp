@@ -54,6 +54,9 @@ struct ContactState {
   bool foot_contact[2] = {false, false};  ///< left, right: normal force above the threshold
   double foot_force[2] = {0.0, 0.0};      ///< N, normal force on each foot
   Eigen::Vector2d foot_cop[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};  ///< m, world
+  /// The ground's wrench on each foot, world frame: [force (N); moment about the world origin (N m)].
+  Eigen::Matrix<double, 6, 1> foot_wrench[2] = {Eigen::Matrix<double, 6, 1>::Zero(),
+                                                Eigen::Matrix<double, 6, 1>::Zero()};
   double total_force = 0.0;               ///< N, over both feet
   Eigen::Vector2d zmp = Eigen::Vector2d::Zero();  ///< m, world: centre of pressure of every ground contact
   int num_contacts = 0;                   ///< contact points with the ground

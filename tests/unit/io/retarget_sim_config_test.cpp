@@ -89,6 +89,8 @@ TEST(RetargetSimConfig, ShippedFileGivesItsSettings) {
   EXPECT_DOUBLE_EQ(s.foot.margin, 0.01);
   EXPECT_EQ(s.home.size(), c.robot.model->nq());
   EXPECT_EQ(s.retarget.joint_map.entries.size(), 32u);
+  EXPECT_EQ(s.sim.servo, "contact_chains");
+  EXPECT_DOUBLE_EQ(s.sim.servo_position_gain, 100.0);
 }
 
 TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {
@@ -110,6 +112,13 @@ TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {
     const ConfigError e = loadError(p);
     EXPECT_NE(std::string(e.what()).find("lift_speed"), std::string::npos) << e.what();
     EXPECT_EQ(e.line(), lineOf(text, "lift_speed"));
+  }
+  {
+    const std::string p = edited("  servo: contact_chains ", "  servo: legs ", &text);
+    const ConfigError e = loadError(p);
+    EXPECT_EQ(e.keyPath(), "sim.servo");
+    EXPECT_EQ(e.line(), lineOf(text, "servo: legs"));
+    EXPECT_NE(std::string(e.what()).find("got 'legs'"), std::string::npos) << e.what();
   }
   {
     const std::string p = edited("  land_height: 0.025 ", "  land_height: 0.08 ", &text);

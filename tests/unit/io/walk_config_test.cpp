@@ -67,6 +67,8 @@ TEST(WalkConfig, ShippedFileLoads) {
   EXPECT_DOUBLE_EQ(c.settings.wbc.dt, 0.01);
   EXPECT_DOUBLE_EQ(c.settings.gait.dt, 0.01);
   EXPECT_FALSE(c.settings.state_feedback);
+  EXPECT_EQ(c.settings.sim.servo, "contact_chains");
+  EXPECT_DOUBLE_EQ(c.settings.sim.servo_position_gain, 100.0);
   EXPECT_EQ(c.settings.home.size(), c.robot.model->nq());
   // The effective configuration names every task and the gait file.
   const std::string y = walkConfigYaml(c);
@@ -83,6 +85,10 @@ TEST(WalkConfig, UnknownKeyMissingKeyAndBadValues) {
               "did you mean 'l_sole'");
   expectError(variant("solver", "  solver: active_set", "  solver: osqp"), "controller.solver",
               "unknown QP solver 'osqp'");
+  expectError(variant("servo", "  servo: contact_chains", "  servo: springs"), "simulation.servo",
+              "contact_chains, all or implicit_pd, got 'springs'");
+  expectError(variant("servo_gain", "  servo_position_gain: 100.0", "  servo_position_gain: 0"),
+              "simulation.servo_position_gain", "positive");
   expectError(variant("gain", "    com: {type: com, gain: 10.0", "    com: {type: com, gain: 150.0"),
               "controller.tasks", "gain * dt must be below 1");
 }

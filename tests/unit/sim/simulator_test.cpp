@@ -125,6 +125,58 @@ TEST_F(SimTest, StandingStillCarriesTheWeightUnderTheCom) {
   }
 }
 
+// The joint torques of the constraint servos are the static ones: at rest, tau_j = g_j(q) - sum over the feet of
+// J_foot,j' [f; m_sole] with the feet's measured ground wrenches (gravity from the model's dynamics, Jacobians from
+// locoman's kinematics: independent of DART's servo). The base rows balance too. With the implicit PD of DART
+// instead, the reported spring torques are not what the joints apply inside the contact chains (the reason for the
+// constraint servos): the standing knee's spring torque is more than 1.5 times the static one.
+TEST_F(SimTest, ConstraintServosApplyTheStaticTorques) {
+  const auto& m = model();
+  for (const std::string servo : {"contact_chains", "implicit_pd"}) {
+    SimulatorSettings s;
+    s.servo = servo;
+    Simulator sim(m, s);
+    sim.reset(homeOnGround(), Eigen::VectorXd::Zero(m.nv()));
+    sim.setJointVelocityCommand(Eigen::VectorXd::Zero(m.nj()));
+    for (int k = 0; k < 1000; ++k) sim.step();
+    Eigen::VectorXd q(m.nq()), v(m.nv());
+    sim.state(q, v);
+    ASSERT_LT(v.norm(), 0.05);
+    model::RobotDynamics dyn(m);
+    dyn.setState(q, Eigen::VectorXd::Zero(m.nv()));
+    Eigen::VectorXd tau = dyn.gravityForces();  // nv: base rows, then the joints
+    auto kin = m.createData();
+    kin.update(m, q, v);
+    Eigen::MatrixXd J(6, m.nv());
+    for (int side = 0; side < 2; ++side) {
+      const model::FrameId f = m.frameId(side == 0 ? "l_sole" : "r_sole");
+      kin.frameJacobian(m, f, J);
+      const auto& w = sim.contacts().foot_wrench[side];
+      Eigen::Matrix<double, 6, 1> w_sole;
+      w_sole.head<3>() = w.head<3>();
+      w_sole.tail<3>() = w.tail<3>() - kin.framePose(m, f).translation().cross(w.head<3>());
+      tau -= J.transpose() * w_sole;
+    }
+    const std::vector<bool>& constraint = sim.constraintServos();
+    if (servo == "contact_chains") {
+      EXPECT_LT(tau.head<6>().norm(), 0.5) << "base rows: the feet's wrenches balance gravity";
+      int n = 0;
+      for (int j = 0; j < m.nj(); ++j) {
+        if (!constraint[j]) continue;
+        ++n;
+        EXPECT_NEAR(sim.jointEfforts()[j], tau[6 + j], 0.1) << m.jointNames()[j];
+      }
+      EXPECT_EQ(n, 12) << "iCub's contact chains: six joints per leg";
+      EXPECT_TRUE(constraint[m.jointIndex("l_knee")]);
+      EXPECT_FALSE(constraint[m.jointIndex("torso_pitch")]);
+    } else {
+      for (int j = 0; j < m.nj(); ++j) EXPECT_FALSE(constraint[j]);
+      const int knee = m.jointIndex("l_knee");
+      EXPECT_GT(std::abs(sim.jointEfforts()[knee]), 1.5 * std::abs(tau[6 + knee]));
+    }
+  }
+}
+
 TEST_F(SimTest, SupportPolygonTest) {
   model::SoleGeometry sole;
   sole.length = 0.2;
