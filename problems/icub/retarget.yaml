@@ -19,9 +19,8 @@ stabilizer:                        # the paper's LIP CoM-correction QP (include/
   position_gain: 1.0               # 1/s: CoM position feedback added to the reference velocity
   solver: active_set
   max_iterations: 50
-  state: command                   # command: LIP step from the CoM command (a reference shaper, stable here);
-                                   # measured (the paper's: from the measured CoM) drives the ZMP from bound to
-                                   # bound in DART and topples N-squat, N-oneFoot and Nupperbody (README)
+  state: measured                  # measured: the paper's LIP step from the measured CoM; command: from the CoM
+                                   # command (a reference shaper without balance feedback)
   measured_velocity_filter: 0.05   # s: low-pass of the measured CoM velocity (0: none)
   foot_margin: 0.01                # m: the stabiliser's footprint is the sole shrunk by this on every side
   acceleration_filter: 0.05        # s: low-pass of the reference CoM acceleration (for the unstabilised ZMP)
@@ -38,9 +37,8 @@ support:                           # which feet carry the robot (include/locoman
   min_lift: 0.01                   # m, clearance of a released foot
 
 com:
-  offset_limit: 0.15               # double support: the operator's lateral offset o clamped into [it, 1 - it]
-                                   # (a CoM right over one sole with both feet down saturates the loaded leg's
-                                   # servos and topples N-oneFoot; README)
+  offset_limit: 0.0                # double support: the operator's lateral offset o clamped into [it, 1 - it]
+                                   # (0: the paper's mapping, the CoM may go right over a sole)
   height_offset: 0.0               # m added to the home CoM height while retargeting (blended with the approach)
   height_from_waist: 0.0           # the CoM height follows the retargeted waist-height change times this (1.0
                                    # bends the knees beyond their 37 N m effort limit in N-squat and Tbottle)

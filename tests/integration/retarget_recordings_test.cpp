@@ -54,17 +54,29 @@ INSTANTIATE_TEST_SUITE_P(Recordings, RecordingInClosedLoop,
 #endif
 
 #if LOCOMAN_RECORDINGS_PART == 1
-// Not yet: N-oneFoot stands (above), but in double support. With the lateral offset limited to [0.15, 0.85] in
-// double support the robot's CoM never gets 3 cm inside the left footprint, so the right foot is not released;
-// released earlier (support.com_margin 0.005), the robot falls forward over the left toe 1.3 s later with either
-// stabiliser state (README, "Low-level mode in closed loop"). Disabled until it stands on one leg.
-TEST(RetargetSim, DISABLED_NOneFootStandsOnOneLeg) {
-  RetargetSimSettings settings = config().settings;
-  settings.support.com_margin = 0.005;
-  const LoopRun run = replay(recording("N-oneFoot"), settings);
-  EXPECT_FALSE(run.summary.fell) << run.summary.fall_reason;
-  EXPECT_GT(run.summary.single_support_time, 1.0);
-  EXPECT_GE(run.summary.zmp_in_support_share, 0.95);
+// N-oneFoot: the operator moves onto the left leg and lifts the right foot 20 cm. The robot moves its CoM over the
+// left sole, releases the right foot once its measured CoM is 2 cm inside the left footprint, stands on the left
+// leg and puts the right foot down again: no fall, more than 1 s on one leg, the ZMP inside the support polygon
+// of the feet in contact (one sole while standing on one leg).
+TEST(RetargetSim, NOneFootStandsOnOneLeg) {
+  const LoopRun run = replay(recording("N-oneFoot"));
+  const RetargetSummary& s = run.summary;
+  EXPECT_FALSE(s.fell) << s.fall_reason;
+  EXPECT_GT(s.single_support_time, 1.0);
+  EXPECT_GE(s.foot_releases, 1);
+  EXPECT_GE(s.zmp_in_support_share, 0.95);
+  // Recomputed from the log: on one leg the measured CoM is over the stance foot (the bounding box of the
+  // stabiliser's one-sole polygon, which is the sole shrunk by its 1 cm margin, grown back by that margin).
+  int one_leg = 0, over = 0;
+  for (const auto& r : run.log) {
+    if (r.support[0] == r.support[1]) continue;
+    ++one_leg;
+    const Eigen::Vector2d c = r.walk.com.head<2>();
+    const Eigen::Vector2d lo = r.support_lower.array() - 0.01, hi = r.support_upper.array() + 0.01;
+    over += (c.array() >= lo.array()).all() && (c.array() <= hi.array()).all() ? 1 : 0;
+  }
+  EXPECT_GT(one_leg, 100);
+  EXPECT_GE(over, one_leg * 95 / 100);
 }
 
 #endif

@@ -70,7 +70,8 @@ ConfigError loadError(const std::string& path) {
 TEST(RetargetSimConfig, ShippedFileGivesItsSettings) {
   const RetargetSimConfig c = loadRetargetSimConfig(shipped());
   const auto& s = c.settings;
-  EXPECT_EQ(s.stabilizer_state, sim::StabilizerState::kCommand);
+  EXPECT_EQ(s.stabilizer_state, sim::StabilizerState::kMeasured);
+  EXPECT_DOUBLE_EQ(s.com_offset_limit, 0.0);
   EXPECT_EQ(s.support.source, sim::SupportSource::kAuto);
   EXPECT_DOUBLE_EQ(s.stabilizer.com_height, 0.53);
   EXPECT_DOUBLE_EQ(s.stabilizer.dt, s.wbc.dt);  // derived: the stabiliser runs at the controller's period
@@ -102,7 +103,7 @@ TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {
     EXPECT_EQ(e.line(), lineOf(text, "com_height: -0.53"));
   }
   {
-    const std::string p = edited("  state: command ", "  state: sensed ", &text);
+    const std::string p = edited("  state: measured ", "  state: sensed ", &text);
     const ConfigError e = loadError(p);
     EXPECT_EQ(e.keyPath(), "stabilizer.state");
     EXPECT_NE(std::string(e.what()).find("expected measured or command, got 'sensed'"), std::string::npos) << e.what();
