@@ -55,9 +55,9 @@ INSTANTIATE_TEST_SUITE_P(Recordings, RecordingInClosedLoop,
 
 #if LOCOMAN_RECORDINGS_PART == 1
 // N-oneFoot: the operator moves onto the left leg and lifts the right foot 20 cm. The robot moves its CoM over the
-// left sole, releases the right foot once its measured CoM is 2 cm inside the left footprint, stands on the left
-// leg and puts the right foot down again: no fall, more than 1 s on one leg, the ZMP inside the support polygon
-// of the feet in contact (one sole while standing on one leg).
+// left sole, releases the right foot once its measured CoM is 2 cm inside the left footprint and stands on the left
+// leg (7.3 s, until the end of the run): no fall, more than 1 s on one leg, the ZMP inside the support polygon of
+// the feet in contact (the stance sole on one leg).
 TEST(RetargetSim, NOneFootStandsOnOneLeg) {
   const LoopRun run = replay(recording("N-oneFoot"));
   const RetargetSummary& s = run.summary;
