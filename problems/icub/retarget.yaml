@@ -66,7 +66,7 @@ sim:                               # include/locoman/sim/simulator.hpp
   servo: contact_chains            # the joints from the base to the feet are velocity servos in DART's
                                    # constraint solver, force-bounded by the effort limits; the others implicit PD
                                    # (or all | implicit_pd: DART's implicit spring is not seen by the contact
-                                   # solver, the stance leg is ~10x softer; include/locoman/sim/simulator.hpp)
+                                   # solver: the stance leg is 2-15x softer; include/locoman/sim/simulator.hpp)
   servo_position_gain: 100.0       # 1/s: constraint servos track v_ff + gain (q_ref - q)
   servo_full_effort_error: 0.01    # rad: implicit PD servos, P term reaches the effort limit at this error
   servo_time_constant: 0.005       # s: kd = kp * this

@@ -30,14 +30,14 @@ simulation:                       # include/locoman/sim/simulator.hpp
   servo: contact_chains           # the joints from the base to the feet are velocity servos in DART's
                                   # constraint solver, force-bounded by the effort limits; the others implicit PD
                                   # (or all | implicit_pd: DART's implicit spring is not seen by the contact
-                                  # solver, the stance leg is ~10x softer; include/locoman/sim/simulator.hpp)
+                                  # solver: the stance leg is 2-15x softer; include/locoman/sim/simulator.hpp)
   servo_position_gain: 100.0      # 1/s: constraint servos track v_ff + gain (q_ref - q)
   servo_full_effort_error: 0.01   # rad: implicit PD servos: P term reaches the effort limit at this error
   servo_time_constant: 0.005      # s: kd = kp * this
   servo_saturation: true          # the servo torque is bounded by the URDF effort limit
   joint_damping: 0.0              # N m s/rad added to the URDF's joint damping
   state_feedback: false           # optional. false: the controller integrates its reference state (position-
-                                  # controlled robot); true: it runs on the measured state (both walk; tests)
+                                  # controlled robot); true: it runs on the measured state (both walk; forward tested)
   anchor_to_feet: true            # optional: the reference is shifted in the ground plane onto the measured soles
   early_touchdown: true           # optional: a loaded swing foot coming down counts as landed
 

@@ -168,6 +168,9 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
     sm.friction = m.positive("friction");
     sm.contact_force_threshold = m.positive("contact_force_threshold");
     sm.servo = m.string("servo");
+    if (sm.servo != "contact_chains" && sm.servo != "all" && sm.servo != "implicit_pd") {
+      throw m.error("servo", "expected contact_chains, all or implicit_pd, got '" + sm.servo + "'");
+    }
     sm.servo_position_gain = m.positive("servo_position_gain");
     sm.servo_full_effort_error = m.positive("servo_full_effort_error");
     sm.servo_time_constant = m.positive("servo_time_constant");
@@ -176,7 +179,13 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
     try {
       sm.validate();
     } catch (const std::invalid_argument& e) {
-      throw m.error("servo", e.what());
+      const std::string what = e.what();
+      std::string key = "time_step";
+      for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
+                            "servo_position_gain"}) {
+        if (what.find(k) != std::string::npos) key = k;
+      }
+      throw m.error(key, what);
     }
   }
   {

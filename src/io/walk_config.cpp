@@ -102,10 +102,15 @@ WalkConfig loadWalkConfig(const std::string& path) {
   {
     MapReader m = root.map("simulation");
     auto& p = s.sim;
+    p.left_sole_frame = s.frames.left_sole;
+    p.right_sole_frame = s.frames.right_sole;
     p.time_step = m.positive("time_step");
     p.friction = m.positive("friction");
     p.contact_force_threshold = m.positive("contact_force_threshold");
     p.servo = m.string("servo");
+    if (p.servo != "contact_chains" && p.servo != "all" && p.servo != "implicit_pd") {
+      throw m.error("servo", "expected contact_chains, all or implicit_pd, got '" + p.servo + "'");
+    }
     p.servo_position_gain = m.positive("servo_position_gain");
     p.servo_full_effort_error = m.positive("servo_full_effort_error");
     p.servo_time_constant = m.positive("servo_time_constant");
@@ -125,10 +130,10 @@ WalkConfig loadWalkConfig(const std::string& path) {
       const std::string what = e.what();
       std::string key = "time_step";
       for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
-                            "joint_damping", "servo_position_gain", "servo must"}) {
+                            "joint_damping", "servo_position_gain"}) {
         if (what.find(k) != std::string::npos) key = k;
       }
-      throw m.error(key == "servo must" ? "servo" : key, what);
+      throw m.error(key, what);
     }
   }
   {

@@ -6,6 +6,12 @@
 
 namespace locoman::sim::detail {
 
+SimulatorSettings soleFramesOf(SimulatorSettings sim, const model::RobotFrames& frames) {
+  sim.left_sole_frame = frames.left_sole;
+  sim.right_sole_frame = frames.right_sole;
+  return sim;
+}
+
 double yawOf(const Eigen::Matrix3d& R) noexcept { return std::atan2(R(1, 0), R(0, 0)); }
 
 Eigen::Isometry3d flatten(const Eigen::Isometry3d& pose, double height) noexcept {

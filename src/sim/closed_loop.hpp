@@ -17,6 +17,8 @@
 namespace locoman::sim::detail {
 
 [[nodiscard]] double yawOf(const Eigen::Matrix3d& R) noexcept;
+/// \brief The simulator settings with the robot's sole frames (the feet of the contacts and contact chains).
+[[nodiscard]] SimulatorSettings soleFramesOf(SimulatorSettings sim, const model::RobotFrames& frames);
 /// \brief A flat pose on the ground: the yaw of `pose`, z = height.
 [[nodiscard]] Eigen::Isometry3d flatten(const Eigen::Isometry3d& pose, double height) noexcept;
 /// \brief Linear interpolation between order statistics, p in [0, 1]; 0 for no values.

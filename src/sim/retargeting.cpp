@@ -16,6 +16,7 @@
 namespace locoman::sim {
 
 using detail::flatten;
+using detail::soleFramesOf;
 using detail::yawOf;
 
 const char* toString(SupportSource s) noexcept {
@@ -95,7 +96,7 @@ void RetargetSimSettings::validate(const model::RobotModel& model) const {
   stabilizer.validate();
   support.validate();
   wbc.validate();
-  sim.validate();
+  soleFramesOf(sim, frames).validate();
   if (home.size() != model.nq() || !home.allFinite()) {
     throw std::invalid_argument("retarget sim: the home posture must be a finite vector of size " +
                                 std::to_string(model.nq()));
@@ -449,7 +450,7 @@ RetargetingSimulation::RetargetingSimulation(const model::RobotModel& model, con
   d.wbc->setEnabled(d.task_foot[0], false);
   d.wbc->setEnabled(d.task_foot[1], false);
 
-  d.sim = std::make_unique<Simulator>(model, settings.sim);
+  d.sim = std::make_unique<Simulator>(model, soleFramesOf(settings.sim, settings.frames));
   d.sim->reset(d.q, d.v);
   for (int side = 0; side < 2; ++side) {
     d.contact_pose[side] = flatten(d.kin.framePose(model, d.sole[side]), d.z0);

@@ -42,6 +42,12 @@ void SimulatorSettings::validate() const {
     throw std::invalid_argument("sim: servo must be contact_chains, all or implicit_pd, got '" + servo + "'");
   }
   positive(servo_position_gain, "servo_position_gain");
+  if (servo_position_gain * time_step > 1.0) {
+    throw std::invalid_argument("sim: servo_position_gain * time_step must be at most 1 (the servo error shrinks by "
+                                "1 - gain * time_step per step), got " + std::to_string(servo_position_gain) +
+                                " * " + std::to_string(time_step));
+  }
+
   positive(servo_full_effort_error, "servo_full_effort_error");
   positive(servo_time_constant, "servo_time_constant");
   if (!(joint_damping >= 0.0)) throw std::invalid_argument("sim: joint_damping must be >= 0");
@@ -178,18 +184,18 @@ void Simulator::Impl::build() {
   std::vector<bool> chain(nj, false);
 
   for (int side = 0; side < 2; ++side) {
-    const std::string& link = side == 0 ? s.left_foot_link : s.right_foot_link;
-    auto it = links.find(link);
-    if (it == links.end()) throw std::runtime_error("sim: unknown foot link '" + link + "'");
+    const std::string& frame = side == 0 ? s.left_sole_frame : s.right_sole_frame;
+    auto it = links.find(frame);
+    if (frame.empty()) {
+      throw std::invalid_argument("sim: left_sole_frame and right_sole_frame must name the robot's sole frames");
+    }
+    if (it == links.end()) throw std::runtime_error("sim: unknown sole frame '" + frame + "'");
     foot_body[side] = it->second.first;
     // The joints of the chain from this foot up to the floating base.
     for (dd::BodyNode* b = foot_body[side]; b != nullptr && b->getParentJoint() != root; b = b->getParentBodyNode()) {
       for (int j = 0; j < nj; ++j) {
         if (joints[j] == b->getParentJoint()) chain[j] = true;
       }
-    }
-    for (const std::string& frame : {s.left_sole_frame, s.right_sole_frame}) {
-      if (links.find(frame) == links.end()) throw std::runtime_error("sim: unknown sole frame '" + frame + "'");
     }
   }
   constraint_servo.assign(nj, false);
@@ -283,6 +289,7 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
     d.joints[j]->setCommand(0, 0.0);
   }
   d.saturated.assign(d.joints.size(), false);
+  d.efforts.setZero();
   d.world->reset();
   d.world->setTime(0.0);
   d.contacts = ContactState{};
@@ -367,7 +374,9 @@ void Simulator::Impl::updateContacts() noexcept {
     const dd::BodyNode* body = b1->getSkeleton() == robot ? b1 : b2;
     const dd::BodyNode* other = body == b1 ? b2 : b1;
     if (other->getSkeleton() != ground || body->getSkeleton() != robot) continue;
-    const double fz = std::abs(contact.force.z());
+    // DART's Contact::force acts on collisionObject1's body (and its opposite on the other one).
+    const Eigen::Vector3d f = body == b1 ? contact.force : Eigen::Vector3d(-contact.force);
+    const double fz = f.z();
     const Eigen::Vector2d p = contact.point.head<2>();
     ++c.num_contacts;
     c.total_force += fz;
@@ -376,8 +385,6 @@ void Simulator::Impl::updateContacts() noexcept {
       const int side = body == foot_body[0] ? 0 : 1;
       c.foot_force[side] += fz;
       moment[side] += fz * p;
-      // The constraint force of one contact, turned so that its normal component pushes the foot up.
-      const Eigen::Vector3d f = contact.force.z() >= 0.0 ? contact.force : Eigen::Vector3d(-contact.force);
       c.foot_wrench[side].head<3>() += f;
       c.foot_wrench[side].tail<3>() += contact.point.cross(f);
     } else if (!c.other_contact) {

@@ -12,6 +12,7 @@
 namespace locoman::sim {
 
 using detail::flatten;
+using detail::soleFramesOf;
 using detail::yawOf;
 
 namespace {
@@ -75,7 +76,7 @@ bool insideSupport(const Eigen::Vector2d& point, const model::SoleGeometry& sole
 void WalkSettings::validate(const model::RobotModel& model) const {
   gait.validate();
   wbc.validate();
-  sim.validate();
+  soleFramesOf(sim, frames).validate();
   if (home.size() != model.nq() || !home.allFinite()) {
     throw std::invalid_argument("walk: the home posture must be a finite vector of size " +
                                 std::to_string(model.nq()));
@@ -258,7 +259,7 @@ WalkingSimulation::WalkingSimulation(const model::RobotModel& model, const WalkS
   d.wbc->setEnabled(d.task_foot[0], false);
   d.wbc->setEnabled(d.task_foot[1], false);
 
-  d.sim = std::make_unique<Simulator>(model, settings.sim);
+  d.sim = std::make_unique<Simulator>(model, soleFramesOf(settings.sim, settings.frames));
   d.sim->reset(d.q, d.v);
   for (int side = 0; side < 2; ++side) {
     d.contact_pose[side] = flatten(d.kin.framePose(model, d.sole[side]), d.z0);

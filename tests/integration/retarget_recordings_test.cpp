@@ -56,8 +56,8 @@ INSTANTIATE_TEST_SUITE_P(Recordings, RecordingInClosedLoop,
 #if LOCOMAN_RECORDINGS_PART == 1
 // N-oneFoot: the operator moves onto the left leg and lifts the right foot 20 cm. The robot moves its CoM over the
 // left sole, releases the right foot once its measured CoM is 2 cm inside the left footprint and stands on the left
-// leg (7.3 s, until the end of the run): no fall, more than 1 s on one leg, the ZMP inside the support polygon of
-// the feet in contact (the stance sole on one leg).
+// leg until the end of the run (the operator never puts the foot down again): no fall, the measured CoM over the
+// stance sole, the ZMP inside the support polygon of the feet in contact (the stance sole on one leg).
 TEST(RetargetSim, NOneFootStandsOnOneLeg) {
   const LoopRun run = replay(recording("N-oneFoot"));
   const RetargetSummary& s = run.summary;
@@ -65,18 +65,33 @@ TEST(RetargetSim, NOneFootStandsOnOneLeg) {
   EXPECT_GT(s.single_support_time, 1.0);
   EXPECT_GE(s.foot_releases, 1);
   EXPECT_GE(s.zmp_in_support_share, 0.95);
-  // Recomputed from the log: on one leg the measured CoM is over the stance foot (the bounding box of the
-  // stabiliser's one-sole polygon, which is the sole shrunk by its 1 cm margin, grown back by that margin).
-  int one_leg = 0, over = 0;
-  for (const auto& r : run.log) {
+  // Recomputed from the log: on one leg the measured CoM is over the stance sole (its simulated pose and the
+  // robot's sole rectangle), and where the operator's right foot is down again the robot's is too.
+  const auto& sole = config().settings.sole;
+  int one_leg = 0, over = 0, operator_down = 0, robot_down = 0;
+  for (std::size_t k = 0; k < run.log.size(); ++k) {
+    const auto& r = run.log[k];
     if (r.support[0] == r.support[1]) continue;
     ++one_leg;
-    const Eigen::Vector2d c = r.walk.com.head<2>();
-    const Eigen::Vector2d lo = r.support_lower.array() - 0.01, hi = r.support_upper.array() + 0.01;
-    over += (c.array() >= lo.array()).all() && (c.array() <= hi.array()).all() ? 1 : 0;
+    const int side = r.support[0] ? 0 : 1;
+    const Eigen::Vector3d c = run.world_T_sole[k][side].inverse() * r.walk.com;  // CoM in the stance sole frame
+    const Eigen::Vector2d d = c.head<2>() - sole.centreFor(side == 0);
+    over += std::abs(d.x()) <= 0.5 * sole.length && std::abs(d.y()) <= 0.5 * sole.width ? 1 : 0;
   }
+  for (std::size_t k = run.log.size() / 2; k < run.log.size(); ++k) {
+    if (run.log[k].human_lifted[1]) continue;
+    ++operator_down;
+    robot_down += run.log[k].support[1] ? 1 : 0;
+  }
+  std::printf("[ N-oneFoot ] %d ticks on one leg, CoM over the sole in %d; second half: operator's right foot down "
+              "in %d ticks, the robot's in %d\n", one_leg, over, operator_down, robot_down);
   EXPECT_GT(one_leg, 100);
   EXPECT_GE(over, one_leg * 95 / 100);
+  // The operator keeps the right foot up to the end of the recording (as the support rule sees it), and the robot
+  // stays on its left leg from the release on (7.28 s).
+  EXPECT_EQ(operator_down, 0);
+  EXPECT_EQ(robot_down, 0);
+  EXPECT_GT(s.single_support_time, 7.0);
 }
 
 #endif

@@ -1,6 +1,7 @@
 #pragma once
 // Shared by the closed-loop retargeting tests: the configuration, the recordings, a replay as `locoman sim
 // retarget` does it, and a correlation.
+#include <array>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -29,6 +30,7 @@ inline std::vector<mocap::HumanSample> recording(const std::string& name) {
 struct LoopRun {
   std::vector<RetargetSample> log;
   RetargetSummary summary;
+  std::vector<std::array<Eigen::Isometry3d, 2>> world_T_sole;  // per tick, the simulated left and right soles
 };
 
 // As `locoman sim retarget` does: settle, the recording on the simulation clock, hold_after.
@@ -41,6 +43,8 @@ inline LoopRun replay(const std::vector<mocap::HumanSample>& samples,
   while (loop.time() + 0.5 * settings.wbc.dt < end) {
     const bool ok = loop.tick(player.next(loop.time()));
     run.log.push_back(loop.sample());
+    run.world_T_sole.push_back({loop.simulator().framePose(settings.frames.left_sole),
+                                loop.simulator().framePose(settings.frames.right_sole)});
     if (!ok) break;
   }
   run.summary = loop.summary();

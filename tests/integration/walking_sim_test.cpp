@@ -87,13 +87,15 @@ TEST(WalkingSim, ThreeMetresForwardOnTheMeasuredState) {
   EXPECT_GT(r.summary.displacement.x(), 2.5);
 }
 
-// A 180 degree turn in place (0.15 rad/s for 21 s = 3.15 rad), then a stop: the base turns by pi within 0.15 rad
-// and stays within 0.2 m of where it started.
+// A 180 degree turn in place, then a stop: 0.15 rad/s for 22 s, of which the first second is the initial double
+// support (the robot turns with its steps only), so the footsteps turn by 3.3 - 0.15 = 3.15 rad; the base turns
+// by pi within 0.1 rad and stays within 0.2 m of where it started.
 TEST(WalkingSim, TurnsHalfACircleInPlace) {
-  const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.0, 0.0, 0.15}, {21.0, 0.0, 0.0, 0.0}}), 24.0);
+  const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.0, 0.0, 0.15}, {22.0, 0.0, 0.0, 0.0}}), 25.0);
   expectWalked(r);
-  EXPECT_NEAR(r.summary.unicycle_end.z(), 3.15, 1e-6);
-  EXPECT_NEAR(r.base_turn, 3.15, 0.15);
+  const double standing = config().settings.gait.initial_double_support;  // s
+  EXPECT_NEAR(r.feet_heading, r.summary.unicycle_end.z() - 0.15 * standing, 0.1);
+  EXPECT_NEAR(r.base_turn, M_PI, 0.1);
   EXPECT_NEAR(r.base_turn, r.feet_heading, 0.1);
   EXPECT_LT(r.summary.displacement.norm(), 0.2);
 }
@@ -109,14 +111,15 @@ TEST(WalkingSim, HalfAMetreSideways) {
 }
 
 // The cusp: forward on a curve (vx 0.2 m/s, omega 0.2 rad/s) for 10 s, then backwards (vx -0.2 m/s) for 10 s.
-// The gait's footsteps turn by 1.8 of the commanded 2 rad (their orientations follow the command step by step and
-// freeze when omega drops); the base ends on its feet's heading.
+// The commanded unicycle starts turning at t = 0, the robot only with its first step after the initial double
+// support (1 s): its footsteps turn by 2 - 0.2 = 1.8 rad (to one step's turn), and the base ends on their heading.
 TEST(WalkingSim, Cusp) {
   const Outcome r = simulate(
       gait::CommandSchedule({{0.0, 0.2, 0.0, 0.2}, {10.0, -0.2, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 22.0);
   expectWalked(r);
   EXPECT_NEAR(r.summary.unicycle_path, 4.0, 1e-6);
-  EXPECT_GT(r.feet_heading, 1.7);
+  const double standing = config().settings.gait.initial_double_support;  // s
+  EXPECT_NEAR(r.feet_heading, r.summary.unicycle_end.z() - 0.2 * standing, 0.14);
   EXPECT_NEAR(r.base_turn, r.feet_heading, 0.1);
 }
 

@@ -3,14 +3,19 @@
 /// \brief A DART physics world for a locoman robot: a ground plane, the robot with a free floating base, contacts
 /// on its collision shapes, and joints driven by position servos within the URDF effort limits.
 ///
-/// Servos. A joint of a chain that the ground closes (from the floating base to a foot link) is a velocity servo
+/// Servos. A joint of a chain that the ground closes (from the floating base to a foot) is a velocity servo
 /// solved by DART's constraint solver together with the contacts (Joint::SERVO: the joint velocity equals
 /// v_ff + servo_position_gain (q_ref - q) unless that needs more than the effort limit, which then bounds the
 /// force), so its stiffness holds while the foot is loaded. DART's implicit joint spring-damper is not seen by the
 /// contact LCP: measured on iCub standing, a knee delivered 9.4 N m where its spring was deflected by 20.7 N m, and
 /// a stance ankle roll in single support 14 N m where its spring was deflected by 205 N m (the robot rolled over
-/// its stance foot). Joints of free subtrees (arms, head, torso) keep the cheaper implicit PD, where that error is
-/// below 5 %: every servo row costs one impulse propagation through the skeleton per step.
+/// its stance foot). Joints outside those chains keep the cheaper implicit PD (every servo row costs one impulse
+/// propagation through the skeleton per step: "all" runs at about 3.2x real time on iCub, "contact_chains" 5x);
+/// their reported efforts are the spring's deflection torque, which is not exactly what DART applies either (iCub
+/// standing: torso pitch 5.7 N m reported for a static 2.3 N m, shoulders 3.3 for 1.7); with "all" every effort
+/// is exact. Where a joint reaches a position or velocity limit, DART's limit row replaces the servo row and its
+/// impulse is unbounded: the reported effort then includes the joint stop's torque and may exceed the effort
+/// limit.
 ///
 /// The robot is DART's skeleton of the URDF with every fixed joint merged into its parent (one body per movable
 /// joint, masses, centres of mass, inertias and collision shapes combined exactly), so the dynamics runs on
@@ -31,17 +36,17 @@ struct SimulatorSettings {
   double time_step = 0.001;             ///< s, physics step
   double gravity = 9.81;                ///< m/s^2
   double friction = 1.0;                ///< Coulomb coefficient, robot shapes and ground
-  std::string left_foot_link = "l_foot";   ///< URDF links whose segments may touch the ground
-  std::string right_foot_link = "r_foot";
-  std::string left_sole_frame = "l_sole";  ///< contact frames (x forward, z up)
-  std::string right_sole_frame = "r_sole";
+  /// The robot's sole frames (x forward, z up; the robot specification's frames.left_sole / right_sole): the bodies
+  /// they belong to are the feet (their contacts are foot contacts, their chains to the base the contact chains).
+  std::string left_sole_frame;
+  std::string right_sole_frame;
   double contact_force_threshold = 10.0;   ///< N: a foot is in contact above this normal force
   double default_effort_limit = 40.0;      ///< N m for joints whose URDF gives none
   double default_velocity_limit = 3.0;     ///< rad/s for joints whose URDF gives none
   /// Which joints are constraint (velocity) servos: "contact_chains" (the joints from the floating base to the
   /// foot links; the others implicit PD), "all", or "implicit_pd" (none; not stiff inside the contact chains).
   std::string servo = "contact_chains";
-  double servo_position_gain = 100.0;      ///< 1/s: constraint servos, v = v_ff + gain (q_ref - q)
+  double servo_position_gain = 100.0;      ///< 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1
   double servo_full_effort_error = 0.01;   ///< rad: implicit PD servos, the P term reaches the effort limit here
   double servo_time_constant = 0.005;      ///< s: implicit PD servos, kd = kp * this
   bool servo_saturation = true;            ///< bound the servo torque by the effort limit (false: unbounded)
@@ -87,7 +92,7 @@ class Simulator {
   [[nodiscard]] double time() const noexcept;
   /// \brief Joint efforts (N m) of the last step: constraint servos, the impulse the constraint solver applied
   /// (exact, joint-limit impulses included); implicit PD servos, kp (q_ref - q) + kd (v_ff - qdot) at the start of
-  /// the step (not what DART applied where the joint is inside a contact chain, see the file comment).
+  /// the step (not exactly what DART applied, see the file comment).
   [[nodiscard]] const Eigen::VectorXd& jointEfforts() const noexcept;
   [[nodiscard]] const Eigen::VectorXd& effortLimit() const noexcept;
   [[nodiscard]] const Eigen::VectorXd& velocityLimit() const noexcept;

@@ -89,6 +89,8 @@ TEST(WalkConfig, UnknownKeyMissingKeyAndBadValues) {
               "contact_chains, all or implicit_pd, got 'springs'");
   expectError(variant("servo_gain", "  servo_position_gain: 100.0", "  servo_position_gain: 0"),
               "simulation.servo_position_gain", "positive");
+  expectError(variant("servo_gain_dt", "  servo_position_gain: 100.0", "  servo_position_gain: 2000.0"),
+              "simulation.servo_position_gain", "must be at most 1");
   expectError(variant("gain", "    com: {type: com, gain: 10.0", "    com: {type: com, gain: 150.0"),
               "controller.tasks", "gain * dt must be below 1");
 }

@@ -29,6 +29,13 @@ class SimTest : public ::testing::Test {
     q[2] += robot_->description.sole.face_below_frame - kin.framePose(m, m.frameId("l_sole")).translation().z();
     return q;
   }
+  // Default settings with the robot's sole frames.
+  SimulatorSettings settings() const {
+    SimulatorSettings s;
+    s.left_sole_frame = robot_->description.frames.left_sole;
+    s.right_sole_frame = robot_->description.frames.right_sole;
+    return s;
+  }
   static io::Robot* robot_;
 };
 io::Robot* SimTest::robot_ = nullptr;
@@ -37,7 +44,7 @@ io::Robot* SimTest::robot_ = nullptr;
 // equal locoman's kinematics and DART's dynamics of the full 213-link skeleton.
 TEST_F(SimTest, MergedSkeletonHasTheFullModelsMassCentreAndInertia) {
   const auto& m = model();
-  Simulator sim(m, SimulatorSettings{});
+  Simulator sim(m, settings());
   EXPECT_EQ(sim.numBodies(), m.nj() + 1);
   // DART also counts the 1e-9 kg given to each of the 174 massless frame links.
   EXPECT_NEAR(sim.totalMass(), m.totalMass(), 1e-6);
@@ -78,7 +85,7 @@ TEST_F(SimTest, MergedSkeletonHasTheFullModelsMassCentreAndInertia) {
 // In the air the robot falls freely: the CoM follows z0 - g t^2 / 2 and nothing touches the ground.
 TEST_F(SimTest, FreeFallFollowsTheClosedForm) {
   const auto& m = model();
-  SimulatorSettings s;
+  SimulatorSettings s = settings();
   Simulator sim(m, s);
   Eigen::VectorXd q = homeOnGround();
   q[2] += 1.0;
@@ -99,7 +106,7 @@ TEST_F(SimTest, FreeFallFollowsTheClosedForm) {
 // CoM's ground projection, and only the feet touch.
 TEST_F(SimTest, StandingStillCarriesTheWeightUnderTheCom) {
   const auto& m = model();
-  SimulatorSettings s;
+  SimulatorSettings s = settings();
   Simulator sim(m, s);
   const Eigen::VectorXd q = homeOnGround();
   sim.reset(q, Eigen::VectorXd::Zero(m.nv()));
@@ -119,7 +126,7 @@ TEST_F(SimTest, StandingStillCarriesTheWeightUnderTheCom) {
   EXPECT_LT(v2.norm(), 0.05);
   // The servos hold the weight within their effort limits.
   for (int j = 0; j < m.nj(); ++j) EXPECT_LE(std::abs(sim.jointEfforts()[j]), sim.effortLimit()[j] + 1e-9);
-  // ... and none of them saturates: standing still needs well under the limits (the knees about half).
+  // ... and none of them saturates: standing still needs well under the limits (the knees about a quarter).
   for (int j = 0; j < m.nj(); ++j) {
     EXPECT_LT(std::abs(sim.jointEfforts()[j]), 0.9 * sim.effortLimit()[j]) << m.jointNames()[j];
   }
@@ -129,11 +136,12 @@ TEST_F(SimTest, StandingStillCarriesTheWeightUnderTheCom) {
 // J_foot,j' [f; m_sole] with the feet's measured ground wrenches (gravity from the model's dynamics, Jacobians from
 // locoman's kinematics: independent of DART's servo). The base rows balance too. With the implicit PD of DART
 // instead, the reported spring torques are not what the joints apply inside the contact chains (the reason for the
-// constraint servos): the standing knee's spring torque is more than 1.5 times the static one.
+// constraint servos): the standing knee's spring torque is more than 1.5 times the static one. With "all", every
+// joint's effort is the static torque.
 TEST_F(SimTest, ConstraintServosApplyTheStaticTorques) {
   const auto& m = model();
-  for (const std::string servo : {"contact_chains", "implicit_pd"}) {
-    SimulatorSettings s;
+  for (const std::string servo : {"contact_chains", "all", "implicit_pd"}) {
+    SimulatorSettings s = settings();
     s.servo = servo;
     Simulator sim(m, s);
     sim.reset(homeOnGround(), Eigen::VectorXd::Zero(m.nv()));
@@ -169,10 +177,43 @@ TEST_F(SimTest, ConstraintServosApplyTheStaticTorques) {
       EXPECT_EQ(n, 12) << "iCub's contact chains: six joints per leg";
       EXPECT_TRUE(constraint[m.jointIndex("l_knee")]);
       EXPECT_FALSE(constraint[m.jointIndex("torso_pitch")]);
+    } else if (servo == "all") {
+      for (int j = 0; j < m.nj(); ++j) {
+        EXPECT_TRUE(constraint[j]);
+        EXPECT_NEAR(sim.jointEfforts()[j], tau[6 + j], 0.1) << m.jointNames()[j];
+      }
     } else {
       for (int j = 0; j < m.nj(); ++j) EXPECT_FALSE(constraint[j]);
       const int knee = m.jointIndex("l_knee");
       EXPECT_GT(std::abs(sim.jointEfforts()[knee]), 1.5 * std::abs(tau[6 + knee]));
+    }
+  }
+}
+
+// A constraint servo asked for far more than its effort limit delivers exactly the limit (the LCP's bound);
+// without saturation it delivers more.
+TEST_F(SimTest, ConstraintServoTorqueIsBoundedByTheEffortLimit) {
+  const auto& m = model();
+  const int knee = m.jointIndex("l_knee");
+  for (const bool saturation : {true, false}) {
+    SimulatorSettings s = settings();
+    s.servo_saturation = saturation;
+    Simulator sim(m, s);
+    const Eigen::VectorXd q = homeOnGround();
+    sim.reset(q, Eigen::VectorXd::Zero(m.nv()));
+    for (int k = 0; k < 200; ++k) sim.step();
+    // Bend the loaded knee by 0.2 rad towards the middle of its range at once.
+    const auto& lim = m.limits();
+    Eigen::VectorXd q_ref = q.tail(m.nj());
+    const double mid = 0.5 * (lim.lower[knee] + lim.upper[knee]);
+    q_ref[knee] += std::copysign(0.2, mid - q_ref[knee]);
+    sim.setJointReference(q_ref, Eigen::VectorXd::Zero(m.nj()));
+    sim.step();
+    const double limit = sim.effortLimit()[knee];
+    if (saturation) {
+      EXPECT_NEAR(std::abs(sim.jointEfforts()[knee]), limit, 1e-6 * limit);
+    } else {
+      EXPECT_GT(std::abs(sim.jointEfforts()[knee]), 2.0 * limit);
     }
   }
 }
