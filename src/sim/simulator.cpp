@@ -3,6 +3,7 @@
 #include <dart/collision/CollisionObject.hpp>
 #include <dart/collision/fcl/FCLCollisionDetector.hpp>
 #include <dart/constraint/ConstraintSolver.hpp>
+#include <dart/constraint/JointConstraint.hpp>
 #include <dart/dynamics/BodyNode.hpp>
 #include <dart/dynamics/BoxShape.hpp>
 #include <dart/dynamics/FreeJoint.hpp>
@@ -42,6 +43,10 @@ void SimulatorSettings::validate() const {
     throw std::invalid_argument("sim: servo must be contact_chains, all or implicit_pd, got '" + servo + "'");
   }
   positive(servo_position_gain, "servo_position_gain");
+  if (!(servo_constraint_mixing >= 1e-9 && servo_constraint_mixing <= 1.0)) {
+    throw std::invalid_argument("sim: servo_constraint_mixing must be in [1e-9, 1], got " +
+                                std::to_string(servo_constraint_mixing));
+  }
   if (servo_position_gain * time_step > 1.0) {
     throw std::invalid_argument("sim: servo_position_gain * time_step must be at most 1 (the servo error shrinks by "
                                 "1 - gain * time_step per step), got " + std::to_string(servo_position_gain) +
@@ -198,6 +203,7 @@ void Simulator::Impl::build() {
       }
     }
   }
+  dart::constraint::JointConstraint::setConstraintForceMixing(s.servo_constraint_mixing);
   constraint_servo.assign(nj, false);
   for (int j = 0; j < nj; ++j) {
     constraint_servo[j] = s.servo == "all" || (s.servo == "contact_chains" && chain[j]);

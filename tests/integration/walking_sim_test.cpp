@@ -72,6 +72,34 @@ TEST(WalkingSim, StandingStillForTenSecondsKeepsTheComWithinOneCentimetre) {
   EXPECT_EQ(r.summary.controller_failures, 0);
 }
 
+// The first double support of a walk shifts the CoM over the first stance foot with both feet down: the two
+// servoed legs and the ground form a closed chain. Its internal force stays small (the feet's fore-aft and
+// lateral forces, which sum to the CoM's small acceleration, are each under 10 N; without the servo constraint
+// mixing they reached 80 N), and the leg joints' efforts are the controller's quasi-static prediction within 20 %
+// and 2 N m.
+TEST(WalkingSim, DoubleSupportHasNoInternalForceFight) {
+  WalkingSimulation walk(*config().robot.model, config().settings,
+                         gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
+  const auto& m = *config().robot.model;
+  double worst_force = 0.0, worst_effort = 0.0;
+  walk.run(0.6, [&](const WalkSample& s) {
+    if (s.t < 0.1) return;  // settling on the ground
+    const auto& c = walk.simulator().contacts();
+    ASSERT_TRUE(c.foot_contact[0] && c.foot_contact[1]);
+    for (int side = 0; side < 2; ++side) {
+      worst_force = std::max(worst_force, c.foot_wrench[side].head<2>().norm());
+    }
+    const auto& tau = walk.controller().command().predicted_torque;
+    for (int j = 0; j < m.nj(); ++j) {
+      if (!walk.simulator().constraintServos()[j]) continue;
+      const double e = std::abs(walk.simulator().jointEfforts()[j] - tau[j]) - 0.2 * std::abs(tau[j]) - 2.0;
+      worst_effort = std::max(worst_effort, e);
+    }
+  });
+  EXPECT_LT(worst_force, 10.0);
+  EXPECT_LE(worst_effort, 0.0);
+}
+
 // 3 m forward at 0.15 m/s, then a stop.
 TEST(WalkingSim, ThreeMetresForward) {
   const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 26.0);

@@ -47,6 +47,11 @@ struct SimulatorSettings {
   /// foot links; the others implicit PD), "all", or "implicit_pd" (none; not stiff inside the contact chains).
   std::string servo = "contact_chains";
   double servo_position_gain = 100.0;      ///< 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1
+  /// DART's constraint force mixing of joint constraints (servo and limit rows; relative to the row's diagonal):
+  /// it makes the internal force of the closed chain that two servoed legs form in double support determinate
+  /// (with DART's default 1e-9 the solver picked up to 80 N of opposite fore-aft forces on the feet). A
+  /// process-wide DART setting: the last Simulator constructed sets it.
+  double servo_constraint_mixing = 1e-2;
   double servo_full_effort_error = 0.01;   ///< rad: implicit PD servos, the P term reaches the effort limit here
   double servo_time_constant = 0.005;      ///< s: implicit PD servos, kd = kp * this
   bool servo_saturation = true;            ///< bound the servo torque by the effort limit (false: unbounded)
