@@ -172,6 +172,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
       throw m.error("servo", "expected contact_chains, all or implicit_pd, got '" + sm.servo + "'");
     }
     sm.servo_position_gain = m.positive("servo_position_gain");
+    sm.servo_velocity_lag = m.number("servo_velocity_lag");
     sm.servo_constraint_mixing = m.positive("servo_constraint_mixing");
     sm.servo_full_effort_error = m.positive("servo_full_effort_error");
     sm.servo_time_constant = m.positive("servo_time_constant");
@@ -183,7 +184,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
       const std::string what = e.what();
       std::string key = "time_step";
       for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
-                            "servo_position_gain", "servo_constraint_mixing"}) {
+                            "servo_position_gain", "servo_constraint_mixing", "servo_velocity_lag"}) {
         if (what.find(k) != std::string::npos) key = k;
       }
       throw m.error(key, what);

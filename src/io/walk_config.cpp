@@ -112,6 +112,7 @@ WalkConfig loadWalkConfig(const std::string& path) {
       throw m.error("servo", "expected contact_chains, all or implicit_pd, got '" + p.servo + "'");
     }
     p.servo_position_gain = m.positive("servo_position_gain");
+    p.servo_velocity_lag = m.number("servo_velocity_lag");
     p.servo_constraint_mixing = m.positive("servo_constraint_mixing");
     p.servo_full_effort_error = m.positive("servo_full_effort_error");
     p.servo_time_constant = m.positive("servo_time_constant");
@@ -131,7 +132,7 @@ WalkConfig loadWalkConfig(const std::string& path) {
       const std::string what = e.what();
       std::string key = "time_step";
       for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
-                            "joint_damping", "servo_position_gain", "servo_constraint_mixing"}) {
+                            "joint_damping", "servo_position_gain", "servo_constraint_mixing", "servo_velocity_lag"}) {
         if (what.find(k) != std::string::npos) key = k;
       }
       throw m.error(key, what);
@@ -182,6 +183,7 @@ std::string walkConfigYaml(const WalkConfig& c) {
     << "  contact_force_threshold: " << s.sim.contact_force_threshold << "\n"
     << "  servo: " << s.sim.servo << "\n"
     << "  servo_position_gain: " << s.sim.servo_position_gain << "\n"
+    << "  servo_velocity_lag: " << s.sim.servo_velocity_lag << "\n"
     << "  servo_constraint_mixing: " << s.sim.servo_constraint_mixing << "\n"
     << "  servo_full_effort_error: " << s.sim.servo_full_effort_error << "\n"
     << "  servo_time_constant: " << s.sim.servo_time_constant << "\n"

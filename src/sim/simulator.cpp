@@ -43,6 +43,10 @@ void SimulatorSettings::validate() const {
     throw std::invalid_argument("sim: servo must be contact_chains, all or implicit_pd, got '" + servo + "'");
   }
   positive(servo_position_gain, "servo_position_gain");
+  if (!(servo_velocity_lag >= 0.0 && servo_velocity_lag <= 1.0)) {
+    throw std::invalid_argument("sim: servo_velocity_lag must be in [0, 1] s, got " +
+                                std::to_string(servo_velocity_lag));
+  }
   if (!(servo_constraint_mixing >= 1e-9 && servo_constraint_mixing <= 1.0)) {
     throw std::invalid_argument("sim: servo_constraint_mixing must be in [1e-9, 1], got " +
                                 std::to_string(servo_constraint_mixing));
@@ -73,6 +77,7 @@ struct Simulator::Impl {
   std::vector<double> urdf_damping;
   std::vector<bool> saturated;
   std::vector<bool> constraint_servo;  // configuration order
+  Eigen::VectorXd v_servo;  // constraint servos: the lagged velocity command
   Eigen::VectorXd q_ref, kp, kd;  // servo reference (rad) and gains (N m/rad, N m s/rad)
   ContactState contacts;
   Impl(const model::RobotModel& m, const SimulatorSettings& settings) : model(m), s(settings) {}
@@ -250,6 +255,7 @@ void Simulator::Impl::build() {
   q_ref = Eigen::VectorXd::Zero(nj);
   kp = Eigen::VectorXd::Zero(nj);
   kd = Eigen::VectorXd::Zero(nj);
+  v_servo = Eigen::VectorXd::Zero(nj);
   contacts.other_link.reserve(128);
 }
 
@@ -295,6 +301,7 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
     d.joints[j]->setCommand(0, 0.0);
   }
   d.saturated.assign(d.joints.size(), false);
+  d.v_servo = v.tail(nj);
   d.efforts.setZero();
   d.world->reset();
   d.world->setTime(0.0);
@@ -331,8 +338,12 @@ void Simulator::step() noexcept {
     d.q_ref[j] = std::clamp(d.q_ref[j] + dt * d.command[j], lim.lower[j], lim.upper[j]);
     if (d.constraint_servo[i]) {
       // The constraint solver holds the joint velocity at the command (within the effort limits); DART resets commands after every step: the servo velocity is set each step.
-      joint->setCommand(0, std::clamp(d.command[j] + d.s.servo_position_gain * (d.q_ref[j] - q), -d.vmax[j],
-                                      d.vmax[j]));
+      // The motor's velocity loop: the command reaches the joint through a first-order lag (a step of the
+      // controller's velocity at a control tick would otherwise be an impulse at the effort bound).
+      const double raw = d.command[j] + d.s.servo_position_gain * (d.q_ref[j] - q);
+      const double lag = d.s.servo_velocity_lag;
+      d.v_servo[j] = lag > 0.0 ? d.v_servo[j] + std::min(1.0, dt / lag) * (raw - d.v_servo[j]) : raw;
+      joint->setCommand(0, std::clamp(d.v_servo[j], -d.vmax[j], d.vmax[j]));
       continue;
     }
     // tau = kp (q_ref - q) + kd (qdot_cmd - qdot). In the linear range DART integrates the spring -kp (q - q_ref)

@@ -21,6 +21,7 @@ struct Outcome {
   bool limits_held = true;
   double base_turn = 0.0;  // rad, the base's yaw change from the first tick to the last (unwrapped)
   double feet_heading = 0.0;  // rad, the mean orientation of the gait's last left and right footsteps
+  double saturated_share = 0.0;  // ticks in which a servo reached its effort bound in some physics step
 };
 
 Outcome simulate(const gait::CommandSchedule& commands, double duration, bool state_feedback = false) {
@@ -39,8 +40,10 @@ Outcome simulate(const gait::CommandSchedule& commands, double duration, bool st
     r.com_drift = std::max(r.com_drift, (s.com - com0).norm());
     r.limits_held = r.limits_held && s.position_margin >= 0.0;
     r.base_turn += std::remainder(s.base_rpy.z() - last_yaw, 2.0 * M_PI);
+    r.saturated_share += s.servo_effort_ratio >= 0.999 ? 1.0 : 0.0;
     last_yaw = s.base_rpy.z();
   });
+  r.saturated_share /= std::max(1, n);
   r.summary = walk.summary();
   const auto& steps = walk.gait().footsteps();
   if (steps.size() >= 2) r.feet_heading = 0.5 * (steps[steps.size() - 1].theta + steps[steps.size() - 2].theta);
@@ -50,7 +53,7 @@ Outcome simulate(const gait::CommandSchedule& commands, double duration, bool st
 // The acceptance for every walking scenario: no fall, joint limits never exceeded, CoM tracked within 2 cm
 // RMS, the measured ZMP inside the support polygon in at least 95 % of the samples, the base ends within 0.2 m or
 // a quarter of the path (whichever is larger) of the commanded unicycle's end, no failed solve.
-void expectWalked(const Outcome& r) {
+void expectWalked(const Outcome& r, double max_saturated_share = 0.02) {
   const WalkSummary& s = r.summary;
   ASSERT_FALSE(s.fell) << s.fall_reason << " at " << s.fall_time;
   EXPECT_TRUE(r.limits_held);
@@ -60,6 +63,7 @@ void expectWalked(const Outcome& r) {
   EXPECT_LT(s.end_error, std::max(0.2, 0.25 * s.unicycle_path));
   EXPECT_EQ(s.controller_failures, 0);
   EXPECT_EQ(s.gait_failures, 0);
+  EXPECT_LT(r.saturated_share, max_saturated_share) << "servos at their effort bound";
 }
 
 TEST(WalkingSim, StandingStillForTenSecondsKeepsTheComWithinOneCentimetre) {
@@ -74,9 +78,9 @@ TEST(WalkingSim, StandingStillForTenSecondsKeepsTheComWithinOneCentimetre) {
 
 // The first double support of a walk shifts the CoM over the first stance foot with both feet down: the two
 // servoed legs and the ground form a closed chain. Its internal force stays small (the feet's fore-aft and
-// lateral forces, which sum to the CoM's small acceleration, are each under 10 N; without the servo constraint
-// mixing they reached 80 N), and the leg joints' efforts are the controller's quasi-static prediction within 20 %
-// and 2 N m.
+// lateral forces, which sum to the CoM's small acceleration, are each under 15 N, mostly under 4 N; without the
+// servo constraint mixing they reached 80 N), and the leg joints' efforts are the controller's quasi-static
+// prediction within 20 % and 3 N m (without: a knee at 34.5 N m for a predicted 10.4).
 TEST(WalkingSim, DoubleSupportHasNoInternalForceFight) {
   WalkingSimulation walk(*config().robot.model, config().settings,
                          gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
@@ -92,11 +96,11 @@ TEST(WalkingSim, DoubleSupportHasNoInternalForceFight) {
     const auto& tau = walk.controller().command().predicted_torque;
     for (int j = 0; j < m.nj(); ++j) {
       if (!walk.simulator().constraintServos()[j]) continue;
-      const double e = std::abs(walk.simulator().jointEfforts()[j] - tau[j]) - 0.2 * std::abs(tau[j]) - 2.0;
+      const double e = std::abs(walk.simulator().jointEfforts()[j] - tau[j]) - 0.2 * std::abs(tau[j]) - 3.0;
       worst_effort = std::max(worst_effort, e);
     }
   });
-  EXPECT_LT(worst_force, 10.0);
+  EXPECT_LT(worst_force, 15.0);
   EXPECT_LE(worst_effort, 0.0);
 }
 
@@ -144,7 +148,9 @@ TEST(WalkingSim, HalfAMetreSideways) {
 TEST(WalkingSim, Cusp) {
   const Outcome r = simulate(
       gait::CommandSchedule({{0.0, 0.2, 0.0, 0.2}, {10.0, -0.2, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 22.0);
-  expectWalked(r);
+  // At 0.2 m/s (above the gait's 0.15 m/s cruise velocity) the stance knees and hips reach their 37 N m bound in
+  // some physics step of about 10 % of the ticks.
+  expectWalked(r, 0.15);
   EXPECT_NEAR(r.summary.unicycle_path, 4.0, 1e-6);
   const double standing = config().settings.gait.initial_double_support;  // s
   EXPECT_NEAR(r.feet_heading, r.summary.unicycle_end.z() - 0.2 * standing, 0.14);

@@ -5,7 +5,7 @@
 ///
 /// Servos. A joint of a chain that the ground closes (from the floating base to a foot) is a velocity servo
 /// solved by DART's constraint solver together with the contacts (Joint::SERVO: the joint velocity equals
-/// v_ff + servo_position_gain (q_ref - q) unless that needs more than the effort limit, which then bounds the
+/// v_ff + servo_position_gain (q_ref - q), lagged by servo_velocity_lag, unless that needs more than the effort limit, which then bounds the
 /// force), so its stiffness holds while the foot is loaded. DART's implicit joint spring-damper is not seen by the
 /// contact LCP: measured on iCub standing, a knee delivered 9.4 N m where its spring was deflected by 20.7 N m, and
 /// a stance ankle roll in single support 14 N m where its spring was deflected by 205 N m (the robot rolled over
@@ -47,6 +47,10 @@ struct SimulatorSettings {
   /// foot links; the others implicit PD), "all", or "implicit_pd" (none; not stiff inside the contact chains).
   std::string servo = "contact_chains";
   double servo_position_gain = 100.0;      ///< 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1
+  /// s: constraint servos, the velocity command reaches the joint through a first-order lag of this time constant
+  /// (the motor's velocity loop; with 100/s position gain, damping 0.71); 0: none (every step of the controller's
+  /// velocity is an impulse, and the stance leg's servos hit their effort bound in 16 % of the walking ticks).
+  double servo_velocity_lag = 0.005;
   /// DART's constraint force mixing of joint constraints (servo and limit rows; relative to the row's diagonal):
   /// it makes the internal force of the closed chain that two servoed legs form in double support determinate
   /// (with DART's default 1e-9 the solver picked up to 80 N of opposite fore-aft forces on the feet). A

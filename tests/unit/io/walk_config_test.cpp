@@ -91,6 +91,8 @@ TEST(WalkConfig, UnknownKeyMissingKeyAndBadValues) {
               "simulation.servo_position_gain", "positive");
   expectError(variant("servo_gain_dt", "  servo_position_gain: 100.0", "  servo_position_gain: 2000.0"),
               "simulation.servo_position_gain", "must be at most 1");
+  expectError(variant("lag", "  servo_velocity_lag: 0.005", "  servo_velocity_lag: -0.005"),
+              "simulation.servo_velocity_lag", "must be in [0, 1] s");
   expectError(variant("cfm", "  servo_constraint_mixing: 0.01", "  servo_constraint_mixing: 5"),
               "simulation.servo_constraint_mixing", "must be in [1e-9, 1]");
   expectError(variant("gain", "    com: {type: com, gain: 10.0", "    com: {type: com, gain: 150.0"),
