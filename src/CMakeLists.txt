@@ -50,7 +50,7 @@ locoman_add_module(sim
   PRIVATE_DEPS dart)
 
 locoman_add_module(io
-  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp
+  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp io/sim_settings_reader.cpp
           io/retarget_sim_config.cpp
   PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
   PRIVATE_DEPS yaml-cpp)

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "io/sim_settings_reader.hpp"
 #include "io/yaml_reader.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/io/retarget_config.hpp"
@@ -164,31 +165,9 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
   {
     MapReader m = root.map("sim");
     auto& sm = s.sim;
-    sm.time_step = m.positive("time_step");
-    sm.friction = m.positive("friction");
-    sm.contact_force_threshold = m.positive("contact_force_threshold");
-    sm.servo = m.string("servo");
-    if (sm.servo != "contact_chains" && sm.servo != "all" && sm.servo != "implicit_pd") {
-      throw m.error("servo", "expected contact_chains, all or implicit_pd, got '" + sm.servo + "'");
-    }
-    sm.servo_position_gain = m.positive("servo_position_gain");
-    sm.servo_velocity_lag = m.number("servo_velocity_lag");
-    sm.servo_constraint_mixing = m.positive("servo_constraint_mixing");
-    sm.servo_full_effort_error = m.positive("servo_full_effort_error");
-    sm.servo_time_constant = m.positive("servo_time_constant");
-    sm.servo_saturation = m.boolean("servo_saturation", true);
+    detail::readSimulatorKeys(m, sm);
     m.finish();
-    try {
-      sm.validate();
-    } catch (const std::invalid_argument& e) {
-      const std::string what = e.what();
-      std::string key = "time_step";
-      for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
-                            "servo_position_gain", "servo_constraint_mixing", "servo_velocity_lag"}) {
-        if (what.find(k) != std::string::npos) key = k;
-      }
-      throw m.error(key, what);
-    }
+    detail::validateSimulator(m, sm);
   }
   {
     MapReader m = root.map("fall");

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "io/sim_settings_reader.hpp"
 #include "io/yaml_reader.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/core/strings.hpp"
@@ -104,19 +105,7 @@ WalkConfig loadWalkConfig(const std::string& path) {
     auto& p = s.sim;
     p.left_sole_frame = s.frames.left_sole;
     p.right_sole_frame = s.frames.right_sole;
-    p.time_step = m.positive("time_step");
-    p.friction = m.positive("friction");
-    p.contact_force_threshold = m.positive("contact_force_threshold");
-    p.servo = m.string("servo");
-    if (p.servo != "contact_chains" && p.servo != "all" && p.servo != "implicit_pd") {
-      throw m.error("servo", "expected contact_chains, all or implicit_pd, got '" + p.servo + "'");
-    }
-    p.servo_position_gain = m.positive("servo_position_gain");
-    p.servo_velocity_lag = m.number("servo_velocity_lag");
-    p.servo_constraint_mixing = m.positive("servo_constraint_mixing");
-    p.servo_full_effort_error = m.positive("servo_full_effort_error");
-    p.servo_time_constant = m.positive("servo_time_constant");
-    p.servo_saturation = m.boolean("servo_saturation", true);
+    detail::readSimulatorKeys(m, p);
     p.joint_damping = m.number("joint_damping");
     p.default_effort_limit = s.wbc.default_effort_limit;
     p.default_velocity_limit = s.wbc.default_velocity_limit;
@@ -125,18 +114,7 @@ WalkConfig loadWalkConfig(const std::string& path) {
     s.anchor_to_feet = m.boolean("anchor_to_feet", true);
     s.early_touchdown = m.boolean("early_touchdown", true);
     m.finish();
-    try {
-      p.validate();
-    } catch (const std::invalid_argument& e) {
-      // The message names the field (SimulatorSettings::validate).
-      const std::string what = e.what();
-      std::string key = "time_step";
-      for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
-                            "joint_damping", "servo_position_gain", "servo_constraint_mixing", "servo_velocity_lag"}) {
-        if (what.find(k) != std::string::npos) key = k;
-      }
-      throw m.error(key, what);
-    }
+    detail::validateSimulator(m, p);
   }
   {
     MapReader f = root.map("fall");
