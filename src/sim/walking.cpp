@@ -156,6 +156,8 @@ struct WalkingSimulation::Impl {
   stabilizer::StabilizerOutput stab_out;
   stabilizer::SupportPolygon polygon;
   stabilizer::FootRectangle foot_rect;
+  Eigen::Vector2d com_cmd = Eigen::Vector2d::Zero();           // stabilised CoM command (use_stabilizer)
+  Eigen::Vector2d measured_velocity = Eigen::Vector2d::Zero();  // low-passed measured CoM velocity
   WalkSample sample;
   detail::LoopMonitor monitor;  // physics period, logged state, fall checks, summary statistics
   // Walking statistics.
@@ -222,6 +224,7 @@ WalkingSimulation::WalkingSimulation(const model::RobotModel& model, const WalkS
   d.ref.zmp = Eigen::Vector2d(d.gait.stateX().zmp, d.gait.stateY().zmp);
   d.ref.support = gait::Support::kDouble;
 
+  d.com_cmd = d.ref.com.head<2>();
   d.wbc = std::make_unique<wbc::WholeBodyController>(model, settings.wbc);
   d.foot_rect.length = settings.sole.length;
   d.foot_rect.width = settings.sole.width;
@@ -386,7 +389,9 @@ bool WalkingSimulation::tick() {
     in.reference_com_velocity = r.com_velocity.head<2>();
     in.reference_com_acceleration = r.com_acceleration.head<2>();
     in.measured_com = d.kin.com().head<2>();
-    in.measured_com_velocity = d.kin.comVelocity().head<2>();
+    const double alpha = d.s.wbc.dt / (d.s.stabilizer_velocity_filter + d.s.wbc.dt);
+    d.measured_velocity += alpha * (d.kin.comVelocity().head<2>() - d.measured_velocity);
+    in.measured_com_velocity = d.measured_velocity;
     stabilizer::FootPose feet[2];
     for (int side = 0; side < 2; ++side) {
       const Eigen::Isometry3d T = d.kin.framePose(model, d.sole[side]);
@@ -395,12 +400,9 @@ bool WalkingSimulation::tick() {
     }
     stabilizer::makeSupportPolygon(d.foot_rect, feet[0], feet[1], plan_contact[0], plan_contact[1], d.polygon);
     d.stab.step(in, d.polygon, d.stab_out);
-    Eigen::Vector3d com_now = d.kin.com();
-    if (!d.s.state_feedback) {
-      d.kin_des.update(model, d.q_des, d.v_des);
-      com_now = d.kin_des.com();
-    }
-    d.wbc->setComTarget(d.task_com, Eigen::Vector3d(com_now.x(), com_now.y(), com_ref.z()),
+    // The stabilised velocity integrated into the CoM command (started at the gait's CoM), as in the low-level loop.
+    d.com_cmd += d.s.wbc.dt * d.stab_out.com_velocity;
+    d.wbc->setComTarget(d.task_com, Eigen::Vector3d(d.com_cmd.x(), d.com_cmd.y(), com_ref.z()),
                         Eigen::Vector3d(d.stab_out.com_velocity.x(), d.stab_out.com_velocity.y(), 0.0));
   }
   // Reference-state mode (default): the controller integrates its own configuration, the servos track it (the

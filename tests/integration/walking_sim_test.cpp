@@ -24,9 +24,11 @@ struct Outcome {
   double saturated_share = 0.0;  // ticks in which a servo reached its effort bound in some physics step
 };
 
-Outcome simulate(const gait::CommandSchedule& commands, double duration, bool state_feedback = false) {
+Outcome simulate(const gait::CommandSchedule& commands, double duration, bool state_feedback = false,
+                 bool stabilizer = false) {
   WalkSettings settings = config().settings;
   settings.state_feedback = state_feedback;
+  settings.use_stabilizer = stabilizer;
   WalkingSimulation walk(*config().robot.model, settings, commands);
   Outcome r;
   Eigen::Vector3d com0 = Eigen::Vector3d::Zero();
@@ -115,6 +117,14 @@ TEST(WalkingSim, ThreeMetresForward) {
 // The same with the controller on the measured state (state_feedback) instead of its integrated reference.
 TEST(WalkingSim, ThreeMetresForwardOnTheMeasuredState) {
   const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 26.0, true);
+  expectWalked(r);
+  EXPECT_GT(r.summary.displacement.x(), 2.5);
+}
+
+// And on the measured state with the LIP CoM-correction stabiliser between the gait and the controller.
+TEST(WalkingSim, ThreeMetresForwardOnTheMeasuredStateWithTheStabiliser) {
+  const Outcome r =
+      simulate(gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 26.0, true, true);
   expectWalked(r);
   EXPECT_GT(r.summary.displacement.x(), 2.5);
 }

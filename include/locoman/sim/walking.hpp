@@ -55,12 +55,14 @@ struct WalkSettings {
   /// A swing foot that is coming down and already carries load (measured contact) is treated as landed.
   bool early_touchdown = true;
   /// Balance feedback: the LIP CoM-correction QP (stabilizer::ComStabilizer) between the gait's CoM reference and
-  /// the controller, on the measured CoM and the support polygon of the feet in contact (shrunk by the margin).
-  /// Off by default: in walking its output velocity starts from the measured CoM velocity, which the position-
-  /// controlled robot then follows, and the loop runs away within the first step (issue 5).
+  /// the controller, on the measured CoM (its velocity low-passed) and the support polygon of the feet in contact
+  /// (shrunk by the margin); its velocity is integrated into the CoM command, as in the low-level loop. Off by
+  /// default. With state_feedback it walks every tested scenario (3 m forward tested); in the reference-state mode
+  /// the cusp falls after 8 s.
   bool use_stabilizer = false;
   stabilizer::StabilizerSettings stabilizer;  ///< com_height, gravity and dt are taken from the gait / controller
   double stabilizer_margin = 0.01;            ///< m
+  double stabilizer_velocity_filter = 0.05;   ///< s, low-pass of the measured CoM velocity for the stabiliser
   void validate(const model::RobotModel& model) const;  ///< throws std::invalid_argument
 };
 
