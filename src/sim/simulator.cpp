@@ -14,8 +14,8 @@
 #include <dart/simulation/World.hpp>
 
 #include <cmath>
-#include <limits>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
@@ -56,7 +56,6 @@ void SimulatorSettings::validate() const {
                                 "1 - gain * time_step per step), got " + std::to_string(servo_position_gain) +
                                 " * " + std::to_string(time_step));
   }
-
   positive(servo_full_effort_error, "servo_full_effort_error");
   positive(servo_time_constant, "servo_time_constant");
   if (!(joint_damping >= 0.0)) throw std::invalid_argument("sim: joint_damping must be >= 0");
@@ -337,9 +336,10 @@ void Simulator::step() noexcept {
     // The reference integrates the velocity command, within the joint's range.
     d.q_ref[j] = std::clamp(d.q_ref[j] + dt * d.command[j], lim.lower[j], lim.upper[j]);
     if (d.constraint_servo[i]) {
-      // The constraint solver holds the joint velocity at the command (within the effort limits); DART resets commands after every step: the servo velocity is set each step.
-      // The motor's velocity loop: the command reaches the joint through a first-order lag (a step of the
-      // controller's velocity at a control tick would otherwise be an impulse at the effort bound).
+      // The constraint solver holds the joint velocity at the command (within the effort limits); DART resets
+      // commands after every step, so it is set each step. The motor's velocity loop: the command reaches the
+      // joint through a first-order lag (a step of the controller's velocity at a control tick would otherwise be
+      // an impulse at the effort bound).
       const double raw = d.command[j] + d.s.servo_position_gain * (d.q_ref[j] - q);
       const double lag = d.s.servo_velocity_lag;
       d.v_servo[j] = lag > 0.0 ? d.v_servo[j] + std::min(1.0, dt / lag) * (raw - d.v_servo[j]) : raw;

@@ -5,8 +5,8 @@
 ///
 /// Servos. A joint of a chain that the ground closes (from the floating base to a foot) is a velocity servo
 /// solved by DART's constraint solver together with the contacts (Joint::SERVO: the joint velocity equals
-/// v_ff + servo_position_gain (q_ref - q), lagged by servo_velocity_lag, unless that needs more than the effort limit, which then bounds the
-/// force), so its stiffness holds while the foot is loaded. DART's implicit joint spring-damper is not seen by the
+/// v_ff + servo_position_gain (q_ref - q), lagged by servo_velocity_lag, unless that needs more than the effort
+/// limit, which then bounds the force), so its stiffness holds while the foot is loaded. DART's implicit joint spring-damper is not seen by the
 /// contact LCP: measured on iCub standing, a knee delivered 9.4 N m where its spring was deflected by 20.7 N m, and
 /// a stance ankle roll in single support 14 N m where its spring was deflected by 205 N m (the robot rolled over
 /// its stance foot). Joints outside those chains keep the cheaper implicit PD (every servo row costs one impulse
@@ -44,9 +44,10 @@ struct SimulatorSettings {
   double default_effort_limit = 40.0;      ///< N m for joints whose URDF gives none
   double default_velocity_limit = 3.0;     ///< rad/s for joints whose URDF gives none
   /// Which joints are constraint (velocity) servos: "contact_chains" (the joints from the floating base to the
-  /// foot links; the others implicit PD), "all", or "implicit_pd" (none; not stiff inside the contact chains).
+  /// feet; the others implicit PD), "all", or "implicit_pd" (none; not stiff inside the contact chains).
   std::string servo = "contact_chains";
-  double servo_position_gain = 100.0;      ///< 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1
+  /// 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1.
+  double servo_position_gain = 100.0;
   /// s: constraint servos, the velocity command reaches the joint through a first-order lag of this time constant
   /// (the motor's velocity loop; with 100/s position gain, damping 0.71); 0: none (every step of the controller's
   /// velocity is an impulse, and the stance leg's servos hit their effort bound in 16 % of the walking ticks).
