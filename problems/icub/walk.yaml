@@ -34,8 +34,8 @@ simulation:                       # include/locoman/sim/simulator.hpp
   servo_position_gain: 100.0      # 1/s: constraint servos track v_ff + gain (q_ref - q)
   servo_velocity_lag: 0.005       # s: constraint servos, first-order lag of the velocity command (the motor's
                                   # velocity loop; 0: a controller velocity step is an impulse at the bound)
-  servo_constraint_mixing: 0.01   # DART's constraint force mixing of the servo rows: makes the internal force
-                                  # of the two-leg chain in double support determinate (1e-9: up to 80 N)
+  servo_constraint_mixing: 0.01   # DART's constraint force mixing of the servo (and limit) rows: makes the internal
+                                  # force of the two-leg chain in double support determinate (1e-9: 80-105 N)
   servo_full_effort_error: 0.01   # rad: implicit PD servos: P term reaches the effort limit at this error
   servo_time_constant: 0.005      # s: kd = kp * this
   servo_saturation: true          # the servo torque is bounded by the URDF effort limit

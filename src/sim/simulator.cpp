@@ -207,7 +207,6 @@ void Simulator::Impl::build() {
       }
     }
   }
-  dart::constraint::JointConstraint::setConstraintForceMixing(s.servo_constraint_mixing);
   constraint_servo.assign(nj, false);
   for (int j = 0; j < nj; ++j) {
     constraint_servo[j] = s.servo == "all" || (s.servo == "contact_chains" && chain[j]);
@@ -365,6 +364,9 @@ void Simulator::step() noexcept {
       d.efforts[j] = tau;
     }
   }
+  // DART's mixing is a process-wide static: set before every step, so that simulators with different settings
+  // in one process each step with their own.
+  dart::constraint::JointConstraint::setConstraintForceMixing(d.s.servo_constraint_mixing);
   d.world->step();
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     if (d.constraint_servo[i]) d.efforts[static_cast<int>(i)] = d.joints[i]->getConstraintImpulse(0) / dt;

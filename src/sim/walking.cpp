@@ -92,6 +92,12 @@ void WalkSettings::validate(const model::RobotModel& model) const {
     throw std::invalid_argument("walk: the gait period (" + std::to_string(gait.dt) +
                                 " s) must be a whole number of control periods (" + std::to_string(wbc.dt) + " s)");
   }
+  if (!(stabilizer_velocity_filter >= 0.0) || !std::isfinite(stabilizer_velocity_filter)) {
+    throw std::invalid_argument("walk: stabilizer_velocity_filter must be >= 0 s and finite");
+  }
+  if (!(stabilizer_max_correction > 0.0) || !std::isfinite(stabilizer_max_correction)) {
+    throw std::invalid_argument("walk: stabilizer_max_correction must be positive and finite");
+  }
   if (!(fall.min_base_height > 0.0) || !(fall.max_base_tilt > 0.0)) {
     throw std::invalid_argument("walk: fall thresholds must be positive");
   }
@@ -402,6 +408,9 @@ bool WalkingSimulation::tick() {
     d.stab.step(in, d.polygon, d.stab_out);
     // The stabilised velocity integrated into the CoM command (started at the gait's CoM), as in the low-level loop.
     d.com_cmd += d.s.wbc.dt * d.stab_out.com_velocity;
+    // The correction stays bounded (the walking CoM leaves the stance foot's polygon, so no projection onto it).
+    const Eigen::Vector2d lim = Eigen::Vector2d::Constant(d.s.stabilizer_max_correction);
+    d.com_cmd = r.com.head<2>() + (d.com_cmd - r.com.head<2>()).cwiseMax(-lim).cwiseMin(lim);
     d.wbc->setComTarget(d.task_com, Eigen::Vector3d(d.com_cmd.x(), d.com_cmd.y(), com_ref.z()),
                         Eigen::Vector3d(d.stab_out.com_velocity.x(), d.stab_out.com_velocity.y(), 0.0));
   }
@@ -460,6 +469,9 @@ const WalkSample& WalkingSimulation::sample() const noexcept { return impl_->sam
 const gait::GaitGenerator& WalkingSimulation::gait() const noexcept { return impl_->gait; }
 const wbc::WholeBodyController& WalkingSimulation::controller() const noexcept { return *impl_->wbc; }
 const Simulator& WalkingSimulation::simulator() const noexcept { return *impl_->sim; }
+const stabilizer::StabilizerCounters& WalkingSimulation::stabilizerCounters() const noexcept {
+  return impl_->stab.counters();
+}
 void WalkingSimulation::state(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v) const noexcept {
   impl_->sim->state(q, v);
 }

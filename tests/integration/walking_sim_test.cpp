@@ -21,7 +21,8 @@ struct Outcome {
   bool limits_held = true;
   double base_turn = 0.0;  // rad, the base's yaw change from the first tick to the last (unwrapped)
   double feet_heading = 0.0;  // rad, the mean orientation of the gait's last left and right footsteps
-  double saturated_share = 0.0;  // ticks in which a servo reached its effort bound in some physics step
+  double saturated_share = 0.0;  // ticks in which a joint reached its effort bound in some physics step
+  stabilizer::StabilizerCounters stabilizer;
 };
 
 Outcome simulate(const gait::CommandSchedule& commands, double duration, bool state_feedback = false,
@@ -47,6 +48,7 @@ Outcome simulate(const gait::CommandSchedule& commands, double duration, bool st
   });
   r.saturated_share /= std::max(1, n);
   r.summary = walk.summary();
+  r.stabilizer = walk.stabilizerCounters();
   const auto& steps = walk.gait().footsteps();
   if (steps.size() >= 2) r.feet_heading = 0.5 * (steps[steps.size() - 1].theta + steps[steps.size() - 2].theta);
   return r;
@@ -65,7 +67,7 @@ void expectWalked(const Outcome& r, double max_saturated_share = 0.02) {
   EXPECT_LT(s.end_error, std::max(0.2, 0.25 * s.unicycle_path));
   EXPECT_EQ(s.controller_failures, 0);
   EXPECT_EQ(s.gait_failures, 0);
-  EXPECT_LT(r.saturated_share, max_saturated_share) << "servos at their effort bound";
+  EXPECT_LT(r.saturated_share, max_saturated_share) << "joints at their effort bound";
 }
 
 TEST(WalkingSim, StandingStillForTenSecondsKeepsTheComWithinOneCentimetre) {
@@ -79,31 +81,46 @@ TEST(WalkingSim, StandingStillForTenSecondsKeepsTheComWithinOneCentimetre) {
 }
 
 // The first double support of a walk shifts the CoM over the first stance foot with both feet down: the two
-// servoed legs and the ground form a closed chain. Its internal force stays small (the feet's fore-aft and
-// lateral forces, which sum to the CoM's small acceleration, are each under 15 N, mostly under 4 N; without the
-// servo constraint mixing they reached 80 N), and the leg joints' efforts are the controller's quasi-static
-// prediction within 20 % and 3 N m (without: a knee at 34.5 N m for a predicted 10.4).
-TEST(WalkingSim, DoubleSupportHasNoInternalForceFight) {
-  WalkingSimulation walk(*config().robot.model, config().settings,
-                         gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
+// servoed legs and the ground form a closed chain. Its internal force stays small (the feet's horizontal forces,
+// which sum to the CoM's small acceleration, are each under 15 N; with DART's default mixing they reach 80-105 N),
+// and the leg joints' efforts are the controller's quasi-static prediction within 20 % and 3 N m (with the
+// default: a knee at 34.5 N m for a predicted 10.4).
+struct DoubleSupportForces {
+  double worst_force = 0.0;   // N, the larger foot's horizontal ground force
+  double worst_effort = 0.0;  // N m beyond 20 % + 3 N m of the controller's quasi-static prediction
+};
+
+DoubleSupportForces firstWeightShift(double constraint_mixing) {
+  WalkSettings settings = config().settings;
+  settings.sim.servo_constraint_mixing = constraint_mixing;
+  WalkingSimulation walk(*config().robot.model, settings, gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
   const auto& m = *config().robot.model;
-  double worst_force = 0.0, worst_effort = 0.0;
+  DoubleSupportForces r;
   walk.run(0.6, [&](const WalkSample& s) {
     if (s.t < 0.1) return;  // settling on the ground
     const auto& c = walk.simulator().contacts();
-    ASSERT_TRUE(c.foot_contact[0] && c.foot_contact[1]);
+    EXPECT_TRUE(c.foot_contact[0] && c.foot_contact[1]);
     for (int side = 0; side < 2; ++side) {
-      worst_force = std::max(worst_force, c.foot_wrench[side].head<2>().norm());
+      r.worst_force = std::max(r.worst_force, c.foot_wrench[side].head<2>().norm());
     }
     const auto& tau = walk.controller().command().predicted_torque;
     for (int j = 0; j < m.nj(); ++j) {
       if (!walk.simulator().constraintServos()[j]) continue;
       const double e = std::abs(walk.simulator().jointEfforts()[j] - tau[j]) - 0.2 * std::abs(tau[j]) - 3.0;
-      worst_effort = std::max(worst_effort, e);
+      r.worst_effort = std::max(r.worst_effort, e);
     }
   });
-  EXPECT_LT(worst_force, 15.0);
-  EXPECT_LE(worst_effort, 0.0);
+  return r;
+}
+
+TEST(WalkingSim, DoubleSupportHasNoInternalForceFight) {
+  const DoubleSupportForces shipped = firstWeightShift(config().settings.sim.servo_constraint_mixing);
+  EXPECT_LT(shipped.worst_force, 15.0);
+  EXPECT_LE(shipped.worst_effort, 0.0);
+  // The control: with DART's default mixing the same weight shift builds up the internal force.
+  const DoubleSupportForces rigid = firstWeightShift(1e-9);
+  EXPECT_GT(rigid.worst_force, 30.0);
+  EXPECT_GT(rigid.worst_effort, 5.0);
 }
 
 // 3 m forward at 0.15 m/s, then a stop.
@@ -127,6 +144,11 @@ TEST(WalkingSim, ThreeMetresForwardOnTheMeasuredStateWithTheStabiliser) {
       simulate(gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}}), 26.0, true, true);
   expectWalked(r);
   EXPECT_GT(r.summary.displacement.x(), 2.5);
+  // The stabiliser's QP ran and was solved every tick (no closed-form fallback, no hold).
+  EXPECT_GE(r.stabilizer.solved, r.stabilizer.ticks);
+  EXPECT_GT(r.stabilizer.ticks, 2500);
+  EXPECT_EQ(r.stabilizer.fallbacks, 0);
+  EXPECT_EQ(r.stabilizer.held, 0);
 }
 
 // A 180 degree turn in place, then a stop: 0.15 rad/s for 22 s, of which the first second is the initial double

@@ -10,7 +10,7 @@
 /// contact LCP: measured on iCub standing, a knee delivered 9.4 N m where its spring was deflected by 20.7 N m, and
 /// a stance ankle roll in single support 14 N m where its spring was deflected by 205 N m (the robot rolled over
 /// its stance foot). Joints outside those chains keep the cheaper implicit PD (every servo row costs one impulse
-/// propagation through the skeleton per step: "all" runs at about 3.2x real time on iCub, "contact_chains" 5x);
+/// propagation through the skeleton per step: "all" runs at about 3.2x real time on iCub, "contact_chains" 4.7x);
 /// their reported efforts are the spring's deflection torque, which is not exactly what DART applies either (iCub
 /// standing: torso pitch 5.7 N m reported for a static 2.3 N m, shoulders 3.3 for 1.7); with "all" every effort
 /// is exact. Where a joint reaches a position or velocity limit, DART's limit row replaces the servo row and its
@@ -54,8 +54,8 @@ struct SimulatorSettings {
   double servo_velocity_lag = 0.005;
   /// DART's constraint force mixing of joint constraints (servo and limit rows; relative to the row's diagonal):
   /// it makes the internal force of the closed chain that two servoed legs form in double support determinate
-  /// (with DART's default 1e-9 the solver picked up to 80 N of opposite fore-aft forces on the feet). A
-  /// process-wide DART setting: the last Simulator constructed sets it.
+  /// (with DART's default 1e-9 the solver picked 80-105 N of opposite fore-aft forces on the feet). DART's setting
+  /// is process-wide; every step() sets it to its simulator's value. It also softens the joint-limit rows.
   double servo_constraint_mixing = 1e-2;
   double servo_full_effort_error = 0.01;   ///< rad: implicit PD servos, the P term reaches the effort limit here
   double servo_time_constant = 0.005;      ///< s: implicit PD servos, kd = kp * this

@@ -57,12 +57,13 @@ struct WalkSettings {
   /// Balance feedback: the LIP CoM-correction QP (stabilizer::ComStabilizer) between the gait's CoM reference and
   /// the controller, on the measured CoM (its velocity low-passed) and the support polygon of the feet in contact
   /// (shrunk by the margin); its velocity is integrated into the CoM command, as in the low-level loop. Off by
-  /// default. With state_feedback it walks every tested scenario (3 m forward tested); in the reference-state mode
-  /// the cusp falls after 8 s.
+  /// default. With state_feedback it walks 3 m forward (tested; the turn, sideways and cusp scenarios walked in
+  /// manual runs); in the reference-state mode the cusp fell after 8 s in a manual run.
   bool use_stabilizer = false;
   stabilizer::StabilizerSettings stabilizer;  ///< com_height, gravity and dt are taken from the gait / controller
   double stabilizer_margin = 0.01;            ///< m
   double stabilizer_velocity_filter = 0.05;   ///< s, low-pass of the measured CoM velocity for the stabiliser
+  double stabilizer_max_correction = 0.05;    ///< m per axis: the stabilised CoM command stays this close to the gait's
   void validate(const model::RobotModel& model) const;  ///< throws std::invalid_argument
 };
 
@@ -125,6 +126,8 @@ class WalkingSimulation {
   [[nodiscard]] const gait::GaitGenerator& gait() const noexcept;
   [[nodiscard]] const wbc::WholeBodyController& controller() const noexcept;
   [[nodiscard]] const Simulator& simulator() const noexcept;
+  /// \brief The stabiliser's tick counts (solved, closed-form fallbacks, holds); zero unless use_stabilizer.
+  [[nodiscard]] const stabilizer::StabilizerCounters& stabilizerCounters() const noexcept;
   /// \brief The simulated state (q, v) now.
   void state(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v) const noexcept;
 

@@ -92,6 +92,8 @@ TEST(RetargetSimConfig, ShippedFileGivesItsSettings) {
   EXPECT_EQ(s.retarget.joint_map.entries.size(), 32u);
   EXPECT_EQ(s.sim.servo, "contact_chains");
   EXPECT_DOUBLE_EQ(s.sim.servo_position_gain, 100.0);
+  EXPECT_DOUBLE_EQ(s.sim.servo_velocity_lag, 0.005);
+  EXPECT_DOUBLE_EQ(s.sim.servo_constraint_mixing, 0.01);
 }
 
 TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {
@@ -120,6 +122,12 @@ TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {
     EXPECT_EQ(e.keyPath(), "sim.servo");
     EXPECT_EQ(e.line(), lineOf(text, "servo: legs"));
     EXPECT_NE(std::string(e.what()).find("got 'legs'"), std::string::npos) << e.what();
+  }
+  {
+    const std::string p = edited("  servo_velocity_lag: 0.005 ", "  servo_velocity_lag: 2.0 ", &text);
+    const ConfigError e = loadError(p);
+    EXPECT_EQ(e.keyPath(), "sim.servo_velocity_lag");
+    EXPECT_EQ(e.line(), lineOf(text, "servo_velocity_lag: 2.0"));
   }
   {
     const std::string p = edited("  land_height: 0.025 ", "  land_height: 0.08 ", &text);

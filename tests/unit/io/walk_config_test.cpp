@@ -69,6 +69,8 @@ TEST(WalkConfig, ShippedFileLoads) {
   EXPECT_FALSE(c.settings.state_feedback);
   EXPECT_EQ(c.settings.sim.servo, "contact_chains");
   EXPECT_DOUBLE_EQ(c.settings.sim.servo_position_gain, 100.0);
+  EXPECT_DOUBLE_EQ(c.settings.sim.servo_velocity_lag, 0.005);
+  EXPECT_DOUBLE_EQ(c.settings.sim.servo_constraint_mixing, 0.01);
   EXPECT_EQ(c.settings.home.size(), c.robot.model->nq());
   // The effective configuration names every task and the gait file.
   const std::string y = walkConfigYaml(c);
