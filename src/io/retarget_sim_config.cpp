@@ -169,12 +169,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
     m.finish();
     detail::validateSimulator(m, sm);
   }
-  {
-    MapReader m = root.map("fall");
-    s.fall.min_base_height = m.positive("min_base_height");
-    s.fall.max_base_tilt = m.positive("max_base_tilt");
-    m.finish();
-  }
+  detail::readFallKeys(root.map("fall"), s.fall);
   root.finish();
   s.stabilizer.dt = s.wbc.dt;
   s.sim.gravity = s.stabilizer.gravity;

@@ -36,4 +36,10 @@ void validateSimulator(const MapReader& m, const sim::SimulatorSettings& s) {
   }
 }
 
+void readFallKeys(MapReader m, sim::FallSettings& fall) {
+  fall.min_base_height = m.positive("min_base_height");
+  fall.max_base_tilt = m.positive("max_base_tilt");
+  m.finish();
+}
+
 }  // namespace locoman::io::detail

@@ -116,12 +116,7 @@ WalkConfig loadWalkConfig(const std::string& path) {
     m.finish();
     detail::validateSimulator(m, p);
   }
-  {
-    MapReader f = root.map("fall");
-    s.fall.min_base_height = f.positive("min_base_height");
-    s.fall.max_base_tilt = f.positive("max_base_tilt");
-    f.finish();
-  }
+  detail::readFallKeys(root.map("fall"), s.fall);
   root.finish();
   try {
     s.validate(*c.robot.model);

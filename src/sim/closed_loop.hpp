@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,25 @@ namespace locoman::sim::detail {
 [[nodiscard]] Eigen::Isometry3d flatten(const Eigen::Isometry3d& pose, double height) noexcept;
 /// \brief Linear interpolation between order statistics, p in [0, 1]; 0 for no values.
 [[nodiscard]] double percentile(std::vector<double> values, double p);
+
+/// \brief The summary.txt lines of the fields LoopMonitor::fill() sets (fell ... controller_failures), one
+/// `key: value` per line, for WalkSummary and RetargetSummary alike.
+template <class Summary>
+void writeCommonSummary(std::ostream& o, const Summary& s) {
+  o << "fell: " << (s.fell ? "yes" : "no") << "\n";
+  if (s.fell) o << "fall_time_s: " << s.fall_time << "\n" << "fall_reason: " << s.fall_reason << "\n";
+  o << "com_rms_error_m: " << s.com_rms_error << "\n"
+    << "com_max_error_m: " << s.com_max_error << "\n"
+    << "zmp_in_support_share: " << s.zmp_in_support_share << "\n"
+    << "worst_joint_limit_margin_rad: " << s.worst_position_margin << "\n"
+    << "worst_torque_margin_Nm: " << s.worst_torque_margin << "\n"
+    << "worst_servo_effort_ratio: " << s.worst_servo_effort_ratio << "\n"
+    << "controller_time_median_us: " << s.controller_median * 1e6 << "\n"
+    << "controller_time_p99_us: " << s.controller_p99 * 1e6 << "\n"
+    << "controller_time_max_us: " << s.controller_max * 1e6 << "\n"
+    << "real_time_factor: " << s.real_time_factor << "\n"
+    << "controller_failures: " << s.controller_failures << "\n";
+}
 
 class LoopMonitor {
  public:

@@ -139,21 +139,9 @@ void RetargetSimSettings::validate(const model::RobotModel& model) const {
 std::string RetargetSummary::text() const {
   std::ostringstream o;
   o.precision(6);
-  o << "duration_s: " << duration << "\n"
-    << "fell: " << (fell ? "yes" : "no") << "\n";
-  if (fell) o << "fall_time_s: " << fall_time << "\n" << "fall_reason: " << fall_reason << "\n";
-  o << "com_rms_error_m: " << com_rms_error << "\n"
-    << "com_max_error_m: " << com_max_error << "\n"
-    << "com_retarget_rms_error_m: " << com_retarget_rms_error << "\n"
-    << "zmp_in_support_share: " << zmp_in_support_share << "\n"
-    << "worst_joint_limit_margin_rad: " << worst_position_margin << "\n"
-    << "worst_torque_margin_Nm: " << worst_torque_margin << "\n"
-    << "worst_servo_effort_ratio: " << worst_servo_effort_ratio << "\n"
-    << "controller_time_median_us: " << controller_median * 1e6 << "\n"
-    << "controller_time_p99_us: " << controller_p99 * 1e6 << "\n"
-    << "controller_time_max_us: " << controller_max * 1e6 << "\n"
-    << "real_time_factor: " << real_time_factor << "\n"
-    << "controller_failures: " << controller_failures << "\n"
+  o << "duration_s: " << duration << "\n";
+  detail::writeCommonSummary(o, *this);
+  o << "com_retarget_rms_error_m: " << com_retarget_rms_error << "\n"
     << "stabilizer_saturated_ticks: " << stabilizer_saturated << "\n"
     << "stabilizer_fallbacks: " << stabilizer_fallbacks << "\n"
     << "stabilizer_held: " << stabilizer_held << "\n"

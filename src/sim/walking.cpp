@@ -112,21 +112,9 @@ std::string WalkSummary::text() const {
     << "commanded_unicycle_end: [" << unicycle_end.x() << ", " << unicycle_end.y() << ", " << unicycle_end.z()
     << "]\n"
     << "commanded_path_m: " << unicycle_path << "\n"
-    << "end_error_m: " << end_error << "\n"
-    << "fell: " << (fell ? "yes" : "no") << "\n";
-  if (fell) o << "fall_time_s: " << fall_time << "\n" << "fall_reason: " << fall_reason << "\n";
-  o << "com_rms_error_m: " << com_rms_error << "\n"
-    << "com_max_error_m: " << com_max_error << "\n"
-    << "zmp_in_support_share: " << zmp_in_support_share << "\n"
-    << "worst_joint_limit_margin_rad: " << worst_position_margin << "\n"
-    << "worst_torque_margin_Nm: " << worst_torque_margin << "\n"
-    << "worst_servo_effort_ratio: " << worst_servo_effort_ratio << "\n"
-    << "controller_time_median_us: " << controller_median * 1e6 << "\n"
-    << "controller_time_p99_us: " << controller_p99 * 1e6 << "\n"
-    << "controller_time_max_us: " << controller_max * 1e6 << "\n"
-    << "real_time_factor: " << real_time_factor << "\n"
-    << "controller_failures: " << controller_failures << "\n"
-    << "gait_qp_failures: " << gait_failures << "\n"
+    << "end_error_m: " << end_error << "\n";
+  detail::writeCommonSummary(o, *this);
+  o << "gait_qp_failures: " << gait_failures << "\n"
     << "gait_saturations: " << gait_saturations << "\n";
   return o.str();
 }
