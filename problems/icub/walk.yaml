@@ -27,15 +27,19 @@ simulation:                       # include/locoman/sim/simulator.hpp
   time_step: 0.001                # 1 ms physics step
   friction: 1.0
   contact_force_threshold: 10.0   # N: a foot is in contact above this normal force
-  servo: contact_chains           # the joints from the base to the feet are velocity servos in DART's
-                                  # constraint solver, force-bounded by the effort limits; the others implicit PD
-                                  # (or all | implicit_pd: DART's implicit spring is not seen by the contact
-                                  # solver: the stance leg is 2-15x softer; include/locoman/sim/simulator.hpp)
-  servo_position_gain: 100.0      # 1/s: constraint servos track v_ff + gain (q_ref - q)
+  servo: contact_chains           # the joints from the base to a foot: velocity servos in DART's constraint solver
+                                  # (force-bounded by the effort limits) while the foot touches the ground, DART's
+                                  # kinematic velocity actuator while it is in the air; the others implicit PD
+                                  # (or foot_chains: always constraint servos, ~10 % slower | all | implicit_pd: DART's
+                                  # implicit spring is not seen by the contact solver: the stance leg is 2-15x softer;
+                                  # include/locoman/sim/simulator.hpp)
+  servo_position_gain: 100.0      # 1/s: the leg servos track v_ff + gain (q_ref - q)
   servo_velocity_lag: 0.005       # s: constraint servos, first-order lag of the velocity command (the motor's
                                   # velocity loop; 0: a controller velocity step is an impulse at the bound)
   servo_constraint_mixing: 0.01   # DART's constraint force mixing of the servo (and limit) rows: makes the internal
                                   # force of the two-leg chain in double support determinate (1e-9: 80-105 N)
+  servo_engage_height: 0.002      # m: a foot coming down within this height of the ground makes its chain's joints
+                                  # constraint servos (the touchdown is taken by force-bounded servos)
   servo_full_effort_error: 0.01   # rad: implicit PD servos: P term reaches the effort limit at this error
   servo_time_constant: 0.005      # s: kd = kp * this
   servo_saturation: true          # the servo torque is bounded by the URDF effort limit

@@ -10,12 +10,13 @@ void readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s) {
   s.friction = m.positive("friction");
   s.contact_force_threshold = m.positive("contact_force_threshold");
   s.servo = m.string("servo");
-  if (s.servo != "contact_chains" && s.servo != "all" && s.servo != "implicit_pd") {
-    throw m.error("servo", "expected contact_chains, all or implicit_pd, got '" + s.servo + "'");
+  if (s.servo != "contact_chains" && s.servo != "foot_chains" && s.servo != "all" && s.servo != "implicit_pd") {
+    throw m.error("servo", "expected contact_chains, foot_chains, all or implicit_pd, got '" + s.servo + "'");
   }
   s.servo_position_gain = m.positive("servo_position_gain");
   s.servo_velocity_lag = m.number("servo_velocity_lag");
   s.servo_constraint_mixing = m.positive("servo_constraint_mixing");
+  s.servo_engage_height = m.number("servo_engage_height");
   s.servo_full_effort_error = m.positive("servo_full_effort_error");
   s.servo_time_constant = m.positive("servo_time_constant");
   s.servo_saturation = m.boolean("servo_saturation", true);
@@ -29,7 +30,8 @@ void validateSimulator(const MapReader& m, const sim::SimulatorSettings& s) {
     const std::string what = e.what();
     std::string key = "time_step";
     for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
-                          "joint_damping", "servo_position_gain", "servo_constraint_mixing", "servo_velocity_lag"}) {
+                          "joint_damping", "servo_position_gain", "servo_constraint_mixing", "servo_velocity_lag",
+                          "servo_engage_height"}) {
       if (what.find(k) != std::string::npos) key = k;
     }
     throw m.error(key, what);

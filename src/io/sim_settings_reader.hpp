@@ -9,7 +9,7 @@
 namespace locoman::io::detail {
 
 /// \brief Reads time_step, friction, contact_force_threshold, servo, servo_position_gain, servo_velocity_lag,
-/// servo_constraint_mixing, servo_full_effort_error, servo_time_constant and servo_saturation (optional) into `s`.
+/// servo_constraint_mixing, servo_engage_height, servo_full_effort_error, servo_time_constant and servo_saturation (optional) into `s`.
 void readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s);
 
 /// \brief SimulatorSettings::validate(), its error rethrown as a ConfigError at the key the message names.

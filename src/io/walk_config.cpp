@@ -158,6 +158,7 @@ std::string walkConfigYaml(const WalkConfig& c) {
     << "  servo_position_gain: " << s.sim.servo_position_gain << "\n"
     << "  servo_velocity_lag: " << s.sim.servo_velocity_lag << "\n"
     << "  servo_constraint_mixing: " << s.sim.servo_constraint_mixing << "\n"
+    << "  servo_engage_height: " << s.sim.servo_engage_height << "\n"
     << "  servo_full_effort_error: " << s.sim.servo_full_effort_error << "\n"
     << "  servo_time_constant: " << s.sim.servo_time_constant << "\n"
     << "  servo_saturation: " << (s.sim.servo_saturation ? "true" : "false") << "\n"

@@ -1,11 +1,16 @@
 #include "locoman/sim/simulator.hpp"
 
+#include <dart/collision/CollisionGroup.hpp>
 #include <dart/collision/CollisionObject.hpp>
 #include <dart/collision/fcl/FCLCollisionDetector.hpp>
 #include <dart/constraint/ConstraintSolver.hpp>
 #include <dart/constraint/JointConstraint.hpp>
 #include <dart/dynamics/BodyNode.hpp>
 #include <dart/dynamics/BoxShape.hpp>
+#include <dart/dynamics/CapsuleShape.hpp>
+#include <dart/dynamics/CylinderShape.hpp>
+#include <dart/dynamics/EllipsoidShape.hpp>
+#include <dart/dynamics/SphereShape.hpp>
 #include <dart/dynamics/FreeJoint.hpp>
 #include <dart/dynamics/RevoluteJoint.hpp>
 #include <dart/dynamics/ShapeNode.hpp>
@@ -39,8 +44,9 @@ void SimulatorSettings::validate() const {
   positive(contact_force_threshold, "contact_force_threshold");
   positive(default_effort_limit, "default_effort_limit");
   positive(default_velocity_limit, "default_velocity_limit");
-  if (servo != "contact_chains" && servo != "all" && servo != "implicit_pd") {
-    throw std::invalid_argument("sim: servo must be contact_chains, all or implicit_pd, got '" + servo + "'");
+  if (servo != "contact_chains" && servo != "foot_chains" && servo != "all" && servo != "implicit_pd") {
+    throw std::invalid_argument("sim: servo must be contact_chains, foot_chains, all or implicit_pd, got '" + servo +
+                                "'");
   }
   positive(servo_position_gain, "servo_position_gain");
   if (!(servo_velocity_lag >= 0.0 && servo_velocity_lag <= 1.0)) {
@@ -56,10 +62,45 @@ void SimulatorSettings::validate() const {
                                 "1 - gain * time_step per step), got " + std::to_string(servo_position_gain) +
                                 " * " + std::to_string(time_step));
   }
+  if (!(servo_engage_height >= 0.0 && servo_engage_height <= 0.1)) {
+    throw std::invalid_argument("sim: servo_engage_height must be in [0, 0.1] m, got " +
+                                std::to_string(servo_engage_height));
+  }
   positive(servo_full_effort_error, "servo_full_effort_error");
   positive(servo_time_constant, "servo_time_constant");
   if (!(joint_damping >= 0.0)) throw std::invalid_argument("sim: joint_damping must be >= 0");
 }
+
+namespace {
+
+// The lowest world z (m) of a shape: exact for boxes, spheres, cylinders, capsules and ellipsoids (their local
+// frames are centred, cylinders and capsules along z); other shapes by their local bounding box.
+double lowestPoint(const dd::ShapeNode& sn) noexcept {
+  const Eigen::Isometry3d& T = sn.getWorldTransform();
+  const Eigen::RowVector3d up = T.linear().row(2);  // world z of the shape's axes
+  const dd::Shape* shape = sn.getShape().get();
+  const double z = T.translation().z();
+  if (const auto* box = dynamic_cast<const dd::BoxShape*>(shape)) {
+    return z - 0.5 * up.cwiseAbs().dot(box->getSize().transpose());
+  }
+  if (const auto* sphere = dynamic_cast<const dd::SphereShape*>(shape)) return z - sphere->getRadius();
+  if (const auto* cyl = dynamic_cast<const dd::CylinderShape*>(shape)) {
+    const double c = std::abs(up.z());
+    return z - 0.5 * cyl->getHeight() * c - cyl->getRadius() * std::sqrt(std::max(0.0, 1.0 - c * c));
+  }
+  if (const auto* cap = dynamic_cast<const dd::CapsuleShape*>(shape)) {
+    return z - 0.5 * cap->getHeight() * std::abs(up.z()) - cap->getRadius();
+  }
+  if (const auto* ell = dynamic_cast<const dd::EllipsoidShape*>(shape)) {
+    return z - 0.5 * up.cwiseProduct(ell->getDiameters().transpose()).norm();
+  }
+  const dart::math::BoundingBox& bb = shape->getBoundingBox();
+  const Eigen::Vector3d centre = 0.5 * (bb.getMin() + bb.getMax());
+  const Eigen::Vector3d half = 0.5 * (bb.getMax() - bb.getMin());
+  return z + up.dot(centre) - up.cwiseAbs().dot(half);
+}
+
+}  // namespace
 
 struct Simulator::Impl {
   const model::RobotModel& model;
@@ -75,14 +116,44 @@ struct Simulator::Impl {
   Eigen::VectorXd command, effort, vmax, efforts;
   std::vector<double> urdf_damping;
   std::vector<bool> saturated;
-  std::vector<bool> constraint_servo;  // configuration order
+  std::vector<JointDrive> drive;        // configuration order: how each joint is driven in the next step
+  std::vector<unsigned char> chain_of;  // configuration order: bit 0/1, on the chain of the left/right foot
+  std::vector<bool> overloaded;         // a velocity-driven joint that needed more than its effort limit
+  bool switch_drives = false;  // "contact_chains": a chain's joints change drive with its foot's contact
+  bool foot_touch[2] = {false, false};  // a contact point on the foot in the last step
   Eigen::VectorXd v_servo;  // constraint servos: the lagged velocity command
   Eigen::VectorXd q_ref, kp, kd;  // servo reference (rad) and gains (N m/rad, N m s/rad)
   ContactState contacts;
+  // The constraint solver collides the feet with the ground; the other links' shapes are only checked against
+  // the ground plane (a touch is a fall): their lowest points, from the shape's geometry.
+  std::vector<const dd::ShapeNode*> other_shapes;
+  std::vector<const dd::ShapeNode*> foot_shapes[2];
   Impl(const model::RobotModel& m, const SimulatorSettings& settings) : model(m), s(settings) {}
   void build();
   void updateContacts() noexcept;
+  void setDrive(std::size_t i, JointDrive mode) noexcept;
 };
+
+// A joint changes drive: constraint servo (no spring or damper in DART; the velocity command's lag starts from the
+// joint's velocity, so the command is continuous), velocity-driven (DART's kinematic VELOCITY actuator, likewise)
+// or implicit PD (spring at the reference, damper).
+void Simulator::Impl::setDrive(std::size_t i, JointDrive mode) noexcept {
+  const int j = static_cast<int>(i);
+  dd::Joint* joint = joints[i];
+  drive[i] = mode;
+  saturated[i] = false;
+  const bool pd = mode == JointDrive::kImplicitPd;
+  joint->setActuatorType(pd ? dd::Joint::FORCE
+                            : mode == JointDrive::kConstraintServo ? dd::Joint::SERVO : dd::Joint::VELOCITY);
+  const double bound = pd || s.servo_saturation ? effort[j] : std::numeric_limits<double>::infinity();
+  joint->setForceLowerLimit(0, -bound);
+  joint->setForceUpperLimit(0, bound);
+  joint->setSpringStiffness(0, pd ? kp[j] : 0.0);
+  joint->setDampingCoefficient(0, (pd ? kd[j] : 0.0) + urdf_damping[i]);
+  joint->setRestPosition(0, q_ref[j]);
+  joint->setCommand(0, 0.0);
+  if (!pd) v_servo[j] = robot->getVelocity(dof[i]);
+}
 
 void Simulator::Impl::build() {
   const dd::SkeletonPtr& full = model.impl().skeleton;
@@ -190,7 +261,7 @@ void Simulator::Impl::build() {
     urdf_damping.push_back(joint->getDampingCoefficient(0) + s.joint_damping);
   }
   robot->setSelfCollisionCheck(false);
-  std::vector<bool> chain(nj, false);
+  chain_of.assign(nj, 0);
 
   for (int side = 0; side < 2; ++side) {
     const std::string& frame = side == 0 ? s.left_sole_frame : s.right_sole_frame;
@@ -203,21 +274,13 @@ void Simulator::Impl::build() {
     // The joints of the chain from this foot up to the floating base.
     for (dd::BodyNode* b = foot_body[side]; b != nullptr && b->getParentJoint() != root; b = b->getParentBodyNode()) {
       for (int j = 0; j < nj; ++j) {
-        if (joints[j] == b->getParentJoint()) chain[j] = true;
+        if (joints[j] == b->getParentJoint()) chain_of[j] |= static_cast<unsigned char>(1u << side);
       }
     }
   }
-  constraint_servo.assign(nj, false);
-  for (int j = 0; j < nj; ++j) {
-    constraint_servo[j] = s.servo == "all" || (s.servo == "contact_chains" && chain[j]);
-    if (constraint_servo[j]) {
-      // A velocity servo in the constraint solver; its force bounds are the effort limits.
-      joints[j]->setActuatorType(dd::Joint::SERVO);
-      const double bound = s.servo_saturation ? effort[j] : std::numeric_limits<double>::infinity();
-      joints[j]->setForceLowerLimit(0, -bound);
-      joints[j]->setForceUpperLimit(0, bound);
-    }
-  }
+  switch_drives = s.servo == "contact_chains";
+  drive.assign(nj, JointDrive::kImplicitPd);
+  overloaded.assign(nj, false);
 
   // The ground: a 20 m x 20 m x 0.1 m box whose top face is z = 0.
   ground = dd::Skeleton::create("ground");
@@ -247,6 +310,22 @@ void Simulator::Impl::build() {
   world->getConstraintSolver()->setCollisionDetector(detector);
   world->addSkeleton(robot);
   world->addSkeleton(ground);
+  {
+    auto group = world->getConstraintSolver()->getCollisionGroup();
+    group->removeShapeFramesOf(robot.get());
+    group->addShapeFramesOf(foot_body[0]);
+    group->addShapeFramesOf(foot_body[1]);
+    for (std::size_t i = 0; i < robot->getNumBodyNodes(); ++i) {
+      dd::BodyNode* b = robot->getBodyNode(i);
+      if (b == foot_body[0] || b == foot_body[1]) {
+        for (const dd::ShapeNode* sn : b->getShapeNodesWith<dd::CollisionAspect>()) {
+          foot_shapes[b == foot_body[0] ? 0 : 1].push_back(sn);
+        }
+        continue;
+      }
+      for (const dd::ShapeNode* sn : b->getShapeNodesWith<dd::CollisionAspect>()) other_shapes.push_back(sn);
+    }
+  }
 
   command = Eigen::VectorXd::Zero(nj);
   efforts = Eigen::VectorXd::Zero(nj);
@@ -292,18 +371,19 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
     d.kp[j] = d.effort[j] / d.s.servo_full_effort_error;
     d.kd[j] = d.kp[j] * d.s.servo_time_constant;
     d.q_ref[j] = q[7 + j];
-    const bool pd = !d.constraint_servo[j];
-    d.joints[j]->setSpringStiffness(0, pd ? d.kp[j] : 0.0);
-    d.joints[j]->setDampingCoefficient(0, (pd ? d.kd[j] : 0.0) + d.urdf_damping[j]);
-    d.joints[j]->setRestPosition(0, d.q_ref[j]);
-    d.joints[j]->setCommand(0, 0.0);
   }
   d.saturated.assign(d.joints.size(), false);
-  d.v_servo = v.tail(nj);
+  d.overloaded.assign(d.joints.size(), false);
+  for (std::size_t i = 0; i < d.joints.size(); ++i) {
+    // "contact_chains" starts as if every foot were on the ground; the first step's contacts then decide.
+    const bool servo = d.s.servo == "all" || (d.s.servo != "implicit_pd" && d.chain_of[i] != 0);
+    d.setDrive(i, servo ? JointDrive::kConstraintServo : JointDrive::kImplicitPd);
+  }
   d.efforts.setZero();
   d.world->reset();
   d.world->setTime(0.0);
   d.contacts = ContactState{};
+  d.foot_touch[0] = d.foot_touch[1] = true;
 }
 
 void Simulator::setJointVelocityCommand(const Eigen::Ref<const Eigen::VectorXd>& qdot) noexcept {
@@ -327,6 +407,28 @@ void Simulator::step() noexcept {
   Impl& d = *impl_;
   const double dt = d.s.time_step;
   const auto& lim = d.model.limits();
+  d.robot->clearInternalForces();
+  d.robot->clearExternalForces();
+  if (d.switch_drives) {
+    // A chain whose foot touches the ground is closed by it: its joints are constraint servos, solved with the
+    // contacts. In the air they are velocity-driven (exact, and no rows in the contact problem); one that needed
+    // more than its effort limit (found after the step) is a constraint servo until its foot touches again.
+    // A foot coming down within servo_engage_height counts as touching.
+    bool near[2] = {d.foot_touch[0], d.foot_touch[1]};
+    for (int side = 0; side < 2; ++side) {
+      if (near[side] || d.s.servo_engage_height <= 0.0 || d.foot_body[side]->getLinearVelocity().z() >= 0.0) continue;
+      for (const dd::ShapeNode* sn : d.foot_shapes[side]) {
+        near[side] = near[side] || lowestPoint(*sn) < d.s.servo_engage_height;
+      }
+    }
+    for (std::size_t i = 0; i < d.joints.size(); ++i) {
+      if (d.chain_of[i] == 0) continue;
+      const bool touching = ((d.chain_of[i] & 1u) && near[0]) || ((d.chain_of[i] & 2u) && near[1]);
+      if (touching) d.overloaded[i] = false;
+      const JointDrive want = touching || d.overloaded[i] ? JointDrive::kConstraintServo : JointDrive::kVelocity;
+      if (want != d.drive[i]) d.setDrive(i, want);
+    }
+  }
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     const int j = static_cast<int>(i);
     dd::Joint* joint = d.joints[i];
@@ -334,15 +436,20 @@ void Simulator::step() noexcept {
     const double qd = d.robot->getVelocity(d.dof[i]);
     // The reference integrates the velocity command, within the joint's range.
     d.q_ref[j] = std::clamp(d.q_ref[j] + dt * d.command[j], lim.lower[j], lim.upper[j]);
-    if (d.constraint_servo[i]) {
-      // The constraint solver holds the joint velocity at the command (within the effort limits); DART resets
-      // commands after every step, so it is set each step. The motor's velocity loop: the command reaches the
-      // joint through a first-order lag (a step of the controller's velocity at a control tick would otherwise be
-      // an impulse at the effort bound).
+    if (d.drive[i] != JointDrive::kImplicitPd) {
+      // The constraint solver (or DART's kinematic actuator) holds the joint velocity at the command (the servo
+      // within the effort limits); DART resets commands after every step, so it is set each step. The motor's
+      // velocity loop: the command reaches the joint through a first-order lag (a step of the controller's
+      // velocity at a control tick would otherwise be an impulse at the effort bound).
       const double raw = d.command[j] + d.s.servo_position_gain * (d.q_ref[j] - q);
       const double lag = d.s.servo_velocity_lag;
       d.v_servo[j] = lag > 0.0 ? d.v_servo[j] + std::min(1.0, dt / lag) * (raw - d.v_servo[j]) : raw;
-      joint->setCommand(0, std::clamp(d.v_servo[j], -d.vmax[j], d.vmax[j]));
+      double v_cmd = std::clamp(d.v_servo[j], -d.vmax[j], d.vmax[j]);
+      if (d.drive[i] == JointDrive::kVelocity) {
+        // DART enforces no position limit on a kinematic joint: the command stays inside the range.
+        v_cmd = std::clamp(v_cmd, std::min(0.0, (lim.lower[j] - q) / dt), std::max(0.0, (lim.upper[j] - q) / dt));
+      }
+      joint->setCommand(0, v_cmd);
       continue;
     }
     // tau = kp (q_ref - q) + kd (qdot_cmd - qdot). In the linear range DART integrates the spring -kp (q - q_ref)
@@ -368,8 +475,23 @@ void Simulator::step() noexcept {
   // in one process each step with their own.
   dart::constraint::JointConstraint::setConstraintForceMixing(d.s.servo_constraint_mixing);
   d.world->step();
+  // Efforts: a constraint servo's is its constraint impulse; a velocity-driven joint's is the inverse dynamics of
+  // the step's motion (its subtree has no contact: its foot is in the air).
+  bool velocity_driven = false;
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
-    if (d.constraint_servo[i]) d.efforts[static_cast<int>(i)] = d.joints[i]->getConstraintImpulse(0) / dt;
+    velocity_driven = velocity_driven || d.drive[i] == JointDrive::kVelocity;
+    if (d.drive[i] == JointDrive::kConstraintServo) {
+      d.efforts[static_cast<int>(i)] = d.joints[i]->getConstraintImpulse(0) / dt;
+    }
+  }
+  if (velocity_driven) {
+    d.robot->computeInverseDynamics(false, true, false);
+    for (std::size_t i = 0; i < d.joints.size(); ++i) {
+      if (d.drive[i] != JointDrive::kVelocity) continue;
+      const int j = static_cast<int>(i);
+      d.efforts[j] = d.joints[i]->getForce(0);
+      if (d.s.servo_saturation && std::abs(d.efforts[j]) > d.effort[j]) d.overloaded[i] = true;
+    }
   }
   d.updateContacts();
 }
@@ -385,6 +507,7 @@ void Simulator::Impl::updateContacts() noexcept {
   c.other_contact = false;
   c.other_link.clear();
   c.num_contacts = 0;
+  foot_touch[0] = foot_touch[1] = false;
   const auto& result = world->getLastCollisionResult();
   for (std::size_t i = 0; i < result.getNumContacts(); ++i) {
     const auto& contact = result.getContact(i);
@@ -402,6 +525,7 @@ void Simulator::Impl::updateContacts() noexcept {
     total_moment += fz * p;
     if (body == foot_body[0] || body == foot_body[1]) {
       const int side = body == foot_body[0] ? 0 : 1;
+      foot_touch[side] = true;
       c.foot_force[side] += fz;
       moment[side] += fz * p;
       c.foot_wrench[side].head<3>() += f;
@@ -409,6 +533,13 @@ void Simulator::Impl::updateContacts() noexcept {
     } else if (!c.other_contact) {
       c.other_contact = true;
       c.other_link.append(body->getName());
+    }
+  }
+  for (const dd::ShapeNode* sn : other_shapes) {
+    if (lowestPoint(*sn) < 0.0) {
+      c.other_contact = true;
+      c.other_link.append(sn->getBodyNodePtr()->getName());
+      break;
     }
   }
   for (int side = 0; side < 2; ++side) {
@@ -440,7 +571,7 @@ const ContactState& Simulator::contacts() const noexcept { return impl_->contact
 double Simulator::time() const noexcept { return impl_->world->getTime(); }
 const Eigen::VectorXd& Simulator::jointEfforts() const noexcept { return impl_->efforts; }
 const Eigen::VectorXd& Simulator::effortLimit() const noexcept { return impl_->effort; }
-const std::vector<bool>& Simulator::constraintServos() const noexcept { return impl_->constraint_servo; }
+const std::vector<JointDrive>& Simulator::jointDrives() const noexcept { return impl_->drive; }
 const Eigen::VectorXd& Simulator::velocityLimit() const noexcept { return impl_->vmax; }
 int Simulator::numBodies() const noexcept { return static_cast<int>(impl_->robot->getNumBodyNodes()); }
 double Simulator::totalMass() const noexcept { return impl_->robot->getMass(); }

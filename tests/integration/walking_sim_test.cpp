@@ -88,6 +88,7 @@ TEST(WalkingSim, StandingStillForTenSecondsKeepsTheComWithinOneCentimetre) {
 struct DoubleSupportForces {
   double worst_force = 0.0;   // N, the larger foot's horizontal ground force
   double worst_effort = 0.0;  // N m beyond 20 % + 3 N m of the controller's quasi-static prediction
+  bool both_loaded = true;    // both feet in contact in every sample
 };
 
 DoubleSupportForces firstWeightShift(double constraint_mixing) {
@@ -99,13 +100,13 @@ DoubleSupportForces firstWeightShift(double constraint_mixing) {
   walk.run(0.6, [&](const WalkSample& s) {
     if (s.t < 0.1) return;  // settling on the ground
     const auto& c = walk.simulator().contacts();
-    EXPECT_TRUE(c.foot_contact[0] && c.foot_contact[1]);
+    r.both_loaded = r.both_loaded && c.foot_contact[0] && c.foot_contact[1];
     for (int side = 0; side < 2; ++side) {
       r.worst_force = std::max(r.worst_force, c.foot_wrench[side].head<2>().norm());
     }
     const auto& tau = walk.controller().command().predicted_torque;
     for (int j = 0; j < m.nj(); ++j) {
-      if (!walk.simulator().constraintServos()[j]) continue;
+      if (walk.simulator().jointDrives()[j] != sim::JointDrive::kConstraintServo) continue;
       const double e = std::abs(walk.simulator().jointEfforts()[j] - tau[j]) - 0.2 * std::abs(tau[j]) - 3.0;
       r.worst_effort = std::max(r.worst_effort, e);
     }
@@ -115,9 +116,11 @@ DoubleSupportForces firstWeightShift(double constraint_mixing) {
 
 TEST(WalkingSim, DoubleSupportHasNoInternalForceFight) {
   const DoubleSupportForces shipped = firstWeightShift(config().settings.sim.servo_constraint_mixing);
+  EXPECT_TRUE(shipped.both_loaded);
   EXPECT_LT(shipped.worst_force, 15.0);
   EXPECT_LE(shipped.worst_effort, 0.0);
-  // The control: with DART's default mixing the same weight shift builds up the internal force.
+  // The control: with DART's default mixing the same weight shift builds up the internal force (and may lift a
+  // foot off the ground: 0 N on the right foot at 0.49 s).
   const DoubleSupportForces rigid = firstWeightShift(1e-9);
   EXPECT_GT(rigid.worst_force, 30.0);
   EXPECT_GT(rigid.worst_effort, 5.0);

@@ -3,19 +3,29 @@
 /// \brief A DART physics world for a locoman robot: a ground plane, the robot with a free floating base, contacts
 /// on its collision shapes, and joints driven by position servos within the URDF effort limits.
 ///
-/// Servos. A joint of a chain that the ground closes (from the floating base to a foot) is a velocity servo
-/// solved by DART's constraint solver together with the contacts (Joint::SERVO: the joint velocity equals
-/// v_ff + servo_position_gain (q_ref - q), lagged by servo_velocity_lag, unless that needs more than the effort
-/// limit, which then bounds the force), so its stiffness holds while the foot is loaded. DART's implicit joint spring-damper is not seen by the
-/// contact LCP: measured on iCub standing, a knee delivered 9.4 N m where its spring was deflected by 20.7 N m, and
-/// a stance ankle roll in single support 14 N m where its spring was deflected by 205 N m (the robot rolled over
-/// its stance foot). Joints outside those chains keep the cheaper implicit PD (every servo row costs one impulse
-/// propagation through the skeleton per step: "all" runs at about 3.2x real time on iCub, "contact_chains" 4.7x);
-/// their reported efforts are the spring's deflection torque, which is not exactly what DART applies either (iCub
-/// standing: torso pitch 5.7 N m reported for a static 2.3 N m, shoulders 3.3 for 1.7); with "all" every effort
-/// is exact. Where a joint reaches a position or velocity limit, DART's limit row replaces the servo row and its
-/// impulse is unbounded: the reported effort then includes the joint stop's torque and may exceed the effort
-/// limit.
+/// Servos. A joint of a chain that the ground closes (from the floating base to a foot that touches the ground) is a
+/// velocity servo solved by DART's constraint solver together with the contacts (Joint::SERVO: the joint velocity
+/// equals v_ff + servo_position_gain (q_ref - q), lagged by servo_velocity_lag, unless that needs more than the
+/// effort limit, which then bounds the force), so its stiffness holds while the foot is loaded. DART's implicit
+/// joint spring-damper is not seen by the contact LCP: measured on iCub standing, a knee delivered 9.4 N m where its
+/// spring was deflected by 20.7 N m, and a stance ankle roll in single support 14 N m where its spring was deflected
+/// by 205 N m (the robot rolled over its stance foot). While its foot is in the air, the chain is open and its
+/// joints follow the same velocity law through DART's kinematic VELOCITY actuator: exact tracking, rigid for the
+/// contact solver, no row in the contact problem (every servo row costs one impulse propagation through the
+/// skeleton per step), efforts from the inverse dynamics of the step's motion. A velocity-driven joint that needed
+/// more than its effort limit (found after the step, so the limit is exceeded for that one step and reported) is a
+/// constraint servo until its foot next touches the ground. This is "contact_chains"; "foot_chains" keeps the
+/// chains' joints constraint servos throughout (about 10 % slower on iCub). The other joints (arms, torso, neck)
+/// keep the cheaper implicit PD; their reported efforts are the spring's deflection torque, which is not exactly
+/// what DART applies either (iCub standing: torso pitch 5.7 N m reported for a static 2.3 N m, shoulders 3.3 for
+/// 1.7); with "all" every joint is a constraint servo with exact efforts (about 3x slower). Where a joint reaches a
+/// position or velocity limit, DART's limit row replaces the servo row and its impulse is unbounded: the reported
+/// effort then includes the joint stop's torque and may exceed the effort limit.
+///
+/// Contacts. The constraint solver collides the feet's shapes with the ground (a box whose top face is z = 0); the
+/// other links' shapes are only checked against that plane, from their geometry (exact for boxes, spheres,
+/// cylinders, capsules and ellipsoids; other shapes by their bounding box): a touch is reported
+/// (ContactState::other_contact, a fall for the closed loops) but the ground does not push back on them.
 ///
 /// The robot is DART's skeleton of the URDF with every fixed joint merged into its parent (one body per movable
 /// joint, masses, centres of mass, inertias and collision shapes combined exactly), so the dynamics runs on
@@ -43,8 +53,10 @@ struct SimulatorSettings {
   double contact_force_threshold = 10.0;   ///< N: a foot is in contact above this normal force
   double default_effort_limit = 40.0;      ///< N m for joints whose URDF gives none
   double default_velocity_limit = 3.0;     ///< rad/s for joints whose URDF gives none
-  /// Which joints are constraint (velocity) servos: "contact_chains" (the joints from the floating base to the
-  /// feet; the others implicit PD), "all", or "implicit_pd" (none; not stiff inside the contact chains).
+  /// How the joints are driven: "contact_chains" (the joints from the floating base to a foot: constraint servos
+  /// while the foot touches the ground, velocity-driven while it is in the air; the others implicit PD),
+  /// "foot_chains" (those joints always constraint servos), "all" (every joint a constraint servo), or
+  /// "implicit_pd" (every joint implicit PD; not stiff inside the contact chains).
   std::string servo = "contact_chains";
   /// 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1.
   double servo_position_gain = 100.0;
@@ -57,6 +69,10 @@ struct SimulatorSettings {
   /// (with DART's default 1e-9 the solver picked 80-105 N of opposite fore-aft forces on the feet). DART's setting
   /// is process-wide; every step() sets it to its simulator's value. It also softens the joint-limit rows.
   double servo_constraint_mixing = 1e-2;
+  /// m: "contact_chains", a chain's joints become constraint servos when its foot comes down (moving downwards)
+  /// within this height of the ground, so that the touchdown is taken by force-bounded servos (0: at the first
+  /// contact; a velocity-driven leg then takes the impact step rigidly); in [0, 0.1].
+  double servo_engage_height = 0.002;
   double servo_full_effort_error = 0.01;   ///< rad: implicit PD servos, the P term reaches the effort limit here
   double servo_time_constant = 0.005;      ///< s: implicit PD servos, kd = kp * this
   bool servo_saturation = true;            ///< bound the servo torque by the effort limit (false: unbounded)
@@ -77,6 +93,13 @@ struct ContactState {
   int num_contacts = 0;                   ///< contact points with the ground
   bool other_contact = false;             ///< a link other than the feet touches the ground
   std::string other_link;                 ///< its name (setup-reserved; the first one found)
+};
+
+/// \brief How a joint is driven in a physics step (see the file comment).
+enum class JointDrive {
+  kImplicitPd,        ///< DART's implicit spring-damper towards the reference, force-bounded by saturation
+  kConstraintServo,   ///< a velocity servo row of DART's constraint solver, force-bounded by the effort limit
+  kVelocity,          ///< DART's kinematic VELOCITY actuator (the chain is open: its foot is in the air)
 };
 
 class Simulator {
@@ -101,13 +124,15 @@ class Simulator {
   [[nodiscard]] const ContactState& contacts() const noexcept;
   [[nodiscard]] double time() const noexcept;
   /// \brief Joint efforts (N m) of the last step: constraint servos, the impulse the constraint solver applied
-  /// (exact, joint-limit impulses included); implicit PD servos, kp (q_ref - q) + kd (v_ff - qdot) at the start of
-  /// the step (not exactly what DART applied, see the file comment).
+  /// (exact, joint-limit impulses included); velocity-driven joints, the inverse dynamics of the step's motion;
+  /// implicit PD servos, kp (q_ref - q) + kd (v_ff - qdot) at the start of the step (not exactly what DART applied,
+  /// see the file comment).
   [[nodiscard]] const Eigen::VectorXd& jointEfforts() const noexcept;
   [[nodiscard]] const Eigen::VectorXd& effortLimit() const noexcept;
   [[nodiscard]] const Eigen::VectorXd& velocityLimit() const noexcept;
-  /// \brief Per joint (configuration order): true where the joint is a constraint servo.
-  [[nodiscard]] const std::vector<bool>& constraintServos() const noexcept;
+  /// \brief Per joint (configuration order): how it was driven in the last step (after reset(): as the settings
+  /// start, the contact chains' joints constraint servos).
+  [[nodiscard]] const std::vector<JointDrive>& jointDrives() const noexcept;
   /// \brief Bodies of the merged skeleton (for tests): total mass (kg) and CoM (world) at the current state.
   [[nodiscard]] int numBodies() const noexcept;
   [[nodiscard]] double totalMass() const noexcept;

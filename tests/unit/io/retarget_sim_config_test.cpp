@@ -94,6 +94,7 @@ TEST(RetargetSimConfig, ShippedFileGivesItsSettings) {
   EXPECT_DOUBLE_EQ(s.sim.servo_position_gain, 100.0);
   EXPECT_DOUBLE_EQ(s.sim.servo_velocity_lag, 0.005);
   EXPECT_DOUBLE_EQ(s.sim.servo_constraint_mixing, 0.01);
+  EXPECT_DOUBLE_EQ(s.sim.servo_engage_height, 0.002);
 }
 
 TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {

@@ -71,6 +71,7 @@ TEST(WalkConfig, ShippedFileLoads) {
   EXPECT_DOUBLE_EQ(c.settings.sim.servo_position_gain, 100.0);
   EXPECT_DOUBLE_EQ(c.settings.sim.servo_velocity_lag, 0.005);
   EXPECT_DOUBLE_EQ(c.settings.sim.servo_constraint_mixing, 0.01);
+  EXPECT_DOUBLE_EQ(c.settings.sim.servo_engage_height, 0.002);
   EXPECT_EQ(c.settings.home.size(), c.robot.model->nq());
   // The effective configuration names every task and the gait file.
   const std::string y = walkConfigYaml(c);
@@ -88,13 +89,15 @@ TEST(WalkConfig, UnknownKeyMissingKeyAndBadValues) {
   expectError(variant("solver", "  solver: active_set", "  solver: osqp"), "controller.solver",
               "unknown QP solver 'osqp'");
   expectError(variant("servo", "  servo: contact_chains", "  servo: springs"), "simulation.servo",
-              "contact_chains, all or implicit_pd, got 'springs'");
+              "contact_chains, foot_chains, all or implicit_pd, got 'springs'");
   expectError(variant("servo_gain", "  servo_position_gain: 100.0", "  servo_position_gain: 0"),
               "simulation.servo_position_gain", "positive");
   expectError(variant("servo_gain_dt", "  servo_position_gain: 100.0", "  servo_position_gain: 2000.0"),
               "simulation.servo_position_gain", "must be at most 1");
   expectError(variant("lag", "  servo_velocity_lag: 0.005", "  servo_velocity_lag: -0.005"),
               "simulation.servo_velocity_lag", "must be in [0, 1] s");
+  expectError(variant("engage", "  servo_engage_height: 0.002", "  servo_engage_height: 0.5"),
+              "simulation.servo_engage_height", "must be in [0, 0.1] m, got 0.5");
   expectError(variant("cfm", "  servo_constraint_mixing: 0.01", "  servo_constraint_mixing: 5"),
               "simulation.servo_constraint_mixing", "must be in [1e-9, 1]");
   expectError(variant("gain", "    com: {type: com, gain: 10.0", "    com: {type: com, gain: 150.0"),

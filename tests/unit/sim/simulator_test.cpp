@@ -140,7 +140,7 @@ TEST_F(SimTest, StandingStillCarriesTheWeightUnderTheCom) {
 // joint's effort is the static torque.
 TEST_F(SimTest, ConstraintServosApplyTheStaticTorques) {
   const auto& m = model();
-  for (const std::string servo : {"contact_chains", "all", "implicit_pd"}) {
+  for (const std::string servo : {"contact_chains", "foot_chains", "all", "implicit_pd"}) {
     SimulatorSettings s = settings();
     s.servo = servo;
     Simulator sim(m, s);
@@ -165,8 +165,9 @@ TEST_F(SimTest, ConstraintServosApplyTheStaticTorques) {
       w_sole.tail<3>() = w.tail<3>() - kin.framePose(m, f).translation().cross(w.head<3>());
       tau -= J.transpose() * w_sole;
     }
-    const std::vector<bool>& constraint = sim.constraintServos();
-    if (servo == "contact_chains") {
+    std::vector<bool> constraint;
+    for (const JointDrive d : sim.jointDrives()) constraint.push_back(d == JointDrive::kConstraintServo);
+    if (servo == "contact_chains" || servo == "foot_chains") {
       EXPECT_LT(tau.head<6>().norm(), 0.5) << "base rows: the feet's wrenches balance gravity";
       int n = 0;
       for (int j = 0; j < m.nj(); ++j) {
@@ -214,6 +215,130 @@ TEST_F(SimTest, ConstraintServoTorqueIsBoundedByTheEffortLimit) {
       EXPECT_NEAR(std::abs(sim.jointEfforts()[knee]), limit, 1e-6 * limit);
     } else {
       EXPECT_GT(std::abs(sim.jointEfforts()[knee]), 2.0 * limit);
+    }
+  }
+}
+
+// A foot in the air opens its chain: with "contact_chains" its joints are velocity-driven (the stance leg's stay
+// constraint servos, the arms implicit PD), they follow the velocity command exactly, and their efforts are the
+// equations of motion's rows for those joints, tau = M(q) vdot + h(q, v) + d qdot (locoman's dynamics of the
+// unmerged 213-link model; the foot in the air has no contact term; d the URDF's joint damping), with vdot the
+// step's velocity change over dt.
+TEST_F(SimTest, AFootInTheAirMakesItsChainVelocityDriven) {
+  const auto& m = model();
+  const SimulatorSettings s = settings();
+  Simulator sim(m, s);
+  sim.reset(homeOnGround(), Eigen::VectorXd::Zero(m.nv()));
+  for (int k = 0; k < 200; ++k) sim.step();
+  // Lift the right foot: knee flexion (negative), hip flexion and the ankle keeping the sole level; the left foot
+  // carries the weight for the 0.15 s.
+  const int knee = m.jointIndex("r_knee");
+  Eigen::VectorXd qdot = Eigen::VectorXd::Zero(m.nj());
+  qdot[knee] = -1.0;
+  qdot[m.jointIndex("r_hip_pitch")] = 0.5;
+  qdot[m.jointIndex("r_ankle_pitch")] = -0.5;
+  sim.setJointVelocityCommand(qdot);
+  model::RobotDynamics dyn(m);
+  Eigen::VectorXd q(m.nq()), v(m.nv()), q1(m.nq()), v1(m.nv());
+  int checked = 0;
+  double worst = 0.0;
+  for (int k = 0; k < 150; ++k) {
+    sim.state(q, v);
+    sim.step();
+    sim.state(q1, v1);
+    const auto& drives = sim.jointDrives();
+    if (sim.contacts().foot_force[1] > 0.0 || drives[knee] != JointDrive::kVelocity) continue;
+    ++checked;
+    EXPECT_EQ(drives[m.jointIndex("l_knee")], JointDrive::kConstraintServo);
+    EXPECT_EQ(drives[m.jointIndex("r_hip_pitch")], JointDrive::kVelocity);
+    EXPECT_EQ(drives[m.jointIndex("torso_pitch")], JointDrive::kImplicitPd);
+    dyn.setState(q, v);
+    const double damping = 0.223;  // N m s/rad: <dynamics damping> of iCub's leg joints in models/icub/model.urdf
+    const Eigen::VectorXd tau = dyn.massMatrix() * ((v1 - v) / s.time_step) + dyn.biasForces() + damping * v1;
+    for (const char* name : {"r_hip_pitch", "r_hip_roll", "r_hip_yaw", "r_knee", "r_ankle_pitch", "r_ankle_roll"}) {
+      const int j = m.jointIndex(name);
+      worst = std::max(worst, std::abs(sim.jointEfforts()[j] - tau[6 + j]));
+      EXPECT_NEAR(sim.jointEfforts()[j], tau[6 + j], 0.05 + 0.01 * std::abs(tau[6 + j])) << name << " at " << k;
+    }
+  }
+  EXPECT_GT(checked, 50) << "the right foot must be in the air for most of the 0.15 s";
+  RecordProperty("worst_effort_error_Nm", std::to_string(worst));
+  // Coming down again makes them constraint servos before the touchdown (within servo_engage_height, 2 mm, of the
+  // ground: the sole frame is face_below_frame above the box's bottom face).
+  qdot *= -1.0;
+  sim.setJointVelocityCommand(qdot);
+  const double face = robot_->description.sole.face_below_frame;
+  JointDrive before_touch = JointDrive::kVelocity;
+  double engaged_at = -1.0;  // m, the sole face's height when the drive changed
+  for (int k = 0; k < 300 && sim.contacts().num_contacts < 5; ++k) {
+    before_touch = sim.jointDrives()[knee];
+    const double height = sim.framePose("r_sole").translation().z() - face;
+    sim.step();
+    if (engaged_at < 0.0 && sim.jointDrives()[knee] == JointDrive::kConstraintServo) engaged_at = height;
+  }
+  EXPECT_GT(sim.contacts().foot_force[1], 0.0);
+  EXPECT_EQ(before_touch, JointDrive::kConstraintServo);
+  EXPECT_EQ(sim.jointDrives()[knee], JointDrive::kConstraintServo);
+  EXPECT_GT(engaged_at, 0.0);
+  EXPECT_LT(engaged_at, s.servo_engage_height + 0.002) << "the foot's pitch moves its lowest corner a little";
+}
+
+// A velocity-driven joint that needs more than its effort limit exceeds it for one step (reported), then is a
+// constraint servo bounded by the limit until its foot touches the ground again.
+TEST_F(SimTest, AnOverloadedVelocityDrivenJointBecomesABoundedServo) {
+  const auto& m = model();
+  Simulator sim(m, settings());
+  const Eigen::VectorXd q0 = homeOnGround();
+  sim.reset(q0, Eigen::VectorXd::Zero(m.nv()));
+  for (int k = 0; k < 200; ++k) sim.step();
+  const int knee = m.jointIndex("r_knee");
+  Eigen::VectorXd qdot = Eigen::VectorXd::Zero(m.nj());
+  qdot[knee] = -1.0;  // the right foot lifts (as in the test above)
+  qdot[m.jointIndex("r_hip_pitch")] = 0.5;
+  qdot[m.jointIndex("r_ankle_pitch")] = -0.5;
+  sim.setJointVelocityCommand(qdot);
+  for (int k = 0; k < 100; ++k) sim.step();
+  ASSERT_EQ(sim.jointDrives()[knee], JointDrive::kVelocity);
+  // Ask for 0.4 rad more knee flexion at once: the servo's velocity jumps to its limit within the 5 ms lag.
+  Eigen::VectorXd q(m.nq()), v(m.nv());
+  sim.state(q, v);
+  Eigen::VectorXd q_ref = q.tail(m.nj());
+  q_ref[knee] -= 0.4;
+  sim.setJointReference(q_ref, Eigen::VectorXd::Zero(m.nj()));
+  const double limit = sim.effortLimit()[knee];
+  int over = -1;
+  for (int k = 0; k < 20; ++k) {
+    sim.step();
+    if (over < 0 && std::abs(sim.jointEfforts()[knee]) > limit) {
+      over = k;
+      EXPECT_EQ(sim.jointDrives()[knee], JointDrive::kVelocity);
+    } else if (over >= 0) {
+      EXPECT_EQ(sim.jointDrives()[knee], JointDrive::kConstraintServo) << k;
+      EXPECT_LE(std::abs(sim.jointEfforts()[knee]), limit * (1.0 + 1e-9)) << k;
+    }
+  }
+  EXPECT_GE(over, 0) << "the jump must need more than the knee's " << limit << " N m";
+}
+
+// Links other than the feet are not in the contact problem; their touching the ground is found from their shapes:
+// upside down, the head's sphere (r = 0.085 m at its URDF collision origin) is the lowest shape.
+TEST_F(SimTest, AnotherLinkTouchingTheGroundIsFound) {
+  const auto& m = model();
+  for (const double clearance : {0.001, -0.001}) {
+    Simulator sim(m, settings());
+    Eigen::VectorXd q = homeOnGround();
+    Eigen::Quaterniond quat(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+    q.segment<4>(3) << quat.x(), quat.y(), quat.z(), quat.w();
+    q.head<3>().setZero();
+    sim.reset(q, Eigen::VectorXd::Zero(m.nv()));
+    const Eigen::Vector3d centre = sim.framePose("head") * Eigen::Vector3d(0.0095, 0.133444, 0.0093);
+    q[2] = clearance - (centre.z() - 0.085);
+    sim.reset(q, Eigen::VectorXd::Zero(m.nv()));
+    sim.step();  // falls by g dt^2 = 0.01 mm
+    EXPECT_EQ(sim.contacts().other_contact, clearance < 0.0) << clearance;
+    EXPECT_EQ(sim.contacts().num_contacts, 0);
+    if (clearance < 0.0) {
+      EXPECT_EQ(sim.contacts().other_link, "head");
     }
   }
 }
