@@ -29,10 +29,13 @@ simulation:                       # include/locoman/sim/simulator.hpp
   contact_force_threshold: 10.0   # N: a foot is in contact above this normal force
   servo: contact_chains           # the joints from the base to a foot: velocity servos in DART's constraint solver
                                   # (force-bounded by the effort limits) while the foot touches the ground, DART's
-                                  # kinematic velocity actuator while it is in the air; the others implicit PD
-                                  # (or foot_chains: always constraint servos, ~10 % slower | all | implicit_pd: DART's
-                                  # implicit spring is not seen by the contact solver: the stance leg is 2-15x softer;
-                                  # include/locoman/sim/simulator.hpp)
+                                  # kinematic velocity actuator while it is in the air; the other joints velocity-
+                                  # driven too, but those of implicit_pd_joints (or foot_chains: the legs always
+                                  # constraint servos, ~10 % slower | all | implicit_pd: DART's implicit spring is not
+                                  # seen by the contact solver: the stance leg is 2-15x softer; sim/simulator.hpp)
+  implicit_pd_joints: [torso_pitch, torso_roll, torso_yaw]
+                                  # kept implicit PD: a velocity-driven torso makes the upper body rigid for the
+                                  # contact solver and so stiffens the double-support chain (38 N of internal force)
   servo_position_gain: 100.0      # 1/s: the leg servos track v_ff + gain (q_ref - q)
   servo_velocity_lag: 0.005       # s: constraint servos, first-order lag of the velocity command (the motor's
                                   # velocity loop; 0: a controller velocity step is an impulse at the bound)

@@ -63,6 +63,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
   c.robot_file = resolve(path, root.string("robot"));
   c.retargeting_file = resolve(path, root.string("retargeting"));
   auto& s = c.settings;
+  detail::JointListKey pd_joints_at;
   {
     MapReader m = root.map("timing");
     s.settle_time = m.number("settle_time");
@@ -165,7 +166,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
   {
     MapReader m = root.map("sim");
     auto& sm = s.sim;
-    detail::readSimulatorKeys(m, sm);
+    pd_joints_at = detail::readSimulatorKeys(m, sm);
     m.finish();
     detail::validateSimulator(m, sm);
   }
@@ -177,6 +178,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
 
   // The robot and its retargeting map.
   c.robot = loadRobot(c.robot_file);
+  detail::checkSimulatorJoints(pd_joints_at, s.sim, *c.robot.model);
   const auto& desc = c.robot.description;
   if (!desc.home) {
     throw ConfigError(c.robot_file, 0, "home_posture", "no home posture stored; run `locoman model home`");

@@ -1,11 +1,14 @@
 #include "io/sim_settings_reader.hpp"
 
+#include <algorithm>
 #include <stdexcept>
+
+#include "locoman/core/strings.hpp"
 #include <string>
 
 namespace locoman::io::detail {
 
-void readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s) {
+JointListKey readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s) {
   s.time_step = m.positive("time_step");
   s.friction = m.positive("friction");
   s.contact_force_threshold = m.positive("contact_force_threshold");
@@ -13,6 +16,8 @@ void readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s) {
   if (s.servo != "contact_chains" && s.servo != "foot_chains" && s.servo != "all" && s.servo != "implicit_pd") {
     throw m.error("servo", "expected contact_chains, foot_chains, all or implicit_pd, got '" + s.servo + "'");
   }
+  s.implicit_pd_joints = m.stringList("implicit_pd_joints");
+  const JointListKey at{m.file(), m.lineOf("implicit_pd_joints"), m.keyPath("implicit_pd_joints")};
   s.servo_position_gain = m.positive("servo_position_gain");
   s.servo_velocity_lag = m.number("servo_velocity_lag");
   s.servo_constraint_mixing = m.positive("servo_constraint_mixing");
@@ -20,6 +25,17 @@ void readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s) {
   s.servo_full_effort_error = m.positive("servo_full_effort_error");
   s.servo_time_constant = m.positive("servo_time_constant");
   s.servo_saturation = m.boolean("servo_saturation", true);
+  return at;
+}
+
+void checkSimulatorJoints(const JointListKey& at, const sim::SimulatorSettings& s, const model::RobotModel& model) {
+  const std::vector<std::string>& joints = model.jointNames();
+  for (const std::string& name : s.implicit_pd_joints) {
+    if (std::find(joints.begin(), joints.end(), name) == joints.end()) {
+      throw ConfigError(at.file, at.line, at.key_path,
+                        "unknown robot joint '" + name + "'; did you mean '" + closestName(name, joints) + "'?");
+    }
+  }
 }
 
 void validateSimulator(const MapReader& m, const sim::SimulatorSettings& s) {

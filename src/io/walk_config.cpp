@@ -15,6 +15,17 @@ namespace locoman::io {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// "a, b, c"
+std::string joined(const std::vector<std::string>& names) {
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+  return list;
+}
+
+}  // namespace
+
 WalkConfig loadWalkConfig(const std::string& path) {
   const YAML::Node node = loadYamlFile(path);
   MapReader root(node, path, "");
@@ -105,7 +116,7 @@ WalkConfig loadWalkConfig(const std::string& path) {
     auto& p = s.sim;
     p.left_sole_frame = s.frames.left_sole;
     p.right_sole_frame = s.frames.right_sole;
-    detail::readSimulatorKeys(m, p);
+    detail::checkSimulatorJoints(detail::readSimulatorKeys(m, p), p, *c.robot.model);
     p.joint_damping = m.number("joint_damping");
     p.default_effort_limit = s.wbc.default_effort_limit;
     p.default_velocity_limit = s.wbc.default_velocity_limit;
@@ -155,6 +166,7 @@ std::string walkConfigYaml(const WalkConfig& c) {
     << "  friction: " << s.sim.friction << "\n"
     << "  contact_force_threshold: " << s.sim.contact_force_threshold << "\n"
     << "  servo: " << s.sim.servo << "\n"
+    << "  implicit_pd_joints: [" << joined(s.sim.implicit_pd_joints) << "]\n"
     << "  servo_position_gain: " << s.sim.servo_position_gain << "\n"
     << "  servo_velocity_lag: " << s.sim.servo_velocity_lag << "\n"
     << "  servo_constraint_mixing: " << s.sim.servo_constraint_mixing << "\n"

@@ -18,6 +18,7 @@
 #include <dart/dynamics/WeldJoint.hpp>
 #include <dart/simulation/World.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -73,6 +74,9 @@ void SimulatorSettings::validate() const {
 
 namespace {
 
+// An overloaded joint (a bounded constraint servo) is velocity-driven again below this share of its effort limit.
+constexpr double kReleaseRatio = 0.9;
+
 // The lowest world z (m) of a shape: exact for boxes, spheres, cylinders, capsules and ellipsoids (their local
 // frames are centred, cylinders and capsules along z); other shapes by their local bounding box.
 double lowestPoint(const dd::ShapeNode& sn) noexcept {
@@ -119,7 +123,7 @@ struct Simulator::Impl {
   std::vector<JointDrive> drive;        // configuration order: how each joint is driven in the next step
   std::vector<unsigned char> chain_of;  // configuration order: bit 0/1, on the chain of the left/right foot
   std::vector<bool> overloaded;         // a velocity-driven joint that needed more than its effort limit
-  bool switch_drives = false;  // "contact_chains": a chain's joints change drive with its foot's contact
+  std::vector<bool> implicit_pd;        // settings.implicit_pd_joints
   bool foot_touch[2] = {false, false};  // a contact point on the foot in the last step
   Eigen::VectorXd v_servo;  // constraint servos: the lagged velocity command
   Eigen::VectorXd q_ref, kp, kd;  // servo reference (rad) and gains (N m/rad, N m s/rad)
@@ -132,6 +136,7 @@ struct Simulator::Impl {
   void build();
   void updateContacts() noexcept;
   void setDrive(std::size_t i, JointDrive mode) noexcept;
+  JointDrive wantedDrive(std::size_t i, bool chain_closed) const noexcept;
 };
 
 // A joint changes drive: constraint servo (no spring or damper in DART; the velocity command's lag starts from the
@@ -153,6 +158,18 @@ void Simulator::Impl::setDrive(std::size_t i, JointDrive mode) noexcept {
   joint->setRestPosition(0, q_ref[j]);
   joint->setCommand(0, 0.0);
   if (!pd) v_servo[j] = robot->getVelocity(dof[i]);
+}
+
+// The drive a joint should have: with "contact_chains", a joint of a foot's chain is a constraint servo while the
+// chain is closed by the ground, every other joint velocity-driven but those of implicit_pd_joints; "foot_chains"
+// keeps the chains' joints constraint servos. A velocity-driven joint that needed more than its effort limit is a bounded constraint servo
+// until it needs less than kReleaseRatio of the limit again.
+JointDrive Simulator::Impl::wantedDrive(std::size_t i, bool chain_closed) const noexcept {
+  if (s.servo == "all") return JointDrive::kConstraintServo;
+  if (s.servo == "implicit_pd") return JointDrive::kImplicitPd;
+  if (implicit_pd[i]) return JointDrive::kImplicitPd;
+  const bool servo = chain_of[i] != 0 && (s.servo == "foot_chains" || chain_closed);
+  return servo || overloaded[i] ? JointDrive::kConstraintServo : JointDrive::kVelocity;
 }
 
 void Simulator::Impl::build() {
@@ -278,8 +295,19 @@ void Simulator::Impl::build() {
       }
     }
   }
-  switch_drives = s.servo == "contact_chains";
   drive.assign(nj, JointDrive::kImplicitPd);
+  implicit_pd.assign(nj, false);
+  for (const std::string& name : s.implicit_pd_joints) {
+    const auto it = std::find(model.jointNames().begin(), model.jointNames().end(), name);
+    if (it == model.jointNames().end()) {
+      throw std::invalid_argument("sim: implicit_pd_joints: '" + name + "' is not a joint of the robot");
+    }
+    const auto j = static_cast<std::size_t>(it - model.jointNames().begin());
+    if (chain_of[j] != 0) {
+      throw std::invalid_argument("sim: implicit_pd_joints: '" + name + "' is on a foot's chain (those are servos)");
+    }
+    implicit_pd[j] = true;
+  }
   overloaded.assign(nj, false);
 
   // The ground: a 20 m x 20 m x 0.1 m box whose top face is z = 0.
@@ -376,8 +404,7 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
   d.overloaded.assign(d.joints.size(), false);
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     // "contact_chains" starts as if every foot were on the ground; the first step's contacts then decide.
-    const bool servo = d.s.servo == "all" || (d.s.servo != "implicit_pd" && d.chain_of[i] != 0);
-    d.setDrive(i, servo ? JointDrive::kConstraintServo : JointDrive::kImplicitPd);
+    d.setDrive(i, d.wantedDrive(i, true));
   }
   d.efforts.setZero();
   d.world->reset();
@@ -407,27 +434,18 @@ void Simulator::step() noexcept {
   Impl& d = *impl_;
   const double dt = d.s.time_step;
   const auto& lim = d.model.limits();
-  d.robot->clearInternalForces();
-  d.robot->clearExternalForces();
-  if (d.switch_drives) {
-    // A chain whose foot touches the ground is closed by it: its joints are constraint servos, solved with the
-    // contacts. In the air they are velocity-driven (exact, and no rows in the contact problem); one that needed
-    // more than its effort limit (found after the step) is a constraint servo until its foot touches again.
-    // A foot coming down within servo_engage_height counts as touching.
-    bool near[2] = {d.foot_touch[0], d.foot_touch[1]};
-    for (int side = 0; side < 2; ++side) {
-      if (near[side] || d.s.servo_engage_height <= 0.0 || d.foot_body[side]->getLinearVelocity().z() >= 0.0) continue;
-      for (const dd::ShapeNode* sn : d.foot_shapes[side]) {
-        near[side] = near[side] || lowestPoint(*sn) < d.s.servo_engage_height;
-      }
+  // A chain whose foot touches the ground (or comes down within servo_engage_height of it) is closed by it.
+  bool closed[2] = {d.foot_touch[0], d.foot_touch[1]};
+  for (int side = 0; side < 2; ++side) {
+    if (closed[side] || d.s.servo_engage_height <= 0.0 || d.foot_body[side]->getLinearVelocity().z() >= 0.0) continue;
+    for (const dd::ShapeNode* sn : d.foot_shapes[side]) {
+      closed[side] = closed[side] || lowestPoint(*sn) < d.s.servo_engage_height;
     }
-    for (std::size_t i = 0; i < d.joints.size(); ++i) {
-      if (d.chain_of[i] == 0) continue;
-      const bool touching = ((d.chain_of[i] & 1u) && near[0]) || ((d.chain_of[i] & 2u) && near[1]);
-      if (touching) d.overloaded[i] = false;
-      const JointDrive want = touching || d.overloaded[i] ? JointDrive::kConstraintServo : JointDrive::kVelocity;
-      if (want != d.drive[i]) d.setDrive(i, want);
-    }
+  }
+  for (std::size_t i = 0; i < d.joints.size(); ++i) {
+    const bool chain_closed = ((d.chain_of[i] & 1u) && closed[0]) || ((d.chain_of[i] & 2u) && closed[1]);
+    const JointDrive want = d.wantedDrive(i, chain_closed);
+    if (want != d.drive[i]) d.setDrive(i, want);
   }
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     const int j = static_cast<int>(i);
@@ -476,12 +494,15 @@ void Simulator::step() noexcept {
   dart::constraint::JointConstraint::setConstraintForceMixing(d.s.servo_constraint_mixing);
   d.world->step();
   // Efforts: a constraint servo's is its constraint impulse; a velocity-driven joint's is the inverse dynamics of
-  // the step's motion (its subtree has no contact: its foot is in the air).
+  // the step's motion (its subtree has no contact: a leg's foot is in the air, and the other links are not in the
+  // contact problem).
   bool velocity_driven = false;
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     velocity_driven = velocity_driven || d.drive[i] == JointDrive::kVelocity;
     if (d.drive[i] == JointDrive::kConstraintServo) {
-      d.efforts[static_cast<int>(i)] = d.joints[i]->getConstraintImpulse(0) / dt;
+      const int j = static_cast<int>(i);
+      d.efforts[j] = d.joints[i]->getConstraintImpulse(0) / dt;
+      if (d.overloaded[i] && std::abs(d.efforts[j]) < kReleaseRatio * d.effort[j]) d.overloaded[i] = false;
     }
   }
   if (velocity_driven) {

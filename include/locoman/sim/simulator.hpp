@@ -58,6 +58,11 @@ struct SimulatorSettings {
   /// "foot_chains" (those joints always constraint servos), "all" (every joint a constraint servo), or
   /// "implicit_pd" (every joint implicit PD; not stiff inside the contact chains).
   std::string servo = "contact_chains";
+  /// "contact_chains" and "foot_chains": joints off the feet's chains kept implicit PD instead of velocity-driven.
+  /// A velocity-driven joint is rigid for the contact problem, and DART's constraint mixing is relative to a row's
+  /// diagonal: iCub's velocity-driven torso makes the whole upper body rigid for the leg servos' rows and so stiffens
+  /// the double-support chain (problems/icub/walk.yaml keeps the torso implicit PD).
+  std::vector<std::string> implicit_pd_joints;
   /// 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1.
   double servo_position_gain = 100.0;
   /// s: constraint servos, the velocity command reaches the joint through a first-order lag of this time constant

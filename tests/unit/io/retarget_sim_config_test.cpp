@@ -95,6 +95,7 @@ TEST(RetargetSimConfig, ShippedFileGivesItsSettings) {
   EXPECT_DOUBLE_EQ(s.sim.servo_velocity_lag, 0.005);
   EXPECT_DOUBLE_EQ(s.sim.servo_constraint_mixing, 0.01);
   EXPECT_DOUBLE_EQ(s.sim.servo_engage_height, 0.002);
+  EXPECT_EQ(s.sim.implicit_pd_joints, (std::vector<std::string>{"torso_pitch", "torso_roll", "torso_yaw"}));
 }
 
 TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {

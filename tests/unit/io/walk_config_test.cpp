@@ -72,6 +72,7 @@ TEST(WalkConfig, ShippedFileLoads) {
   EXPECT_DOUBLE_EQ(c.settings.sim.servo_velocity_lag, 0.005);
   EXPECT_DOUBLE_EQ(c.settings.sim.servo_constraint_mixing, 0.01);
   EXPECT_DOUBLE_EQ(c.settings.sim.servo_engage_height, 0.002);
+  EXPECT_EQ(c.settings.sim.implicit_pd_joints, (std::vector<std::string>{"torso_pitch", "torso_roll", "torso_yaw"}));
   EXPECT_EQ(c.settings.home.size(), c.robot.model->nq());
   // The effective configuration names every task and the gait file.
   const std::string y = walkConfigYaml(c);
@@ -96,6 +97,8 @@ TEST(WalkConfig, UnknownKeyMissingKeyAndBadValues) {
               "simulation.servo_position_gain", "must be at most 1");
   expectError(variant("lag", "  servo_velocity_lag: 0.005", "  servo_velocity_lag: -0.005"),
               "simulation.servo_velocity_lag", "must be in [0, 1] s");
+  expectError(variant("pd_joints", "[torso_pitch, torso_roll, torso_yaw]", "[torso_pitch, torso_rol]"),
+              "simulation.implicit_pd_joints", "unknown robot joint 'torso_rol'; did you mean 'torso_roll'?");
   expectError(variant("engage", "  servo_engage_height: 0.002", "  servo_engage_height: 0.5"),
               "simulation.servo_engage_height", "must be in [0, 0.1] m, got 0.5");
   expectError(variant("cfm", "  servo_constraint_mixing: 0.01", "  servo_constraint_mixing: 5"),

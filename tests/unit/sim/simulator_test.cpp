@@ -132,12 +132,13 @@ TEST_F(SimTest, StandingStillCarriesTheWeightUnderTheCom) {
   }
 }
 
-// The joint torques of the constraint servos are the static ones: at rest, tau_j = g_j(q) - sum over the feet of
-// J_foot,j' [f; m_sole] with the feet's measured ground wrenches (gravity from the model's dynamics, Jacobians from
-// locoman's kinematics: independent of DART's servo). The base rows balance too. With the implicit PD of DART
-// instead, the reported spring torques are not what the joints apply inside the contact chains (the reason for the
-// constraint servos): the standing knee's spring torque is more than 1.5 times the static one. With "all", every
-// joint's effort is the static torque.
+// The joint torques are the static ones: at rest, tau_j = g_j(q) - sum over the feet of J_foot,j' [f; m_sole] with
+// the feet's measured ground wrenches (gravity from the model's dynamics, Jacobians from locoman's kinematics:
+// independent of DART's servo). The base rows balance too. Standing, the legs are constraint servos (their efforts
+// the constraint impulses) and the other joints velocity-driven (their efforts DART's inverse dynamics); with "all"
+// every joint is a constraint servo. With the implicit PD of DART instead, the reported spring torques are not what
+// the joints apply inside the contact chains (the reason for the constraint servos): the standing knee's spring
+// torque is more than 1.5 times the static one.
 TEST_F(SimTest, ConstraintServosApplyTheStaticTorques) {
   const auto& m = model();
   for (const std::string servo : {"contact_chains", "foot_chains", "all", "implicit_pd"}) {
@@ -171,8 +172,10 @@ TEST_F(SimTest, ConstraintServosApplyTheStaticTorques) {
       EXPECT_LT(tau.head<6>().norm(), 0.5) << "base rows: the feet's wrenches balance gravity";
       int n = 0;
       for (int j = 0; j < m.nj(); ++j) {
-        if (!constraint[j]) continue;
-        ++n;
+        n += constraint[j] ? 1 : 0;
+        if (!constraint[j]) {
+          EXPECT_EQ(sim.jointDrives()[j], JointDrive::kVelocity) << m.jointNames()[j];
+        }
         EXPECT_NEAR(sim.jointEfforts()[j], tau[6 + j], 0.1) << m.jointNames()[j];
       }
       EXPECT_EQ(n, 12) << "iCub's contact chains: six joints per leg";
@@ -220,7 +223,7 @@ TEST_F(SimTest, ConstraintServoTorqueIsBoundedByTheEffortLimit) {
 }
 
 // A foot in the air opens its chain: with "contact_chains" its joints are velocity-driven (the stance leg's stay
-// constraint servos, the arms implicit PD), they follow the velocity command exactly, and their efforts are the
+// constraint servos; the torso, arms and neck are velocity-driven throughout), and their efforts are the
 // equations of motion's rows for those joints, tau = M(q) vdot + h(q, v) + d qdot (locoman's dynamics of the
 // unmerged 213-link model; the foot in the air has no contact term; d the URDF's joint damping), with vdot the
 // step's velocity change over dt.
@@ -251,7 +254,7 @@ TEST_F(SimTest, AFootInTheAirMakesItsChainVelocityDriven) {
     ++checked;
     EXPECT_EQ(drives[m.jointIndex("l_knee")], JointDrive::kConstraintServo);
     EXPECT_EQ(drives[m.jointIndex("r_hip_pitch")], JointDrive::kVelocity);
-    EXPECT_EQ(drives[m.jointIndex("torso_pitch")], JointDrive::kImplicitPd);
+    EXPECT_EQ(drives[m.jointIndex("torso_pitch")], JointDrive::kVelocity);
     dyn.setState(q, v);
     const double damping = 0.223;  // N m s/rad: <dynamics damping> of iCub's leg joints in models/icub/model.urdf
     const Eigen::VectorXd tau = dyn.massMatrix() * ((v1 - v) / s.time_step) + dyn.biasForces() + damping * v1;
@@ -284,7 +287,7 @@ TEST_F(SimTest, AFootInTheAirMakesItsChainVelocityDriven) {
 }
 
 // A velocity-driven joint that needs more than its effort limit exceeds it for one step (reported), then is a
-// constraint servo bounded by the limit until its foot touches the ground again.
+// constraint servo bounded by the limit until it needs less than 90 % of the limit, then velocity-driven again.
 TEST_F(SimTest, AnOverloadedVelocityDrivenJointBecomesABoundedServo) {
   const auto& m = model();
   Simulator sim(m, settings());
@@ -306,18 +309,26 @@ TEST_F(SimTest, AnOverloadedVelocityDrivenJointBecomesABoundedServo) {
   q_ref[knee] -= 0.4;
   sim.setJointReference(q_ref, Eigen::VectorXd::Zero(m.nj()));
   const double limit = sim.effortLimit()[knee];
-  int over = -1;
-  for (int k = 0; k < 20; ++k) {
+  int over = -1, released = -1;
+  double last_servo_effort = 0.0;
+  for (int k = 0; k < 300 && released < 0; ++k) {
     sim.step();
-    if (over < 0 && std::abs(sim.jointEfforts()[knee]) > limit) {
-      over = k;
-      EXPECT_EQ(sim.jointDrives()[knee], JointDrive::kVelocity);
-    } else if (over >= 0) {
-      EXPECT_EQ(sim.jointDrives()[knee], JointDrive::kConstraintServo) << k;
+    const JointDrive drive = sim.jointDrives()[knee];
+    if (over < 0) {
+      if (std::abs(sim.jointEfforts()[knee]) > limit) {
+        over = k;
+        EXPECT_EQ(drive, JointDrive::kVelocity);
+      }
+    } else if (drive == JointDrive::kConstraintServo) {
       EXPECT_LE(std::abs(sim.jointEfforts()[knee]), limit * (1.0 + 1e-9)) << k;
+      last_servo_effort = sim.jointEfforts()[knee];
+    } else {
+      released = k;
+      EXPECT_LT(std::abs(last_servo_effort), 0.9 * limit);
     }
   }
   EXPECT_GE(over, 0) << "the jump must need more than the knee's " << limit << " N m";
+  EXPECT_GT(released, over + 1) << "bounded for at least one step, then velocity-driven again";
 }
 
 // Links other than the feet are not in the contact problem; their touching the ground is found from their shapes:

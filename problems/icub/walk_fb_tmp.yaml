@@ -1,0 +1,54 @@
+# Closed-loop walking of iCub in DART (locoman sim walk). Units: m, s, rad, N, N m. Every key is required unless
+# marked optional; unknown keys are errors. Gains are 1/s (task velocity = feed-forward + gain * error).
+schema_version: 1
+gait: ismpc.yaml                  # the IS-MPC gait generator (it names the robot, robot.yaml)
+
+controller:                       # the whole-body QP (include/locoman/wbc/whole_body_controller.hpp)
+  dt: 0.01                        # 100 Hz, the gait generator's period
+  contact_gain: 10.0              # feedback on the stance soles' pose error
+  regularization: 1.0e-6          # weight of |v|^2
+  hierarchy_tolerance: 1.0e-6     # slack on the rows of higher priority levels
+  joint_limit_margin: 0.02        # rad kept from the URDF position limits
+  default_velocity_limit: 3.0     # rad/s where the URDF gives none (torso, neck, arms)
+  default_effort_limit: 40.0      # N m where the URDF gives none (iCub's torso pitch is 36 N m, its legs 37-55)
+  torque_activation: 0.85         # torque rows for joints predicted above 85 % of their effort limit
+  max_torque_rows: 6
+  solver: active_set
+  tasks:                          # name: {type, frame (frame tasks), gain, weight, priority, enabled (optional)}
+    com: {type: com, gain: 10.0, weight: 10.0, priority: 0}                     # tracks the IS-MPC CoM
+    left_foot: {type: pose, frame: l_sole, gain: 10.0, weight: 10.0, priority: 0}   # the swing trajectory
+    right_foot: {type: pose, frame: r_sole, gain: 10.0, weight: 10.0, priority: 0}
+    waist: {type: orientation, frame: root_link, gain: 5.0, weight: 1.0, priority: 0}  # home pose in the walking frame
+    torso: {type: orientation, frame: chest, gain: 5.0, weight: 1.0, priority: 0}
+    head: {type: orientation, frame: head, gain: 5.0, weight: 0.1, priority: 0}
+    posture: {type: posture, gain: 5.0, weight: 0.01, priority: 0}              # the home joints
+
+simulation:                       # include/locoman/sim/simulator.hpp
+  time_step: 0.001                # 1 ms physics step
+  friction: 1.0
+  contact_force_threshold: 10.0   # N: a foot is in contact above this normal force
+  servo: contact_chains           # the joints from the base to a foot: velocity servos in DART's constraint solver
+                                  # (force-bounded by the effort limits) while the foot touches the ground, DART's
+                                  # kinematic velocity actuator while it is in the air; the others implicit PD
+                                  # (or foot_chains: always constraint servos, ~10 % slower | all | implicit_pd: DART's
+                                  # implicit spring is not seen by the contact solver: the stance leg is 2-15x softer;
+                                  # include/locoman/sim/simulator.hpp)
+  servo_position_gain: 100.0      # 1/s: the leg servos track v_ff + gain (q_ref - q)
+  servo_velocity_lag: 0.005       # s: constraint servos, first-order lag of the velocity command (the motor's
+                                  # velocity loop; 0: a controller velocity step is an impulse at the bound)
+  servo_constraint_mixing: 0.01   # DART's constraint force mixing of the servo (and limit) rows: makes the internal
+                                  # force of the two-leg chain in double support determinate (1e-9: 80-105 N)
+  servo_engage_height: 0.002      # m: a foot coming down within this height of the ground makes its chain's joints
+                                  # constraint servos (the touchdown is taken by force-bounded servos)
+  servo_full_effort_error: 0.01   # rad: implicit PD servos: P term reaches the effort limit at this error
+  servo_time_constant: 0.005      # s: kd = kp * this
+  servo_saturation: true          # the servo torque is bounded by the URDF effort limit
+  joint_damping: 0.0              # N m s/rad added to the URDF's joint damping
+  state_feedback: true            # optional. false: the controller integrates its reference state (position-
+                                  # controlled robot); true: it runs on the measured state (both walk; forward tested)
+  anchor_to_feet: true            # optional: the reference is shifted in the ground plane onto the measured soles
+  early_touchdown: true           # optional: a loaded swing foot coming down counts as landed
+
+fall:                             # a fall stops the simulation
+  min_base_height: 0.35           # m, the base origin above the ground
+  max_base_tilt: 0.7853981633974483  # rad, 45 degrees
