@@ -67,7 +67,7 @@ sim:                               # include/locoman/sim/simulator.hpp
                                    # (force-bounded by the effort limits) while the foot touches the ground, DART's
                                    # kinematic velocity actuator while it is in the air; the other joints velocity-
                                    # driven too, but those of implicit_pd_joints (or foot_chains: the legs always
-                                   # constraint servos, ~10 % slower | all | implicit_pd: DART's implicit spring is not
+                                   # constraint servos, ~20 % slower | all | implicit_pd: DART's implicit spring is not
                                    # seen by the contact solver: the stance leg is 2-15x softer; sim/simulator.hpp)
   implicit_pd_joints: [torso_pitch, torso_roll, torso_yaw]
                                    # kept implicit PD: a velocity-driven torso makes the upper body rigid for the

@@ -162,8 +162,8 @@ void Simulator::Impl::setDrive(std::size_t i, JointDrive mode) noexcept {
 
 // The drive a joint should have: with "contact_chains", a joint of a foot's chain is a constraint servo while the
 // chain is closed by the ground, every other joint velocity-driven but those of implicit_pd_joints; "foot_chains"
-// keeps the chains' joints constraint servos. A velocity-driven joint that needed more than its effort limit is a bounded constraint servo
-// until it needs less than kReleaseRatio of the limit again.
+// keeps the chains' joints constraint servos. A velocity-driven joint that needed more than its effort limit is a
+// bounded constraint servo until it needs less than kReleaseRatio of the limit again.
 JointDrive Simulator::Impl::wantedDrive(std::size_t i, bool chain_closed) const noexcept {
   if (s.servo == "all") return JointDrive::kConstraintServo;
   if (s.servo == "implicit_pd") return JointDrive::kImplicitPd;

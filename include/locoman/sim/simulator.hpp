@@ -3,24 +3,32 @@
 /// \brief A DART physics world for a locoman robot: a ground plane, the robot with a free floating base, contacts
 /// on its collision shapes, and joints driven by position servos within the URDF effort limits.
 ///
-/// Servos. A joint of a chain that the ground closes (from the floating base to a foot that touches the ground) is a
-/// velocity servo solved by DART's constraint solver together with the contacts (Joint::SERVO: the joint velocity
-/// equals v_ff + servo_position_gain (q_ref - q), lagged by servo_velocity_lag, unless that needs more than the
-/// effort limit, which then bounds the force), so its stiffness holds while the foot is loaded. DART's implicit
-/// joint spring-damper is not seen by the contact LCP: measured on iCub standing, a knee delivered 9.4 N m where its
-/// spring was deflected by 20.7 N m, and a stance ankle roll in single support 14 N m where its spring was deflected
-/// by 205 N m (the robot rolled over its stance foot). While its foot is in the air, the chain is open and its
-/// joints follow the same velocity law through DART's kinematic VELOCITY actuator: exact tracking, rigid for the
-/// contact solver, no row in the contact problem (every servo row costs one impulse propagation through the
-/// skeleton per step), efforts from the inverse dynamics of the step's motion. A velocity-driven joint that needed
-/// more than its effort limit (found after the step, so the limit is exceeded for that one step and reported) is a
-/// constraint servo until its foot next touches the ground. This is "contact_chains"; "foot_chains" keeps the
-/// chains' joints constraint servos throughout (about 10 % slower on iCub). The other joints (arms, torso, neck)
-/// keep the cheaper implicit PD; their reported efforts are the spring's deflection torque, which is not exactly
-/// what DART applies either (iCub standing: torso pitch 5.7 N m reported for a static 2.3 N m, shoulders 3.3 for
-/// 1.7); with "all" every joint is a constraint servo with exact efforts (about 3x slower). Where a joint reaches a
-/// position or velocity limit, DART's limit row replaces the servo row and its impulse is unbounded: the reported
-/// effort then includes the joint stop's torque and may exceed the effort limit.
+/// Servos. Every joint tracks v = v_ff + servo_position_gain (q_ref - q), lagged by servo_velocity_lag (the motor's
+/// velocity loop), within its velocity limit, through one of three drives (JointDrive; "contact_chains"):
+/// - A joint of a chain that the ground closes (from the floating base to a foot that touches the ground, or comes
+///   down within servo_engage_height of it) is a velocity servo solved by DART's constraint solver together with the
+///   contacts (Joint::SERVO), force-bounded by its effort limit, so its stiffness holds while the foot is loaded.
+///   DART's implicit joint spring-damper is not seen by the contact LCP: measured on iCub standing, a knee delivered
+///   9.4 N m where its spring was deflected by 20.7 N m, and a stance ankle roll in single support 14 N m where its
+///   spring was deflected by 205 N m (the robot rolled over its stance foot).
+/// - Every other joint (a leg whose foot is in the air, the arms, the neck) is driven by DART's kinematic VELOCITY
+///   actuator: exact tracking, rigid for the contact solver, no row in the contact problem (every servo row costs
+///   one impulse propagation through the skeleton per step), efforts from the inverse dynamics of the step's motion
+///   (exact: the subtree of such a joint has no contact). One that needed more than its effort limit (found after
+///   the step, so the limit is exceeded for that one step, and reported) is a bounded constraint servo until it
+///   needs less than 90 % of the limit.
+/// - The joints of implicit_pd_joints keep DART's implicit spring-damper (kp = effort limit /
+///   servo_full_effort_error, kd = kp servo_time_constant, a constant torque at the limit where it saturates); their
+///   reported efforts are the spring's deflection torque, not exactly what DART applies (iCub standing: torso pitch
+///   5.7 N m reported for a static 2.3 N m). iCub keeps its torso so: velocity-driven, it makes the whole upper body
+///   rigid for the contact problem, and since DART's constraint mixing is relative to a row's diagonal, the
+///   double-support chain of the two servoed legs becomes stiffer (the first weight shift of a walk: 38 N of
+///   internal force on the feet instead of < 15 N, a foot unloaded).
+/// "foot_chains" keeps the chains' joints constraint servos throughout (about 20 % slower on iCub), "all" makes
+/// every joint a constraint servo (exact efforts; about 3x slower), "implicit_pd" every joint implicit PD (the old
+/// model). Where a joint reaches a position or velocity limit, DART's limit row replaces the servo row and its
+/// impulse is unbounded: the reported effort then includes the joint stop's torque and may exceed the effort limit;
+/// a velocity-driven joint's command keeps it inside its position range.
 ///
 /// Contacts. The constraint solver collides the feet's shapes with the ground (a box whose top face is z = 0); the
 /// other links' shapes are only checked against that plane, from their geometry (exact for boxes, spheres,
@@ -53,15 +61,14 @@ struct SimulatorSettings {
   double contact_force_threshold = 10.0;   ///< N: a foot is in contact above this normal force
   double default_effort_limit = 40.0;      ///< N m for joints whose URDF gives none
   double default_velocity_limit = 3.0;     ///< rad/s for joints whose URDF gives none
-  /// How the joints are driven: "contact_chains" (the joints from the floating base to a foot: constraint servos
-  /// while the foot touches the ground, velocity-driven while it is in the air; the others implicit PD),
-  /// "foot_chains" (those joints always constraint servos), "all" (every joint a constraint servo), or
-  /// "implicit_pd" (every joint implicit PD; not stiff inside the contact chains).
+  /// How the joints are driven (see the file comment): "contact_chains" (the joints from the floating base to a
+  /// foot: constraint servos while the foot touches the ground, velocity-driven while it is in the air; the others
+  /// velocity-driven but implicit_pd_joints), "foot_chains" (the feet's chains always constraint servos), "all"
+  /// (every joint a constraint servo), or "implicit_pd" (every joint implicit PD; not stiff inside the contact
+  /// chains).
   std::string servo = "contact_chains";
-  /// "contact_chains" and "foot_chains": joints off the feet's chains kept implicit PD instead of velocity-driven.
-  /// A velocity-driven joint is rigid for the contact problem, and DART's constraint mixing is relative to a row's
-  /// diagonal: iCub's velocity-driven torso makes the whole upper body rigid for the leg servos' rows and so stiffens
-  /// the double-support chain (problems/icub/walk.yaml keeps the torso implicit PD).
+  /// "contact_chains" and "foot_chains": joints off the feet's chains kept implicit PD instead of velocity-driven
+  /// (names of the robot's joints; iCub: the torso, see the file comment).
   std::vector<std::string> implicit_pd_joints;
   /// 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1.
   double servo_position_gain = 100.0;
