@@ -72,8 +72,8 @@ sim:                               # include/locoman/sim/simulator.hpp
   implicit_pd_joints: [torso_pitch, torso_roll, torso_yaw]
                                    # kept implicit PD: a velocity-driven torso makes the upper body rigid for the
                                    # contact solver and so stiffens the double-support chain (38 N of internal force)
-  servo_position_gain: 100.0       # 1/s: the leg servos track v_ff + gain (q_ref - q)
-  servo_velocity_lag: 0.005        # s: constraint servos, first-order lag of the velocity command (the motor's
+  servo_position_gain: 100.0       # 1/s: the joints (but implicit_pd_joints) track v_ff + gain (q_ref - q)
+  servo_velocity_lag: 0.005        # s: those joints, first-order lag of the velocity command (the motor's
                                    # velocity loop; 0: a controller velocity step is an impulse at the bound)
   servo_constraint_mixing: 0.01    # DART's constraint force mixing of the servo (and limit) rows: makes the internal
                                    # force of the two-leg chain in double support determinate (1e-9: 80-105 N)

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <string>
 
 #include "locoman/core/strings.hpp"
-#include <string>
 
 namespace locoman::io::detail {
 

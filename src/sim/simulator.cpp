@@ -10,11 +10,11 @@
 #include <dart/dynamics/CapsuleShape.hpp>
 #include <dart/dynamics/CylinderShape.hpp>
 #include <dart/dynamics/EllipsoidShape.hpp>
-#include <dart/dynamics/SphereShape.hpp>
 #include <dart/dynamics/FreeJoint.hpp>
 #include <dart/dynamics/RevoluteJoint.hpp>
 #include <dart/dynamics/ShapeNode.hpp>
 #include <dart/dynamics/Skeleton.hpp>
+#include <dart/dynamics/SphereShape.hpp>
 #include <dart/dynamics/WeldJoint.hpp>
 #include <dart/simulation/World.hpp>
 
@@ -76,6 +76,8 @@ namespace {
 
 // An overloaded joint (a bounded constraint servo) is velocity-driven again below this share of its effort limit.
 constexpr double kReleaseRatio = 0.9;
+// s: a foot's chain opens (its joints velocity-driven) once the foot has been without contact this long.
+constexpr double kOpenAfter = 0.005;
 
 // The lowest world z (m) of a shape: exact for boxes, spheres, cylinders, capsules and ellipsoids (their local
 // frames are centred, cylinders and capsules along z); other shapes by their local bounding box.
@@ -125,6 +127,7 @@ struct Simulator::Impl {
   std::vector<bool> overloaded;         // a velocity-driven joint that needed more than its effort limit
   std::vector<bool> implicit_pd;        // settings.implicit_pd_joints
   bool foot_touch[2] = {false, false};  // a contact point on the foot in the last step
+  double untouched[2] = {0.0, 0.0};     // s since the foot's last contact point
   Eigen::VectorXd v_servo;  // constraint servos: the lagged velocity command
   Eigen::VectorXd q_ref, kp, kd;  // servo reference (rad) and gains (N m/rad, N m s/rad)
   ContactState contacts;
@@ -411,6 +414,7 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
   d.world->setTime(0.0);
   d.contacts = ContactState{};
   d.foot_touch[0] = d.foot_touch[1] = true;
+  d.untouched[0] = d.untouched[1] = 0.0;
 }
 
 void Simulator::setJointVelocityCommand(const Eigen::Ref<const Eigen::VectorXd>& qdot) noexcept {
@@ -434,9 +438,13 @@ void Simulator::step() noexcept {
   Impl& d = *impl_;
   const double dt = d.s.time_step;
   const auto& lim = d.model.limits();
-  // A chain whose foot touches the ground (or comes down within servo_engage_height of it) is closed by it.
-  bool closed[2] = {d.foot_touch[0], d.foot_touch[1]};
+  // A chain whose foot touches the ground is closed by it, and stays so until the foot has been without contact for
+  // kOpenAfter (a loaded foot loses its contact points for single steps); a foot coming down within
+  // servo_engage_height of the ground closes it before the touchdown.
+  bool closed[2];
   for (int side = 0; side < 2; ++side) {
+    d.untouched[side] = d.foot_touch[side] ? 0.0 : d.untouched[side] + dt;
+    closed[side] = d.untouched[side] < kOpenAfter - 0.5 * dt;
     if (closed[side] || d.s.servo_engage_height <= 0.0 || d.foot_body[side]->getLinearVelocity().z() >= 0.0) continue;
     for (const dd::ShapeNode* sn : d.foot_shapes[side]) {
       closed[side] = closed[side] || lowestPoint(*sn) < d.s.servo_engage_height;
@@ -506,11 +514,13 @@ void Simulator::step() noexcept {
     }
   }
   if (velocity_driven) {
-    d.robot->computeInverseDynamics(false, true, false);
+    // The inverse dynamics of the step's acceleration at the new state, plus the joint damping d qdot (DART's own
+    // damping term is the implicit d (qdot + dt qddot)).
+    d.robot->computeInverseDynamics(false, false, false);
     for (std::size_t i = 0; i < d.joints.size(); ++i) {
       if (d.drive[i] != JointDrive::kVelocity) continue;
       const int j = static_cast<int>(i);
-      d.efforts[j] = d.joints[i]->getForce(0);
+      d.efforts[j] = d.joints[i]->getForce(0) + d.urdf_damping[i] * d.robot->getVelocity(d.dof[i]);
       if (d.s.servo_saturation && std::abs(d.efforts[j]) > d.effort[j]) d.overloaded[i] = true;
     }
   }
@@ -536,7 +546,8 @@ void Simulator::Impl::updateContacts() noexcept {
     const dd::BodyNode* b2 = contact.collisionObject2->getShapeFrame()->asShapeNode()->getBodyNodePtr().get();
     const dd::BodyNode* body = b1->getSkeleton() == robot ? b1 : b2;
     const dd::BodyNode* other = body == b1 ? b2 : b1;
-    if (other->getSkeleton() != ground || body->getSkeleton() != robot) continue;
+    // Only the feet are in the collision group.
+    if (other->getSkeleton() != ground || (body != foot_body[0] && body != foot_body[1])) continue;
     // DART's Contact::force acts on collisionObject1's body (and its opposite on the other one).
     const Eigen::Vector3d f = body == b1 ? contact.force : Eigen::Vector3d(-contact.force);
     const double fz = f.z();
@@ -544,17 +555,12 @@ void Simulator::Impl::updateContacts() noexcept {
     ++c.num_contacts;
     c.total_force += fz;
     total_moment += fz * p;
-    if (body == foot_body[0] || body == foot_body[1]) {
-      const int side = body == foot_body[0] ? 0 : 1;
-      foot_touch[side] = true;
-      c.foot_force[side] += fz;
-      moment[side] += fz * p;
-      c.foot_wrench[side].head<3>() += f;
-      c.foot_wrench[side].tail<3>() += contact.point.cross(f);
-    } else if (!c.other_contact) {
-      c.other_contact = true;
-      c.other_link.append(body->getName());
-    }
+    const int side = body == foot_body[0] ? 0 : 1;
+    foot_touch[side] = true;
+    c.foot_force[side] += fz;
+    moment[side] += fz * p;
+    c.foot_wrench[side].head<3>() += f;
+    c.foot_wrench[side].tail<3>() += contact.point.cross(f);
   }
   for (const dd::ShapeNode* sn : other_shapes) {
     if (lowestPoint(*sn) < 0.0) {

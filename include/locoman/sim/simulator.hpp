@@ -3,19 +3,22 @@
 /// \brief A DART physics world for a locoman robot: a ground plane, the robot with a free floating base, contacts
 /// on its collision shapes, and joints driven by position servos within the URDF effort limits.
 ///
-/// Servos. Every joint tracks v = v_ff + servo_position_gain (q_ref - q), lagged by servo_velocity_lag (the motor's
-/// velocity loop), within its velocity limit, through one of three drives (JointDrive; "contact_chains"):
-/// - A joint of a chain that the ground closes (from the floating base to a foot that touches the ground, or comes
-///   down within servo_engage_height of it) is a velocity servo solved by DART's constraint solver together with the
-///   contacts (Joint::SERVO), force-bounded by its effort limit, so its stiffness holds while the foot is loaded.
+/// Servos. Every joint but those of implicit_pd_joints tracks v = v_ff + servo_position_gain (q_ref - q), lagged by
+/// servo_velocity_lag (the motor's velocity loop), within its velocity limit; three drives (JointDrive;
+/// "contact_chains"):
+/// - A joint of a chain that the ground closes (from the floating base to a foot that touches the ground, until the
+///   foot has been without contact for 5 ms, or that comes down within servo_engage_height of it) is a velocity servo
+///   solved by DART's constraint solver together with the contacts (Joint::SERVO), force-bounded by its effort
+///   limit, so its stiffness holds while the foot is loaded.
 ///   DART's implicit joint spring-damper is not seen by the contact LCP: measured on iCub standing, a knee delivered
 ///   9.4 N m where its spring was deflected by 20.7 N m, and a stance ankle roll in single support 14 N m where its
 ///   spring was deflected by 205 N m (the robot rolled over its stance foot).
 /// - Every other joint (a leg whose foot is in the air, the arms, the neck) is driven by DART's kinematic VELOCITY
 ///   actuator: exact tracking, rigid for the contact solver, no row in the contact problem (every servo row costs
 ///   one impulse propagation through the skeleton per step), efforts from the inverse dynamics of the step's motion
-///   (exact: the subtree of such a joint has no contact). One that needed more than its effort limit (found after
-///   the step, so the limit is exceeded for that one step, and reported) is a bounded constraint servo until it
+///   at the new state plus the joint damping d qdot (the subtree of such a joint has no contact). One that needed
+///   more than its effort limit (found after the step, so the limit is exceeded for that one step, and reported: a
+///   knee asked for a 0.4 rad jump in the air reported 345 N m for its 37) is a bounded constraint servo until it
 ///   needs less than 90 % of the limit.
 /// - The joints of implicit_pd_joints keep DART's implicit spring-damper (kp = effort limit /
 ///   servo_full_effort_error, kd = kp servo_time_constant, a constant torque at the limit where it saturates); their
@@ -70,11 +73,12 @@ struct SimulatorSettings {
   /// "contact_chains" and "foot_chains": joints off the feet's chains kept implicit PD instead of velocity-driven
   /// (names of the robot's joints; iCub: the torso, see the file comment).
   std::vector<std::string> implicit_pd_joints;
-  /// 1/s: constraint servos, v = v_ff + gain (q_ref - q); gain * time_step <= 1.
+  /// 1/s: constraint servos and velocity-driven joints, v = v_ff + gain (q_ref - q); gain * time_step <= 1.
   double servo_position_gain = 100.0;
-  /// s: constraint servos, the velocity command reaches the joint through a first-order lag of this time constant
-  /// (the motor's velocity loop; with 100/s position gain, damping 0.71); 0: none (every step of the controller's
-  /// velocity is an impulse, and the stance leg's servos hit their effort bound in 16 % of the walking ticks).
+  /// s: constraint servos and velocity-driven joints, the velocity command reaches the joint through a first-order
+  /// lag of this time constant (the motor's velocity loop; with 100/s position gain, damping 0.71); 0: none (every
+  /// step of the controller's velocity is an impulse, and the stance leg's servos hit their effort bound in 16 % of
+  /// the walking ticks).
   double servo_velocity_lag = 0.005;
   /// DART's constraint force mixing of joint constraints (servo and limit rows; relative to the row's diagonal):
   /// it makes the internal force of the closed chain that two servoed legs form in double support determinate
@@ -101,9 +105,9 @@ struct ContactState {
   Eigen::Matrix<double, 6, 1> foot_wrench[2] = {Eigen::Matrix<double, 6, 1>::Zero(),
                                                 Eigen::Matrix<double, 6, 1>::Zero()};
   double total_force = 0.0;               ///< N, over both feet
-  Eigen::Vector2d zmp = Eigen::Vector2d::Zero();  ///< m, world: centre of pressure of every ground contact
-  int num_contacts = 0;                   ///< contact points with the ground
-  bool other_contact = false;             ///< a link other than the feet touches the ground
+  Eigen::Vector2d zmp = Eigen::Vector2d::Zero();  ///< m, world: centre of pressure of the feet's ground contacts
+  int num_contacts = 0;                   ///< the feet's contact points with the ground
+  bool other_contact = false;             ///< a link other than the feet touches the ground (from its shapes)
   std::string other_link;                 ///< its name (setup-reserved; the first one found)
 };
 
@@ -111,7 +115,7 @@ struct ContactState {
 enum class JointDrive {
   kImplicitPd,        ///< DART's implicit spring-damper towards the reference, force-bounded by saturation
   kConstraintServo,   ///< a velocity servo row of DART's constraint solver, force-bounded by the effort limit
-  kVelocity,          ///< DART's kinematic VELOCITY actuator (the chain is open: its foot is in the air)
+  kVelocity,          ///< DART's kinematic VELOCITY actuator (no contact in the joint's subtree)
 };
 
 class Simulator {

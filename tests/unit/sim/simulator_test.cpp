@@ -261,7 +261,7 @@ TEST_F(SimTest, AFootInTheAirMakesItsChainVelocityDriven) {
     for (const char* name : {"r_hip_pitch", "r_hip_roll", "r_hip_yaw", "r_knee", "r_ankle_pitch", "r_ankle_roll"}) {
       const int j = m.jointIndex(name);
       worst = std::max(worst, std::abs(sim.jointEfforts()[j] - tau[6 + j]));
-      EXPECT_NEAR(sim.jointEfforts()[j], tau[6 + j], 0.05 + 0.01 * std::abs(tau[6 + j])) << name << " at " << k;
+      EXPECT_NEAR(sim.jointEfforts()[j], tau[6 + j], 0.015) << name << " at " << k;
     }
   }
   EXPECT_GT(checked, 50) << "the right foot must be in the air for most of the 0.15 s";
@@ -283,7 +283,7 @@ TEST_F(SimTest, AFootInTheAirMakesItsChainVelocityDriven) {
   EXPECT_EQ(before_touch, JointDrive::kConstraintServo);
   EXPECT_EQ(sim.jointDrives()[knee], JointDrive::kConstraintServo);
   EXPECT_GT(engaged_at, 0.0);
-  EXPECT_LT(engaged_at, s.servo_engage_height + 0.002) << "the foot's pitch moves its lowest corner a little";
+  EXPECT_LT(engaged_at, s.servo_engage_height + 0.002) << "the sole face's centre, not the foot's lowest corner";
 }
 
 // A velocity-driven joint that needs more than its effort limit exceeds it for one step (reported), then is a
