@@ -63,7 +63,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
   c.robot_file = resolve(path, root.string("robot"));
   c.retargeting_file = resolve(path, root.string("retargeting"));
   auto& s = c.settings;
-  detail::JointListKey pd_joints_at;
+  detail::KeyLocation pd_joints_at;
   {
     MapReader m = root.map("timing");
     s.settle_time = m.number("settle_time");

@@ -8,16 +8,13 @@
 
 namespace locoman::io::detail {
 
-JointListKey readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s) {
+KeyLocation readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s) {
   s.time_step = m.positive("time_step");
   s.friction = m.positive("friction");
   s.contact_force_threshold = m.positive("contact_force_threshold");
-  s.servo = m.string("servo");
-  if (s.servo != "contact_chains" && s.servo != "foot_chains" && s.servo != "all" && s.servo != "implicit_pd") {
-    throw m.error("servo", "expected contact_chains, foot_chains, all or implicit_pd, got '" + s.servo + "'");
-  }
+  s.servo = m.string("servo");  // its values are checked by validateSimulator
   s.implicit_pd_joints = m.stringList("implicit_pd_joints");
-  const JointListKey at{m.file(), m.lineOf("implicit_pd_joints"), m.keyPath("implicit_pd_joints")};
+  const KeyLocation at{m.file(), m.lineOf("implicit_pd_joints"), m.keyPath("implicit_pd_joints")};
   s.servo_position_gain = m.positive("servo_position_gain");
   s.servo_velocity_lag = m.number("servo_velocity_lag");
   s.servo_constraint_mixing = m.positive("servo_constraint_mixing");
@@ -28,7 +25,7 @@ JointListKey readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s) {
   return at;
 }
 
-void checkSimulatorJoints(const JointListKey& at, const sim::SimulatorSettings& s, const model::RobotModel& model) {
+void checkSimulatorJoints(const KeyLocation& at, const sim::SimulatorSettings& s, const model::RobotModel& model) {
   const std::vector<std::string>& joints = model.jointNames();
   for (const std::string& name : s.implicit_pd_joints) {
     if (std::find(joints.begin(), joints.end(), name) == joints.end()) {
@@ -45,9 +42,9 @@ void validateSimulator(const MapReader& m, const sim::SimulatorSettings& s) {
     // The message names the field (SimulatorSettings::validate); the last match is the most specific one.
     const std::string what = e.what();
     std::string key = "time_step";
-    for (const char* k : {"friction", "contact_force_threshold", "servo_full_effort_error", "servo_time_constant",
-                          "joint_damping", "servo_position_gain", "servo_constraint_mixing", "servo_velocity_lag",
-                          "servo_engage_height"}) {
+    for (const char* k : {"servo", "friction", "contact_force_threshold", "servo_full_effort_error",
+                          "servo_time_constant", "joint_damping", "servo_position_gain", "servo_constraint_mixing",
+                          "servo_velocity_lag", "servo_engage_height"}) {
       if (what.find(k) != std::string::npos) key = k;
     }
     throw m.error(key, what);

@@ -9,7 +9,7 @@
 namespace locoman::io::detail {
 
 /// \brief Where implicit_pd_joints was read, for checking its names once the robot is loaded.
-struct JointListKey {
+struct KeyLocation {
   std::string file;
   int line = 0;
   std::string key_path;
@@ -18,10 +18,10 @@ struct JointListKey {
 /// \brief Reads time_step, friction, contact_force_threshold, servo, implicit_pd_joints, servo_position_gain,
 /// servo_velocity_lag, servo_constraint_mixing, servo_engage_height, servo_full_effort_error, servo_time_constant and
 /// servo_saturation (optional) into `s`; returns where implicit_pd_joints is.
-JointListKey readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s);
+KeyLocation readSimulatorKeys(MapReader& m, sim::SimulatorSettings& s);
 
 /// \brief Every name of implicit_pd_joints must be a joint of the robot (ConfigError at `at` otherwise).
-void checkSimulatorJoints(const JointListKey& at, const sim::SimulatorSettings& s, const model::RobotModel& model);
+void checkSimulatorJoints(const KeyLocation& at, const sim::SimulatorSettings& s, const model::RobotModel& model);
 
 /// \brief SimulatorSettings::validate(), its error rethrown as a ConfigError at the key the message names.
 void validateSimulator(const MapReader& m, const sim::SimulatorSettings& s);

@@ -126,6 +126,7 @@ struct Simulator::Impl {
   std::vector<unsigned char> chain_of;  // configuration order: bit 0/1, on the chain of the left/right foot
   std::vector<bool> overloaded;         // a velocity-driven joint that needed more than its effort limit
   std::vector<bool> implicit_pd;        // settings.implicit_pd_joints
+  enum class Mode { kContactChains, kFootChains, kAll, kImplicitPd } servo_mode = Mode::kContactChains;
   bool foot_touch[2] = {false, false};  // a contact point on the foot in the last step
   double untouched[2] = {0.0, 0.0};     // s since the foot's last contact point
   Eigen::VectorXd v_servo;  // constraint servos: the lagged velocity command
@@ -168,10 +169,9 @@ void Simulator::Impl::setDrive(std::size_t i, JointDrive mode) noexcept {
 // keeps the chains' joints constraint servos. A velocity-driven joint that needed more than its effort limit is a
 // bounded constraint servo until it needs less than kReleaseRatio of the limit again.
 JointDrive Simulator::Impl::wantedDrive(std::size_t i, bool chain_closed) const noexcept {
-  if (s.servo == "all") return JointDrive::kConstraintServo;
-  if (s.servo == "implicit_pd") return JointDrive::kImplicitPd;
-  if (implicit_pd[i]) return JointDrive::kImplicitPd;
-  const bool servo = chain_of[i] != 0 && (s.servo == "foot_chains" || chain_closed);
+  if (servo_mode == Mode::kAll) return JointDrive::kConstraintServo;
+  if (servo_mode == Mode::kImplicitPd || implicit_pd[i]) return JointDrive::kImplicitPd;
+  const bool servo = chain_of[i] != 0 && (servo_mode == Mode::kFootChains || chain_closed);
   return servo || overloaded[i] ? JointDrive::kConstraintServo : JointDrive::kVelocity;
 }
 
@@ -298,6 +298,10 @@ void Simulator::Impl::build() {
       }
     }
   }
+  servo_mode = s.servo == "all"           ? Mode::kAll
+               : s.servo == "implicit_pd" ? Mode::kImplicitPd
+               : s.servo == "foot_chains" ? Mode::kFootChains
+                                          : Mode::kContactChains;  // validate() admits only these
   drive.assign(nj, JointDrive::kImplicitPd);
   implicit_pd.assign(nj, false);
   for (const std::string& name : s.implicit_pd_joints) {
