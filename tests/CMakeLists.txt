@@ -96,3 +96,6 @@ locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_
 target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_cli_test locoman)
 locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)
+
+# ---- NLP description layer (qp module) and the offline trajectory optimisation ----
+locoman_add_test(qp_nlp_test unit SOURCES unit/qp/nlp_test.cpp LIBS locoman::qp)
