@@ -13,6 +13,7 @@ PACKAGES=(
   libdart-dev libdart-utils-urdf-dev libdart-external-ikfast-dev
   liburdfdom-dev
   libyaml-cpp-dev
+  libssl-dev
   libcli11-dev
   libspdlog-dev libfmt-dev
   libsdl2-dev

@@ -50,10 +50,28 @@ locoman_add_module(sim
   PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::mocap
   PRIVATE_DEPS dart)
 
+# Pre-optimised trajectories: the file format, its splines and the online player (no DART, Ipopt or NLopt).
+locoman_add_module(trajectory
+  SOURCES trajectory/trajectory.cpp trajectory/spline.cpp trajectory/player.cpp
+  PUBLIC_DEPS locoman::core Eigen3::Eigen)
+
+# Offline whole-body trajectory optimisation (collocation NLP, Ipopt through the qp module's NLP layer).
+find_package(OpenSSL REQUIRED)
+locoman_add_module(offline
+  SOURCES offline/motion.cpp offline/plan.cpp offline/collocation.cpp offline/optimiser.cpp
+  PUBLIC_DEPS locoman::model locoman::qp locoman::trajectory
+  PRIVATE_DEPS locoman::wbc dart OpenSSL::Crypto)
+
+# The independent checker of trajectory files: no optimiser code (DART dynamics and FCL, the qp module's solver).
+locoman_add_module(verify
+  SOURCES verify/trajectory_checker.cpp
+  PUBLIC_DEPS locoman::model locoman::trajectory
+  PRIVATE_DEPS locoman::qp dart PkgConfig::TINYXML2 OpenSSL::Crypto)
+
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp io/sim_settings_reader.cpp
-          io/retarget_sim_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
+          io/retarget_sim_config.cpp io/motion_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim locoman::offline
   PRIVATE_DEPS yaml-cpp)
 
 
