@@ -133,7 +133,16 @@ MotionConfig loadMotionConfig(const std::string& path) {
       e.finish();
       ss.points.push_back(p);
     }
-    ss.lean = seat.number("lean", ss.lean);
+    if (auto posture = seat.optionalMap("posture")) {
+      const auto& names = model.jointNames();
+      for (const auto& j : posture->keys()) {
+        if (std::find(names.begin(), names.end(), j) == names.end()) {
+          throw posture->error(j, "unknown joint '" + j + "' (did you mean '" + closestName(j, names) + "'?)");
+        }
+        ss.posture[j] = posture->number(j);
+      }
+      posture->finish();
+    }
     seat.finish();
     s.seat = ss;
   }

@@ -528,59 +528,47 @@ class Swing final : public qp::ConstraintSet {
   std::vector<int> cols_[2];
 };
 
-/// Point position rows: a point's world position (all 3 coordinates, or z only) within bounds.
+/// Point position rows: the component of a point's world position along a direction, within bounds.
 class PointRows final : public qp::ConstraintSet {
  public:
   struct Row {
     int k, point;
-    bool z_only;
-    Eigen::Vector3d lo, hi;
+    Eigen::Vector3d direction;
+    double lo, hi;
   };
   PointRows(Impl& d, std::string name, std::vector<Row> rows)
-      : ConstraintSet(std::move(name), countRows(rows)), d_(d), rows_(std::move(rows)) {
+      : ConstraintSet(std::move(name), static_cast<int>(rows.size())), d_(d), rows_(std::move(rows)) {
     for (const auto& r : rows_) {
       if (cols_.count(r.point) == 0) cols_[r.point] = d_.cols_of_frame(d_.point_frame[static_cast<size_t>(r.point)]);
     }
   }
   void jacobianPattern(std::vector<Entry>& e) const override {
-    int row = 0;
-    for (const auto& r : rows_) {
-      for (int a = r.z_only ? 2 : 0; a < 3; ++a, ++row) {
-        for (int c : cols_.at(r.point)) e.emplace_back(row, d_.qOffset(r.k) + c);
-      }
+    for (size_t r = 0; r < rows_.size(); ++r) {
+      for (int c : cols_.at(rows_[r].point)) e.emplace_back(static_cast<int>(r), d_.qOffset(rows_[r].k) + c);
     }
   }
   void bounds(Eigen::Ref<Eigen::VectorXd> lo, Eigen::Ref<Eigen::VectorXd> hi) const override {
-    int row = 0;
-    for (const auto& r : rows_) {
-      for (int a = r.z_only ? 2 : 0; a < 3; ++a, ++row) {
-        lo[row] = r.lo[a];
-        hi[row] = r.hi[a];
-      }
+    for (size_t r = 0; r < rows_.size(); ++r) {
+      lo[static_cast<Eigen::Index>(r)] = rows_[r].lo;
+      hi[static_cast<Eigen::Index>(r)] = rows_[r].hi;
     }
   }
   void evaluate(const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::VectorXd> g) override {
-    int row = 0;
-    for (const auto& r : rows_) {
-      for (int a = r.z_only ? 2 : 0; a < 3; ++a, ++row) g[row] = d_.cache[static_cast<size_t>(r.k)].p[static_cast<size_t>(r.point)][a];
+    for (size_t r = 0; r < rows_.size(); ++r) {
+      g[static_cast<Eigen::Index>(r)] =
+          rows_[r].direction.dot(d_.cache[static_cast<size_t>(rows_[r].k)].p[static_cast<size_t>(rows_[r].point)]);
     }
   }
   void jacobian(const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::VectorXd> v) override {
     Eigen::Index n = 0;
     for (const auto& r : rows_) {
-      const Eigen::MatrixXd& J = d_.cache[static_cast<size_t>(r.k)].Jp[static_cast<size_t>(r.point)];
-      for (int a = r.z_only ? 2 : 0; a < 3; ++a) {
-        for (int c : cols_.at(r.point)) v[n++] = J(a, c);
-      }
+      const Eigen::RowVectorXd jr =
+          r.direction.transpose() * d_.cache[static_cast<size_t>(r.k)].Jp[static_cast<size_t>(r.point)];
+      for (int c : cols_.at(r.point)) v[n++] = jr[c];
     }
   }
 
  private:
-  static int countRows(const std::vector<Row>& rows) {
-    int n = 0;
-    for (const auto& r : rows) n += r.z_only ? 1 : 3;
-    return n;
-  }
   Impl& d_;
   std::vector<Row> rows_;
   std::map<int, std::vector<int>> cols_;
@@ -1045,17 +1033,36 @@ Collocation::Collocation(const model::RobotModel& model, const model::RobotDescr
     if (!track.empty()) nlp.addCostTerm(std::make_shared<Tracking>(d, "swing_tracking", spec.weights.swing, track));
   }
   if (p.seat) {
+    // While seated each seat point stays where it sits. Points on one frame are one rigid body: the first is held
+    // in x, y, z, a second in z and across the line between them (along it the body's rigidity holds it already,
+    // and a redundant row would make the constraint Jacobian rank deficient), further ones in z.
     std::vector<PointRows::Row> rows, clear;
     const double top = p.seat->box.top();
+    std::map<std::string, std::vector<int>> by_frame;
     for (size_t i = 0; i < d.points.size(); ++i) {
-      if (d.points[i].group != ContactGroup::kSeat) continue;
-      const int s = static_cast<int>(i) - 8;
-      for (int k = 0; k < d.K; ++k) {
-        if (p.contact[static_cast<size_t>(k)][2]) {
-          const Eigen::Vector3d t = p.seat_targets[static_cast<size_t>(s)];
-          rows.push_back({k, static_cast<int>(i), false, t, t});
+      if (d.points[i].group == ContactGroup::kSeat) by_frame[d.points[i].frame].push_back(static_cast<int>(i));
+    }
+    for (const auto& [frame, ids] : by_frame) {
+      for (size_t n = 0; n < ids.size(); ++n) {
+        const int i = ids[n];
+        const Eigen::Vector3d t = p.seat_targets[static_cast<size_t>(i - 8)];
+        std::vector<Eigen::Vector3d> dirs;
+        if (n == 0) {
+          dirs = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
         } else {
-          clear.push_back({k, static_cast<int>(i), true, Eigen::Vector3d::Constant(top), Eigen::Vector3d::Constant(kInf)});
+          dirs = {Eigen::Vector3d::UnitZ()};
+          if (n == 1) {
+            const Eigen::Vector3d along = t - p.seat_targets[static_cast<size_t>(ids[0] - 8)];
+            Eigen::Vector3d across(-along.y(), along.x(), 0.0);
+            if (across.norm() > 1e-6) dirs.push_back(across.normalized());
+          }
+        }
+        for (int k = 0; k < d.K; ++k) {
+          if (p.contact[static_cast<size_t>(k)][2]) {
+            for (const auto& dir : dirs) rows.push_back({k, i, dir, dir.dot(t), dir.dot(t)});
+          } else {
+            clear.push_back({k, i, Eigen::Vector3d::UnitZ(), top, kInf});
+          }
         }
       }
     }
@@ -1119,12 +1126,17 @@ Collocation::Collocation(const model::RobotModel& model, const model::RobotDescr
     nlp.addConstraintSet(std::make_shared<LinearSet>("joint_velocity", row, t, -b, b));
   }
   {
-    // Zero velocity at both ends.
+    // At rest at both ends: x_0 = x_1 = x_2 and x_{N-2} = x_{N-1} = x_N (zero velocity and acceleration: the
+    // clamped spline through the knots then starts and ends without a jerk).
     std::vector<LinearSet::Triplet> t;
     int row = 0;
     const bool end_boundary = options.max_knots == 0 || options.max_knots >= plan.knots;
-    for (int pair = 0; pair < (end_boundary ? 2 : 1); ++pair) {
-      const int a = pair == 0 ? 0 : d.K - 2, b = pair == 0 ? 1 : d.K - 1;
+    std::vector<std::pair<int, int>> pairs = {{0, 1}, {1, 2}};
+    if (end_boundary) {
+      pairs.emplace_back(d.K - 3, d.K - 2);
+      pairs.emplace_back(d.K - 2, d.K - 1);
+    }
+    for (const auto& [a, b] : pairs) {
       for (int c = 0; c < d.nx; ++c) {
         t.push_back({row, d.qOffset(b) + c, 1.0});
         t.push_back({row, d.qOffset(a) + c, -1.0});
@@ -1173,11 +1185,21 @@ Collocation::Collocation(const model::RobotModel& model, const model::RobotDescr
       if (it == description.joint_groups.end()) continue;
       for (const auto& name : it->second) legs.insert(model.jointIndex(name));
     }
+    // The reference: home; for the stand-up motions the start posture during the first phase, a min-jerk blend
+    // to home during the rise.
+    const bool stand = p.kind == MotionKind::kStandUp || p.kind == MotionKind::kSitToStand;
     for (int k = 0; k < d.K; ++k) {
+      double blend = 1.0;
+      if (stand) {
+        const double u = static_cast<double>(k - p.rise_first) / std::max(1, p.rise_last - p.rise_first);
+        blend = minJerk(u);
+      }
       for (size_t i = 0; i < d.opt_joints.size(); ++i) {
         const double w = std::sqrt(legs.count(d.opt_joints[i]) != 0 ? spec.weights.posture_legs : 1.0);
+        const Eigen::Index c = 6 + static_cast<Eigen::Index>(i);
+        const double ref = x_start[c] + blend * (x_home[c] - x_start[c]);
         t.push_back({row, d.qOffset(k) + 6 + static_cast<int>(i), sh * w});
-        b.push_back(sh * w * x_home[6 + static_cast<Eigen::Index>(i)]);
+        b.push_back(sh * w * ref);
         ++row;
       }
     }
@@ -1258,36 +1280,31 @@ void Collocation::unpack(const Eigen::VectorXd& x, Eigen::MatrixXd& q, Eigen::Ma
 }
 
 Eigen::MatrixXd Collocation::staticForces(const Eigen::MatrixXd& q) const {
+  // Per knot the minimum-norm forces of the active points that balance the weight statically: W f = (0, 0, m g,
+  // 0, 0, 0) with W = [I ...; [p_i - c]x ...] (moments about the CoM).
   const Impl& d = *impl_;
   Eigen::MatrixXd F = Eigen::MatrixXd::Zero(3 * static_cast<int>(d.points.size()), d.K);
   model::KinematicsData kd = d.model.createData();
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(d.nv);
   for (int k = 0; k < d.K; ++k) {
     kd.update(d.model, q.col(k), zero);
-    const auto& c = d.plan.contact[static_cast<size_t>(k)];
-    // Share of each group: the seat takes half while seated; the feet share by the CoM's position between them.
-    double share[3] = {0.0, 0.0, 0.0};
-    const double feet = c[2] ? 0.5 : 1.0;
-    if (c[2]) share[2] = 0.5;
-    if (c[0] && c[1]) {
-      const Eigen::Vector2d pl = kd.framePose(d.model, d.sole_frame[0]).translation().head<2>();
-      const Eigen::Vector2d pr = kd.framePose(d.model, d.sole_frame[1]).translation().head<2>();
-      const Eigen::Vector2d e = pl - pr;
-      const double a = std::clamp((kd.com().head<2>() - pr).dot(e) / e.squaredNorm(), 0.05, 0.95);
-      share[0] = feet * a;
-      share[1] = feet * (1.0 - a);
-    } else if (c[0]) {
-      share[0] = feet;
-    } else if (c[1]) {
-      share[1] = feet;
-    }
-    int count[3] = {0, 0, 0};
-    for (const auto& pt : d.points) ++count[static_cast<int>(pt.group)];
+    std::vector<int> act;
     for (size_t i = 0; i < d.points.size(); ++i) {
-      const int g = static_cast<int>(d.points[i].group);
-      if (d.force_index[static_cast<size_t>(k)][i] < 0 || count[g] == 0) continue;
-      F(3 * static_cast<Eigen::Index>(i) + 2, k) = d.mg * share[g] / count[g];
+      if (d.force_index[static_cast<size_t>(k)][i] >= 0) act.push_back(static_cast<int>(i));
     }
+    if (act.empty()) continue;
+    const int n = static_cast<int>(act.size());
+    Eigen::MatrixXd W = Eigen::MatrixXd::Zero(6, 3 * n);
+    for (int a = 0; a < n; ++a) {
+      const auto& pt = d.points[static_cast<size_t>(act[static_cast<size_t>(a)])];
+      const Eigen::Vector3d p = kd.framePose(d.model, d.model.frameId(pt.frame)) * pt.point;
+      W.block<3, 3>(0, 3 * a).setIdentity();
+      W.block<3, 3>(3, 3 * a) = skew(p - kd.com());
+    }
+    Eigen::Matrix<double, 6, 1> w = Eigen::Matrix<double, 6, 1>::Zero();
+    w[2] = d.mg;
+    const Eigen::VectorXd f = W.transpose() * (W * W.transpose()).ldlt().solve(w);
+    for (int a = 0; a < n; ++a) F.col(k).segment<3>(3 * act[static_cast<size_t>(a)]) = f.segment<3>(3 * a);
   }
   return F;
 }

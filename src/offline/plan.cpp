@@ -41,6 +41,7 @@ class Runner {
     s.tasks.push_back({"left_foot", wbc::TaskType::kPose, d.frames.left_sole, gain, 10.0, 0, false});
     s.tasks.push_back({"right_foot", wbc::TaskType::kPose, d.frames.right_sole, gain, 10.0, 0, false});
     s.tasks.push_back({"chest", wbc::TaskType::kOrientation, d.frames.torso, gain, 1.0, 0, true});
+    s.tasks.push_back({"waist", wbc::TaskType::kOrientation, d.frames.waist, gain, 1.0, 0, false});
     for (const auto& f : seat_frames) {
       s.tasks.push_back({"seat_R_" + f, wbc::TaskType::kOrientation, f, gain, 10.0, 0, false});
       s.tasks.push_back({"seat_z_" + f, wbc::TaskType::kHeight, f, gain, 10.0, 0, false});
@@ -51,6 +52,7 @@ class Runner {
     foot[0] = wbc_->taskIndex("left_foot");
     foot[1] = wbc_->taskIndex("right_foot");
     chest = wbc_->taskIndex("chest");
+    waist = wbc_->taskIndex("waist");
     posture = wbc_->taskIndex("posture");
     for (const auto& f : seat_frames) {
       seat_R.push_back(wbc_->taskIndex("seat_R_" + f));
@@ -75,7 +77,7 @@ class Runner {
   [[nodiscard]] const model::KinematicsData& kin() const { return kin_; }
   [[nodiscard]] Eigen::Isometry3d pose(const std::string& frame) const { return kin_.framePose(model_, model_.frameId(frame)); }
 
-  int com = -1, foot[2] = {-1, -1}, chest = -1, posture = -1;
+  int com = -1, foot[2] = {-1, -1}, chest = -1, waist = -1, posture = -1;
   std::vector<int> seat_R, seat_z;
   Eigen::VectorXd q, v;
   int failures = 0;
@@ -86,6 +88,17 @@ class Runner {
   model::KinematicsData kin_;
   std::unique_ptr<wbc::WholeBodyController> wbc_;
 };
+
+/// The joints within 0.08 rad of a URDF limit at q (the controller keeps 0.07 rad; for keyframe errors).
+std::string jointsAtLimits(const model::RobotModel& m, const Eigen::VectorXd& q) {
+  std::string out;
+  const auto& lim = m.limits();
+  for (int j = 0; j < m.nj(); ++j) {
+    const double lo = q[7 + j] - lim.lower[j], hi = lim.upper[j] - q[7 + j];
+    if (std::min(lo, hi) < 0.08) out += (out.empty() ? "" : ", ") + m.jointNames()[static_cast<size_t>(j)];
+  }
+  return out.empty() ? "none" : out;
+}
 
 Eigen::Vector3d soleCentre(const model::RobotDescription& d, const Eigen::Isometry3d& world_T_sole, bool left) {
   const Eigen::Vector2d c = d.sole.centreFor(left);
@@ -246,7 +259,6 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
       run.tick();
     }
   };
-  const Eigen::Vector3d mid_home = 0.5 * (soleCentre(d, home_sole[0], true) + soleCentre(d, home_sole[1], false));
   p.q_start = p.q_home;
   switch (spec.kind) {
     case MotionKind::kFootSpread:
@@ -282,8 +294,11 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
     case MotionKind::kStandUp: {
       // The crouch: the CoM lowered by crouch_depth (plus 5 mm inside the bound) over the middle of the feet.
       run.reset(p.q_home);
-      wbc().setWeight(run.chest, 0.05);
-      const Eigen::Vector3d goal(mid_home.x(), mid_home.y(), home_com.z() - spec.crouch_depth - 0.005);
+      // The posture and chest tasks nearly off: at the ankle pitch limit the CoM goes down only with a strong
+      // forward lean of the torso (about 1 rad for iCub).
+      wbc().setWeight(run.chest, 1e-4);
+      wbc().setWeight(run.posture, 1e-4);
+      const Eigen::Vector3d goal(home_com.x(), home_com.y(), home_com.z() - spec.crouch_depth - 0.005);
       const int ramp = static_cast<int>(3.0 / dt);
       settle(ramp + static_cast<int>(2.0 / dt), [&](double t) {
         const double s = minJerk(t / (ramp * dt));
@@ -296,7 +311,9 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
       const double err = (run.kin().com() - goal).norm();
       if (err > 5e-3) {
         throw Error("motion '" + spec.name + "': the keyframe IK cannot lower the CoM by " + mm(spec.crouch_depth) +
-                    " with the feet flat (CoM error " + mm(err) + "): the crouch is out of reach");
+                    " with the feet flat (CoM error " + mm(err) + ", CoM height reached " + mm(run.kin().com().z()) +
+                    ", joints at their limits: " + jointsAtLimits(model, run.q) + ", torque margin " +
+                    std::to_string(wbc().command().torque_margin) + " N m): the crouch is out of reach");
       }
       p.q_start = run.q;
       p.start_free = true;
@@ -307,6 +324,7 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
       // Seated: the thigh frames horizontal with the seat points on the box top, the feet at the home stance.
       run.reset(p.q_home);
       wbc().setEnabled(run.com, false);
+      wbc().setWeight(run.posture, 1e-4);
       const double top = spec.seat->box.top();
       std::vector<Eigen::Matrix3d> R_home, R_seat;
       std::vector<double> z_seat;
@@ -325,8 +343,14 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
         wbc().setEnabled(run.seat_R[i], true);
         wbc().setEnabled(run.seat_z[i], true);
       }
-      const Eigen::VectorXd q_hold = p.q_home;
-      settle(ramp + static_cast<int>(2.0 / dt), [&](double t) {
+      // The seated posture: home with the specification's joint targets (arms forward, clear of the thighs), the
+      // pelvis and chest upright.
+      Eigen::VectorXd q_hold = p.q_home;
+      for (const auto& [joint, value] : spec.seat->posture) q_hold[7 + model.jointIndex(joint)] = value;
+      wbc().setEnabled(run.waist, true);
+      wbc().setPoseTarget(run.waist, Eigen::Isometry3d(kin.framePose(model, model.frameId(d.frames.waist)).linear()),
+                          Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+      settle(ramp + static_cast<int>(4.0 / dt), [&](double t) {
         const double s = minJerk(t / (ramp * dt));
         wbc().setContacts(true, home_sole[0], true, home_sole[1]);
         for (size_t i = 0; i < sframes.size(); ++i) {
@@ -336,7 +360,7 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
           const double z0 = kin.framePose(model, model.frameId(sframes[i])).translation().z();
           wbc().setHeightTarget(run.seat_z[i], z0 + s * (z_seat[i] - z0), 0.0);
         }
-        wbc().setPostureTarget(run.posture, q_hold.tail(model.nj()));
+        wbc().setPostureTarget(run.posture, p.q_home.tail(model.nj()) + s * (q_hold.tail(model.nj()) - p.q_home.tail(model.nj())));
         wbc().setPoseTarget(run.chest, Eigen::Isometry3d(kin.framePose(model, model.frameId(d.frames.torso)).linear()),
                             Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
       });
@@ -346,10 +370,10 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
       for (size_t i = 0; i < spec.seat->points.size(); ++i) {
         const auto& sp = spec.seat->points[i];
         const Eigen::Vector3d w = run.pose(sp.frame) * sp.point;
-        if (std::abs(w.z() - top) > 2e-3) {
+        if (std::abs(w.z() - top) > 5e-4) {
           throw Error("motion '" + spec.name + "': the keyframe IK cannot seat the robot: seat point " +
                       std::to_string(i) + " (" + sp.frame + ") is " + mm(w.z() - top) + " from the box top at z = " +
-                      mm(top));
+                      mm(top) + " (joints at their limits: " + jointsAtLimits(model, run.q) + ")");
         }
         const Eigen::Vector3d rel = w - box.centre;
         if (std::abs(rel.x()) > 0.5 * box.size.x() - 0.01 || std::abs(rel.y()) > 0.5 * box.size.y() - 0.01) {
@@ -357,7 +381,7 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
                       mm(w.x()) + ", " + mm(w.y()) + "), not 1 cm inside the box top (centre (" + mm(box.centre.x()) +
                       ", " + mm(box.centre.y()) + "), size " + mm(box.size.x()) + " x " + mm(box.size.y()) + ")");
         }
-        p.seat_targets.push_back(Eigen::Vector3d(w.x(), w.y(), top));
+        p.seat_targets.push_back(w);  // where it sits (within 0.5 mm of the top, checked above)
       }
       break;
     }
@@ -491,10 +515,12 @@ Eigen::MatrixXd initialGuess(const MotionSpec& spec, const MotionPlan& p, const 
     run.tick();
     if ((n + 1) % kTicksPerKnot == 0) Q.col((n + 1) / kTicksPerKnot) = run.q;
   }
-  // Zero velocity at both ends, as the NLP's boundary rows ask.
+  // At rest at both ends, as the NLP's boundary rows ask (x_0 = x_1 = x_2, x_{N-2} = x_{N-1} = x_N).
   Q.col(1) = Q.col(0);
-  Q.col(K - 1) = p.end_fixed ? p.q_end : Q.col(K - 2);
+  Q.col(2) = Q.col(0);
+  Q.col(K - 1) = p.end_fixed ? p.q_end : Q.col(K - 3);
   Q.col(K - 2) = Q.col(K - 1);
+  Q.col(K - 3) = Q.col(K - 1);
   return Q;
 }
 

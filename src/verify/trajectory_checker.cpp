@@ -649,13 +649,20 @@ CheckReport checkTrajectory(const std::string& csv, const model::RobotDescriptio
       while (b != nullptr && b->getNumShapeNodesWith<dart::dynamics::CollisionAspect>() == 0) b = b->getParentBodyNode();
       return b;
     };
-    // Excluded pairs: bodies joined by a joint (through massless frames), and pairs closer than the threshold at the
-    // robot's home posture (the primitive shapes overlap at iCub's shoulders, ankles, neck and wrists by
-    // construction); they are listed in the report.
+    // Excluded pairs: bodies one or two joints apart (through massless frames), and pairs closer than the
+    // threshold at the robot's home posture (the primitive shapes overlap at iCub's shoulders by construction);
+    // the latter are listed in the report.
     std::vector<std::vector<bool>> excluded(B, std::vector<bool>(B, false));
     for (size_t i = 0; i < B; ++i) {
-      const int p = index(shapedAncestor(shaped[i].body->getParentBodyNode()));
-      if (p >= 0) excluded[i][static_cast<size_t>(p)] = excluded[static_cast<size_t>(p)][i] = true;
+      // Bodies up to two movable joints up the tree: iCub's hips, shoulders, ankles and wrists are two or three
+      // joints with intersecting axes, their short intermediate links are primitives overlapping the neighbours'.
+      int joints = 0;
+      for (dart::dynamics::BodyNode* b = shaped[i].body; b->getParentBodyNode() != nullptr; b = b->getParentBodyNode()) {
+        if (b->getParentJoint()->getNumDofs() > 0) ++joints;
+        if (joints > 2) break;
+        const int pi = index(b->getParentBodyNode());
+        if (pi >= 0) excluded[i][static_cast<size_t>(pi)] = excluded[static_cast<size_t>(pi)][i] = true;
+      }
     }
     auto pairDistance = [&](size_t i, size_t j) {
       dart::collision::DistanceOption o(false, -kInf, nullptr);
@@ -694,10 +701,17 @@ CheckReport checkTrajectory(const std::string& csv, const model::RobotDescriptio
       const int i = index(shapedAncestor(sole_body[side]));
       if (i >= 0) is_foot[static_cast<size_t>(i)] = true;
     }
+    // The seat bodies: the bodies from a seat point's link up to two movable joints above it (iCub's thigh: the
+    // upper-leg cylinder and the hip links' shapes around the hip centre).
     for (int p = 0; p < P; ++p) {
       if (pts[static_cast<size_t>(p)].group != ContactGroup::kSeat) continue;
-      const int i = index(shapedAncestor(pts[static_cast<size_t>(p)].body));
-      if (i >= 0) is_seat[static_cast<size_t>(i)] = true;
+      int joints = 0;
+      for (dart::dynamics::BodyNode* b = pts[static_cast<size_t>(p)].body; b != nullptr && joints <= 2;
+           b = b->getParentBodyNode()) {
+        const int i = index(b);
+        if (i >= 0) is_seat[static_cast<size_t>(i)] = true;
+        if (b->getParentJoint()->getNumDofs() > 0) ++joints;
+      }
     }
     // Height of a body's lowest point above the ground, in closed form for boxes, spheres and cylinders (the
     // shapes of the project's URDFs; other shapes by their bounding box).
@@ -788,11 +802,12 @@ CheckReport checkTrajectory(const std::string& csv, const model::RobotDescriptio
             where_self = at + shaped[ia].body->getName() + " / " + shaped[ib].body->getName();
           }
         }
-        if (is_foot[ia]) continue;
+        // The feet may touch the ground (not the box); the seat bodies the box while seated, after seat-off they
+        // must not penetrate it (their own item).
         double& target = (is_seat[ia] && !seated) ? release_min : env_min;
         std::string& where = (is_seat[ia] && !seated) ? where_release : where_env;
         if (is_seat[ia] && seated) continue;
-        double de = lowestPoint(shaped[ia].body);
+        double de = is_foot[ia] ? kInf : lowestPoint(shaped[ia].body);
         std::string what = " / ground";
         if (boxLowerBound(sph[ia].head<3>(), sph[ia][3]) < std::min(target, de)) {
           dart::collision::DistanceOption o(false, -kInf, nullptr);
@@ -809,9 +824,10 @@ CheckReport checkTrajectory(const std::string& csv, const model::RobotDescriptio
       }
     }
     add("self_collision_distance", self_min, ">=", s.self_collision, "m",
-        where_self + "; excluded besides parent-child pairs, closer than the threshold at home: " +
+        where_self + "; excluded: bodies one or two joints apart, and pairs closer than the threshold at home: " +
             (home_pairs.empty() ? std::string("none") : home_pairs));
-    add("environment_clearance", env_min, ">=", s.clearance, "m", where_env + " (the feet, and the seat bodies, excluded)");
+    add("environment_clearance", env_min, ">=", s.clearance, "m",
+        where_env + " (bodies to the ground but the feet, to the seat box but the seat bodies while seated)");
     if (box && std::find(is_seat.begin(), is_seat.end(), true) != is_seat.end()) {
       add("seat_release_clearance", release_min, ">=", -s.drift, "m", where_release + " (the seat bodies after seat-off)");
     }

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,7 +41,7 @@ struct SeatPoint {
 struct SeatSpec {
   trajectory::SeatBox box;          ///< world; its top face is the seat
   std::vector<SeatPoint> points;    ///< the seat contacts (each point rests on the top face while seated)
-  double lean = 0.5;                ///< rad, forward lean of the chest at the end of the seated phase (initial guess)
+  std::map<std::string, double> posture;  ///< joint targets (rad) of the seated keyframe; the others stay at home
 };
 
 /// \brief Cost weights (dimensionless residuals, see collocation.hpp).

@@ -15,7 +15,8 @@
 /// - the ZMP of that wrench (full ZMP, on the ground z = 0) against the support polygon of the feet in contact
 ///   (margin), and against the file's ZMP column (the optimiser's model, angular-momentum rate neglected);
 /// - joint position and velocity limits; stance-foot drift over each contact interval and the soles' height;
-///   seat points on the box top while seated; self-collision distance (DART/FCL, parent-child link pairs excluded)
+///   seat points on the box top while seated; self-collision distance (DART/FCL; pairs one or two joints apart and
+///   pairs already closer than the threshold at the home posture excluded, the latter listed)
 ///   and the clearance of the bodies to the ground and the seat box, at `collision_rate`;
 /// - the mass DART gives the model against the sum of the URDF's <inertial> masses (DART's default inertia for
 ///   massless links would make iCub 207 kg); the URDF's SHA-256 against the file's header.

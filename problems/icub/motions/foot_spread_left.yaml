@@ -20,7 +20,8 @@ swing:
   clearance_tolerance: 0.005      # the swing sole may be this far below the profile
 contact:
   friction: 0.3                   # pyramids inscribed in the cone (verified at 0.2 by `locoman check`)
-  margin: 0.015                   # the corner forces act at the sole rectangle shrunk by this
+  margin: 0.02                    # the corner forces act at the sole rectangle shrunk by this (the checker asks
+                                  # 1 cm of ZMP margin on the full sole from the full dynamics)
   min_normal_force: 2.5           # N per corner in double support away from lift-off / touch-down
   force_rate_limit: 40.0          # N per knot and component
 limits:
