@@ -825,9 +825,13 @@ Collocation::Collocation(const model::RobotModel& model, const model::RobotDescr
     p.transition.resize(static_cast<size_t>(Kc));
     std::vector<SwingPlan> kept;
     for (const auto& s : p.swings) {
-      if (s.last + 1 < Kc) kept.push_back(s);
+      if (s.last + 1 < Kc) {
+        kept.push_back(s);
+      } else if (s.first - 1 < Kc) {
+        throw std::invalid_argument("Collocation: max_knots cuts through a swing");
+      }
     }
-    if (kept.size() != p.swings.size()) throw std::invalid_argument("Collocation: max_knots cuts through a swing");
+    p.swings = kept;
     p.end_fixed = false;
     p.end_com_centred = false;
     p.rise_last = std::min(p.rise_last, Kc - 1);
@@ -956,13 +960,20 @@ Collocation::Collocation(const model::RobotModel& model, const model::RobotDescr
       xu[d.qOffset(k) + 6 + static_cast<int>(i)] = hi;
     }
   }
+  // A fixed start (end) fixes the first (last) three knots: they are at rest (see `boundary`), and rows x_1 = x_0
+  // on top of fixed variables would make the constraint Jacobian rank deficient (the stance rows at those knots
+  // then have no free variable left).
   if (!p.start_free) {
-    xl.segment(0, d.nx) = x_start;
-    xu.segment(0, d.nx) = x_start;
+    for (int k = 0; k < 3; ++k) {
+      xl.segment(d.qOffset(k), d.nx) = x_start;
+      xu.segment(d.qOffset(k), d.nx) = x_start;
+    }
   }
   if (p.end_fixed) {
-    xl.segment(d.qOffset(d.K - 1), d.nx) = x_end;
-    xu.segment(d.qOffset(d.K - 1), d.nx) = x_end;
+    for (int k = d.K - 3; k < d.K; ++k) {
+      xl.segment(d.qOffset(k), d.nx) = x_end;
+      xu.segment(d.qOffset(k), d.nx) = x_end;
+    }
   }
   const Eigen::VectorXd x0q = Eigen::VectorXd::Zero(d.K * d.nx);
   nlp.addVariables("q", d.K * d.nx, xl, xu, x0q.cwiseMax(xl).cwiseMin(xu));
@@ -1131,8 +1142,9 @@ Collocation::Collocation(const model::RobotModel& model, const model::RobotDescr
     std::vector<LinearSet::Triplet> t;
     int row = 0;
     const bool end_boundary = options.max_knots == 0 || options.max_knots >= plan.knots;
-    std::vector<std::pair<int, int>> pairs = {{0, 1}, {1, 2}};
-    if (end_boundary) {
+    std::vector<std::pair<int, int>> pairs;
+    if (p.start_free) pairs = {{0, 1}, {1, 2}};
+    if (end_boundary && !p.end_fixed) {
       pairs.emplace_back(d.K - 3, d.K - 2);
       pairs.emplace_back(d.K - 2, d.K - 1);
     }
@@ -1157,6 +1169,13 @@ Collocation::Collocation(const model::RobotModel& model, const model::RobotDescr
     const double tol = spec.com_tolerance;
     nlp.addConstraintSet(std::make_shared<ComRows>(
         d, "end_com", std::vector<ComRows::Row>{{d.K - 1, 0, mid.x() - tol, mid.x() + tol}, {d.K - 1, 1, mid.y() - tol, mid.y() + tol}}));
+  }
+
+  if (options.end_com) {
+    const Eigen::Vector2d c = *options.end_com;
+    const double tol = options.end_com_tolerance;
+    nlp.addConstraintSet(std::make_shared<ComRows>(
+        d, "cut_com", std::vector<ComRows::Row>{{d.K - 1, 0, c.x() - tol, c.x() + tol}, {d.K - 1, 1, c.y() - tol, c.y() + tol}}));
   }
 
   // ---- costs.

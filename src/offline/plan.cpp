@@ -262,9 +262,9 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
   p.q_start = p.q_home;
   switch (spec.kind) {
     case MotionKind::kFootSpread:
-      break;
     case MotionKind::kReturnHome: {
-      // The spread stance: the moving sole dragged to its spread pose (kinematically), the CoM between the feet.
+      // The spread stance (return_home: the start; foot_spread: the end, checked for reach): the moving sole
+      // dragged to its spread pose (kinematically), the CoM between the feet.
       run.reset(p.q_home);
       Eigen::Isometry3d feet[2] = {home_sole[0], home_sole[1]};
       const Eigen::Isometry3d target = spread;
@@ -288,7 +288,7 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
                     " sole " + mm(spec.spread_distance) + " outward (sole error " + mm(err) +
                     "): the legs cannot make this spread");
       }
-      p.q_start = run.q;
+      if (spec.kind == MotionKind::kReturnHome) p.q_start = run.q;
       break;
     }
     case MotionKind::kStandUp: {

@@ -376,6 +376,10 @@ NlpResult solveIpopt(Nlp& nlp, const IpoptOptions& options, const NlpProgressCal
     ok = ok && opt->SetStringValue("derivative_test", "first-order");
     ok = ok && opt->SetNumericValue("derivative_test_tol", options.derivative_test_tol);
     ok = ok && opt->SetStringValue("derivative_test_print_all", "no");
+    // At the starting point itself: Ipopt otherwise checks at a random point up to 10 away from it (clamped to
+    // the bounds), far outside the region where the problem's curvature is moderate and its forward differences
+    // (perturbation 1e-8) are accurate to derivative_test_tol.
+    ok = ok && opt->SetNumericValue("point_perturbation_radius", 0.0);
   }
   for (const auto& [name, value] : options.extra) {
     // Ipopt types its options: try a number, then an integer, then a string.

@@ -33,9 +33,16 @@ struct Side {
 struct Context {
   Nlp* nlp = nullptr;
   nlopt_opt opt = nullptr;
+  std::vector<int> free;  // the variables NLopt sees (fixed ones, xl = xu, are held at their value)
+  Eigen::VectorXd scale;  // x[free[i]] = scale[i] * y[i]
+  Eigen::VectorXd x;      // the full point
+  void toFull(const double* y) {
+    for (size_t i = 0; i < free.size(); ++i) x[free[i]] = scale[static_cast<Eigen::Index>(i)] * y[i];
+  }
   std::vector<Side> eq, ineq;
-  Eigen::VectorXd g, jac_values;
-  Eigen::MatrixXd J;  // dense m x n
+  Eigen::VectorXd g, jac_values, g_full;
+  std::vector<int> column;  // per variable: its column among the free ones, or -1
+  Eigen::MatrixXd J;  // dense m x (free variables)
   std::exception_ptr error;
   int evaluations = 0;
 };
@@ -50,32 +57,36 @@ void guarded(Context& c, Body&& body) noexcept {
   }
 }
 
-double objective(unsigned n, const double* x, double* grad, void* data) {
+double objective(unsigned n, const double* y, double* grad, void* data) {
   auto& c = *static_cast<Context*>(data);
   double f = 0.0;
   guarded(c, [&] {
     ++c.evaluations;
-    const Eigen::Map<const Eigen::VectorXd> xv(x, n);
-    f = c.nlp->objective(xv);
+    c.toFull(y);
+    f = c.nlp->objective(c.x);
     if (grad != nullptr) {
-      Eigen::Map<Eigen::VectorXd> gv(grad, n);
-      c.nlp->gradient(xv, gv);
+      c.g_full.resize(c.x.size());
+      c.nlp->gradient(c.x, c.g_full);
+      for (unsigned i = 0; i < n; ++i) grad[i] = c.g_full[c.free[i]] * c.scale[i];
     }
   });
   return f;
 }
 
-void rows(Context& c, const std::vector<Side>& sides, unsigned m, double* result, unsigned n, const double* x,
+void rows(Context& c, const std::vector<Side>& sides, unsigned m, double* result, unsigned n, const double* y,
           double* grad) {
   guarded(c, [&] {
-    const Eigen::Map<const Eigen::VectorXd> xv(x, n);
-    c.nlp->constraints(xv, c.g);
+    c.toFull(y);
+    c.nlp->constraints(c.x, c.g);
     if (grad != nullptr) {
-      c.nlp->jacobianValues(xv, c.jac_values);
+      c.nlp->jacobianValues(c.x, c.jac_values);
       c.J.setZero();
       const auto& jr = c.nlp->jacobianRows();
       const auto& jc = c.nlp->jacobianCols();
-      for (size_t k = 0; k < jr.size(); ++k) c.J(jr[k], jc[k]) += c.jac_values[static_cast<Eigen::Index>(k)];
+      for (size_t k = 0; k < jr.size(); ++k) {
+        const int col = c.column[static_cast<size_t>(jc[k])];
+        if (col >= 0) c.J(jr[k], col) += c.jac_values[static_cast<Eigen::Index>(k)] * c.scale[col];
+      }
     }
     for (unsigned i = 0; i < m; ++i) {
       const Side& s = sides[i];
@@ -121,10 +132,26 @@ NlpResult solveNlopt(Nlp& nlp, const NloptOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   Context c;
   c.nlp = &nlp;
+  c.x = nlp.initialPoint().cwiseMax(nlp.variableLower()).cwiseMin(nlp.variableUpper());
+  c.column.assign(static_cast<size_t>(n), -1);
+  for (int j = 0; j < n; ++j) {
+    if (nlp.variableLower()[j] < nlp.variableUpper()[j]) {
+      c.column[static_cast<size_t>(j)] = static_cast<int>(c.free.size());
+      c.free.push_back(j);
+    }
+  }
+  const int nf = static_cast<int>(c.free.size());
   c.g.resize(m);
   c.jac_values.resize(static_cast<Eigen::Index>(nlp.jacobianRows().size()));
-  c.J.resize(m, n);
+  c.J.resize(m, nf);
+  // Rows without a free variable are constants: kept out of NLopt (a zero row makes SLSQP's least-squares
+  // subproblem singular), their violation shows in the result.
+  std::vector<bool> has_free(static_cast<size_t>(m), false);
+  for (size_t k = 0; k < nlp.jacobianRows().size(); ++k) {
+    if (c.column[static_cast<size_t>(nlp.jacobianCols()[k])] >= 0) has_free[static_cast<size_t>(nlp.jacobianRows()[k])] = true;
+  }
   for (int i = 0; i < m; ++i) {
+    if (!has_free[static_cast<size_t>(i)]) continue;
     const double lo = nlp.constraintLower()[i], hi = nlp.constraintUpper()[i];
     if (lo == hi) {
       c.eq.push_back({i, 1.0, lo});
@@ -134,16 +161,32 @@ NlpResult solveNlopt(Nlp& nlp, const NloptOptions& options) {
     }
   }
   const bool auglag = options.algorithm == "AUGLAG_LBFGS";
-  c.opt = nlopt_create(auglag ? NLOPT_AUGLAG : NLOPT_LD_SLSQP, static_cast<unsigned>(n));
+  c.opt = nlopt_create(auglag ? NLOPT_AUGLAG : NLOPT_LD_SLSQP, static_cast<unsigned>(nf));
   nlopt_opt local = nullptr;
   if (auglag) {
-    local = nlopt_create(NLOPT_LD_LBFGS, static_cast<unsigned>(n));
+    local = nlopt_create(NLOPT_LD_LBFGS, static_cast<unsigned>(nf));
     nlopt_set_ftol_rel(local, options.ftol_rel);
     nlopt_set_xtol_rel(local, options.xtol_rel);
     nlopt_set_local_optimizer(c.opt, local);
   }
-  std::vector<double> lb(nlp.variableLower().data(), nlp.variableLower().data() + n);
-  std::vector<double> ub(nlp.variableUpper().data(), nlp.variableUpper().data() + n);
+  c.scale = Eigen::VectorXd::Ones(nf);
+  if (options.scale_by_hessian && !nlp.hessianRows().empty()) {
+    Eigen::VectorXd hv(static_cast<Eigen::Index>(nlp.hessianRows().size()));
+    nlp.gaussNewtonHessian(c.x, 1.0, Eigen::VectorXd::Zero(m), hv);
+    Eigen::VectorXd diag = Eigen::VectorXd::Zero(n);
+    for (size_t k = 0; k < nlp.hessianRows().size(); ++k) {
+      if (nlp.hessianRows()[k] == nlp.hessianCols()[k]) diag[nlp.hessianRows()[k]] += hv[static_cast<Eigen::Index>(k)];
+    }
+    const double floor = std::max(1e-6 * diag.maxCoeff(), 1e-12);
+    for (int i = 0; i < nf; ++i) c.scale[i] = 1.0 / std::sqrt(std::max(diag[c.free[static_cast<size_t>(i)]], floor));
+  }
+  std::vector<double> lb(static_cast<size_t>(nf)), ub(static_cast<size_t>(nf)), x(static_cast<size_t>(nf));
+  for (int i = 0; i < nf; ++i) {
+    const int j = c.free[static_cast<size_t>(i)];
+    lb[static_cast<size_t>(i)] = nlp.variableLower()[j] / c.scale[i];
+    ub[static_cast<size_t>(i)] = nlp.variableUpper()[j] / c.scale[i];
+    x[static_cast<size_t>(i)] = c.x[j] / c.scale[i];
+  }
   nlopt_set_lower_bounds(c.opt, lb.data());
   nlopt_set_upper_bounds(c.opt, ub.data());
   nlopt_set_min_objective(c.opt, objective, &c);
@@ -159,8 +202,6 @@ NlpResult solveNlopt(Nlp& nlp, const NloptOptions& options) {
   nlopt_set_xtol_rel(c.opt, options.xtol_rel);
   nlopt_set_maxeval(c.opt, options.max_evaluations);
   nlopt_set_maxtime(c.opt, options.max_time);
-  std::vector<double> x(nlp.initialPoint().data(), nlp.initialPoint().data() + n);
-  for (int j = 0; j < n; ++j) x[static_cast<size_t>(j)] = std::clamp(x[static_cast<size_t>(j)], lb[static_cast<size_t>(j)], ub[static_cast<size_t>(j)]);
   double f = 0.0;
   const nlopt_result rc = nlopt_optimize(c.opt, x.data(), &f);
   nlopt_destroy(c.opt);
@@ -168,7 +209,8 @@ NlpResult solveNlopt(Nlp& nlp, const NloptOptions& options) {
   if (c.error) std::rethrow_exception(c.error);
 
   NlpResult r;
-  r.x = Eigen::Map<const Eigen::VectorXd>(x.data(), n);
+  c.toFull(x.data());
+  r.x = c.x;
   r.iterations = c.evaluations;
   r.objective = nlp.objective(r.x);
   r.max_violation = nlp.maxViolation(r.x, &r.worst_row);

@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,10 @@ struct CollocationOptions {
   std::vector<std::string> extra_frozen_joints;
   /// Use only the knots [0, max_knots) of the plan (0: all). Boundary conditions at the cut are dropped.
   int max_knots = 0;
+  /// At the last knot, the CoM's ground projection within `end_com_tolerance` of this point (a reduced instance's
+  /// goal, e.g. part of the weight shift).
+  std::optional<Eigen::Vector2d> end_com;
+  double end_com_tolerance = 0.002;
 };
 
 class Collocation {

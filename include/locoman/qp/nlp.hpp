@@ -289,6 +289,10 @@ struct NloptOptions {
   double xtol_rel = 1e-10;
   int max_evaluations = 20000;
   double max_time = 300.0;             ///< s
+  /// Solve in y = x ./ d with d_j = 1 / sqrt(H_jj) from the Gauss-Newton Hessian's diagonal at the starting point
+  /// (floored at 1e-6 of its largest entry): SLSQP's and L-BFGS's first quasi-Newton model is the identity, and the
+  /// collocation's curvature spans six orders of magnitude between accelerations and forces.
+  bool scale_by_hessian = true;
   void validate() const;
 };
 
