@@ -99,4 +99,5 @@ locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_conf
 
 # ---- NLP description layer (qp module) and the offline trajectory optimisation ----
 locoman_add_test(qp_nlp_test unit SOURCES unit/qp/nlp_test.cpp LIBS locoman::qp)
-locoman_add_test(offline_test unit SOURCES unit/offline/collocation_test.cpp LIBS locoman::offline locoman::io)
+locoman_add_test(offline_test unit SOURCES unit/offline/collocation_test.cpp unit/offline/motion_spec_test.cpp
+                 LIBS locoman::offline locoman::io)
