@@ -1,0 +1,52 @@
+# Provenance of trajectory.csv, written by `locoman optimise`. Do not edit: regenerate it with the command
+# below (scripts/regenerate_trajectories.sh regenerates every committed trajectory).
+schema_version: 1
+motion: foot_spread_left
+kind: foot_spread
+command: "locoman optimise problems/icub/motions/foot_spread_left.yaml --out trajectories/icub/foot_spread_left"
+commit: f202495361dac6f3fdb83520217d10b89ebafe5b
+generated_utc: 2026-12-19T22:54:08Z
+spec: {file: "problems/icub/motions/foot_spread_left.yaml", sha256: 9dc107a275e49e988f28ee302b814ce80c2c9861e7718d8b670d29e6c083abae}
+robot: {file: "problems/icub/robot.yaml", sha256: d7110ee397b685697ac70bfc72a6d6fe18755701b928187e81a977cd841ef94e}
+urdf: {file: "models/icub/model.urdf", sha256: 2956eb4a4f28797f78d0a6a045538f1ff63151cd360e1a23768aa58bb190f88f}
+home_posture: {file: "problems/icub/home_posture.yaml", sha256: fee2912ccc5119e7e64352c73ffa8f81631c4d86f1629137d5b09acd828dba81}
+solver:
+  name: ipopt
+  version: 3.11.9
+  options:
+    hessian_approximation: "exact"
+    locoman_hessian: "gauss-newton (cost J'J + constraint sets' second-order parts)"
+    tol: "1e-06"
+    constr_viol_tol: "1e-06"
+    acceptable_tol: "0.0001"
+    acceptable_iter: "10"
+    max_iter: "3000"
+    mu_strategy: "adaptive"
+    linear_solver: "mumps"
+    nlp_scaling_method: "gradient-based"
+    locoman_max_wall_time: "120"
+status: converged
+converged: true
+solver_status: Solve_Succeeded
+explanation: "converged to a point satisfying the tolerances"
+iterations: 28
+objective: 0.003722474624
+max_violation: 9.891452206e-09
+worst_row: "swing[55]"
+wall_time_s: 6.458170514
+setup_time_s: {plan: 0.024600729, initial_guess: 0.024913045, build: 0.077440631}
+initial_guess_max_violation: 0.2588437019
+problem: {knots: 101, knot_interval: 0.04, variables: 4993, constraints: 9014, jacobian_nonzeros: 90116, gauss_newton_hessian_nonzeros: 77712}
+cost_terms:
+  swing_tracking: 0.0002932062365
+  acceleration: 0.002335238525
+  posture: 0.0004673749723
+  force_rate: 0.0001415886203
+  force: 0.0004482824685
+  torso_tilt: 3.678380126e-05
+libraries:
+  dart: "6.12.1"
+  eigen: "3.4.0"
+  ipopt: "3.11.9"
+  nlopt: "2.7.1"
+seat_box: none
