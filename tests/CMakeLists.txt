@@ -101,3 +101,6 @@ locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_conf
 locoman_add_test(qp_nlp_test unit SOURCES unit/qp/nlp_test.cpp LIBS locoman::qp)
 locoman_add_test(offline_test unit SOURCES unit/offline/collocation_test.cpp unit/offline/motion_spec_test.cpp
                  LIBS locoman::offline locoman::io)
+# The trajectory library (file format, splines, player): linked alone, it needs neither DART nor Ipopt nor NLopt.
+locoman_add_test(trajectory_test unit SOURCES unit/trajectory/trajectory_test.cpp LIBS locoman::trajectory)
+locoman_add_test(trajectory_rt_test rt SOURCES rt/player_alloc_test.cpp LIBS locoman::trajectory)
