@@ -104,3 +104,9 @@ locoman_add_test(offline_test unit SOURCES unit/offline/collocation_test.cpp uni
 # The trajectory library (file format, splines, player): linked alone, it needs neither DART nor Ipopt nor NLopt.
 locoman_add_test(trajectory_test unit SOURCES unit/trajectory/trajectory_test.cpp LIBS locoman::trajectory)
 locoman_add_test(trajectory_rt_test rt SOURCES rt/player_alloc_test.cpp LIBS locoman::trajectory)
+# The committed trajectories: not stale, converged, passing the independent checker (and its control cases).
+locoman_add_test(trajectories_test integration SOURCES integration/trajectories_test.cpp
+                 LIBS locoman::verify locoman::offline locoman::io)
+locoman_add_test(offline_cli_test integration SOURCES integration/offline_cli_test.cpp LIBS)
+target_compile_definitions(offline_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
+add_dependencies(offline_cli_test locoman)
