@@ -110,3 +110,6 @@ locoman_add_test(trajectories_test integration SOURCES integration/trajectories_
 locoman_add_test(offline_cli_test integration SOURCES integration/offline_cli_test.cpp LIBS)
 target_compile_definitions(offline_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(offline_cli_test locoman)
+# The player's references through the shared whole-body controller, kinematically (no DART).
+locoman_add_test(player_replay_test integration SOURCES integration/player_replay_test.cpp
+                 LIBS locoman::trajectory locoman::wbc locoman::io)
