@@ -226,6 +226,7 @@ MotionConfig loadMotionConfig(const std::string& path) {
         sv.has("limited_memory_max_history") ? sv.integer("limited_memory_max_history") : o.limited_memory_max_history;
     o.mu_strategy = sv.string("mu_strategy", o.mu_strategy);
     o.linear_solver = sv.string("linear_solver", o.linear_solver);
+    if (sv.has("mumps_pivot_order")) o.mumps_pivot_order = sv.integer("mumps_pivot_order");
     if (auto extra = sv.optionalMap("extra")) {
       for (const auto& k : extra->keys()) o.extra[k] = extra->string(k);
       extra->finish();

@@ -341,6 +341,7 @@ std::vector<std::pair<std::string, std::string>> IpoptOptions::effective() const
   o.emplace_back("max_iter", std::to_string(max_iter));
   o.emplace_back("mu_strategy", mu_strategy);
   o.emplace_back("linear_solver", linear_solver);
+  if (linear_solver == "mumps") o.emplace_back("mumps_pivot_order", std::to_string(mumps_pivot_order));
   o.emplace_back("nlp_scaling_method", nlp_scaling_method);
   if (std::isfinite(max_wall_time)) o.emplace_back("locoman_max_wall_time", number(max_wall_time));
   for (const auto& [k, v] : extra) o.emplace_back(k, v);
@@ -363,6 +364,7 @@ NlpResult solveIpopt(Nlp& nlp, const IpoptOptions& options, const NlpProgressCal
   ok = ok && opt->SetIntegerValue("max_iter", options.max_iter);
   ok = ok && opt->SetStringValue("mu_strategy", options.mu_strategy);
   ok = ok && opt->SetStringValue("linear_solver", options.linear_solver);
+  if (options.linear_solver == "mumps") ok = ok && opt->SetIntegerValue("mumps_pivot_order", options.mumps_pivot_order);
   ok = ok && opt->SetStringValue("nlp_scaling_method", options.nlp_scaling_method);
   ok = ok && opt->SetNumericValue("nlp_lower_bound_inf", -kIpoptInf);
   ok = ok && opt->SetNumericValue("nlp_upper_bound_inf", kIpoptInf);

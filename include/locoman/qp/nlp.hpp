@@ -266,6 +266,10 @@ struct IpoptOptions {
   double max_wall_time = std::numeric_limits<double>::infinity();  ///< s (checked after each iteration)
   std::string mu_strategy = "adaptive";
   std::string linear_solver = "mumps";
+  /// MUMPS's fill-reducing ordering (Ipopt's mumps_pivot_order): 0 AMD, 2 AMF, 4 PORD, 6 QAMD, 7 automatic. AMD
+  /// took 30-40 % less time than the automatic choice on the collocation problems (5.0 against 7.3 s, foot spread,
+  /// alternated runs), PORD 4x more.
+  int mumps_pivot_order = 0;
   std::string nlp_scaling_method = "gradient-based";
   int print_level = 0;            ///< Ipopt's own output on stdout (0: none)
   bool derivative_test = false;   ///< Ipopt's first-order derivative checker before the solve
