@@ -4,8 +4,8 @@ schema_version: 1
 motion: foot_spread_left
 kind: foot_spread
 command: "locoman optimise problems/icub/motions/foot_spread_left.yaml --out trajectories/icub/foot_spread_left"
-commit: f202495361dac6f3fdb83520217d10b89ebafe5b
-generated_utc: 2026-12-19T22:54:08Z
+commit: 87fee19e06a1c24b4297cdf283e42fa732e21244
+generated_utc: 2026-12-19T23:25:01Z
 spec: {file: "problems/icub/motions/foot_spread_left.yaml", sha256: 9dc107a275e49e988f28ee302b814ce80c2c9861e7718d8b670d29e6c083abae}
 robot: {file: "problems/icub/robot.yaml", sha256: d7110ee397b685697ac70bfc72a6d6fe18755701b928187e81a977cd841ef94e}
 urdf: {file: "models/icub/model.urdf", sha256: 2956eb4a4f28797f78d0a6a045538f1ff63151cd360e1a23768aa58bb190f88f}
@@ -23,6 +23,7 @@ solver:
     max_iter: "3000"
     mu_strategy: "adaptive"
     linear_solver: "mumps"
+    mumps_pivot_order: "0"
     nlp_scaling_method: "gradient-based"
     locoman_max_wall_time: "120"
 status: converged
@@ -31,10 +32,10 @@ solver_status: Solve_Succeeded
 explanation: "converged to a point satisfying the tolerances"
 iterations: 28
 objective: 0.003722474624
-max_violation: 9.891452206e-09
+max_violation: 9.891451984e-09
 worst_row: "swing[55]"
-wall_time_s: 6.458170514
-setup_time_s: {plan: 0.024600729, initial_guess: 0.024913045, build: 0.077440631}
+wall_time_s: 5.296257152
+setup_time_s: {plan: 0.036829891, initial_guess: 0.034034379, build: 0.102203435}
 initial_guess_max_violation: 0.2588437019
 problem: {knots: 101, knot_interval: 0.04, variables: 4993, constraints: 9014, jacobian_nonzeros: 90116, gauss_newton_hessian_nonzeros: 77712}
 cost_terms:

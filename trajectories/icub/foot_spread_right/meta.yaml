@@ -4,8 +4,8 @@ schema_version: 1
 motion: foot_spread_right
 kind: foot_spread
 command: "locoman optimise problems/icub/motions/foot_spread_right.yaml --out trajectories/icub/foot_spread_right"
-commit: f202495361dac6f3fdb83520217d10b89ebafe5b
-generated_utc: 2026-12-19T22:54:19Z
+commit: 87fee19e06a1c24b4297cdf283e42fa732e21244+dirty
+generated_utc: 2026-12-19T23:25:10Z
 spec: {file: "problems/icub/motions/foot_spread_right.yaml", sha256: 2d96044f07ecf46b143025146962e6e2eea2f7e6d24d6a7d91020be16c655258}
 robot: {file: "problems/icub/robot.yaml", sha256: d7110ee397b685697ac70bfc72a6d6fe18755701b928187e81a977cd841ef94e}
 urdf: {file: "models/icub/model.urdf", sha256: 2956eb4a4f28797f78d0a6a045538f1ff63151cd360e1a23768aa58bb190f88f}
@@ -23,6 +23,7 @@ solver:
     max_iter: "3000"
     mu_strategy: "adaptive"
     linear_solver: "mumps"
+    mumps_pivot_order: "0"
     nlp_scaling_method: "gradient-based"
     locoman_max_wall_time: "120"
 status: converged
@@ -31,10 +32,10 @@ solver_status: Solve_Succeeded
 explanation: "converged to a point satisfying the tolerances"
 iterations: 28
 objective: 0.003723134797
-max_violation: 9.891913462e-09
+max_violation: 9.891913448e-09
 worst_row: "swing[55]"
-wall_time_s: 7.010739503
-setup_time_s: {plan: 0.017400298, initial_guess: 0.02275582, build: 0.087112578}
+wall_time_s: 4.823453783
+setup_time_s: {plan: 0.027522659, initial_guess: 0.033259085, build: 0.09074004}
 initial_guess_max_violation: 0.258329925
 problem: {knots: 101, knot_interval: 0.04, variables: 4993, constraints: 9014, jacobian_nonzeros: 90116, gauss_newton_hessian_nonzeros: 77712}
 cost_terms:

@@ -4,8 +4,8 @@ schema_version: 1
 motion: return_home_left
 kind: return_home
 command: "locoman optimise problems/icub/motions/return_home_left.yaml --out trajectories/icub/return_home_left"
-commit: f202495361dac6f3fdb83520217d10b89ebafe5b
-generated_utc: 2026-12-19T22:54:29Z
+commit: 87fee19e06a1c24b4297cdf283e42fa732e21244+dirty
+generated_utc: 2026-12-19T23:25:17Z
 spec: {file: "problems/icub/motions/return_home_left.yaml", sha256: 6735bea9769361c9d959809b7503561cf6250668faff4dad55b28adab9aa5e3a}
 robot: {file: "problems/icub/robot.yaml", sha256: d7110ee397b685697ac70bfc72a6d6fe18755701b928187e81a977cd841ef94e}
 urdf: {file: "models/icub/model.urdf", sha256: 2956eb4a4f28797f78d0a6a045538f1ff63151cd360e1a23768aa58bb190f88f}
@@ -23,6 +23,7 @@ solver:
     max_iter: "3000"
     mu_strategy: "adaptive"
     linear_solver: "mumps"
+    mumps_pivot_order: "0"
     nlp_scaling_method: "gradient-based"
     locoman_max_wall_time: "120"
 status: converged
@@ -31,10 +32,10 @@ solver_status: Solve_Succeeded
 explanation: "converged to a point satisfying the tolerances"
 iterations: 24
 objective: 0.0041190715
-max_violation: 9.866586097e-09
+max_violation: 9.866586249e-09
 worst_row: "swing[59]"
-wall_time_s: 5.523084424
-setup_time_s: {plan: 0.024620887, initial_guess: 0.024194748, build: 0.073309064}
+wall_time_s: 3.886355651
+setup_time_s: {plan: 0.016330622, initial_guess: 0.016667394, build: 0.046369348}
 initial_guess_max_violation: 0.333654634
 problem: {knots: 101, knot_interval: 0.04, variables: 4993, constraints: 8954, jacobian_nonzeros: 89942, gauss_newton_hessian_nonzeros: 77712}
 cost_terms:

@@ -4,8 +4,8 @@ schema_version: 1
 motion: stand_up
 kind: stand_up
 command: "locoman optimise problems/icub/motions/stand_up.yaml --out trajectories/icub/stand_up"
-commit: f202495361dac6f3fdb83520217d10b89ebafe5b
-generated_utc: 2026-12-19T22:54:47Z
+commit: 87fee19e06a1c24b4297cdf283e42fa732e21244+dirty
+generated_utc: 2026-12-19T23:25:37Z
 spec: {file: "problems/icub/motions/stand_up.yaml", sha256: d0c4176b024b0f53923b8fb0f1b0c6fdccaeb34c0f04f0685465745b94bd4591}
 robot: {file: "problems/icub/robot.yaml", sha256: d7110ee397b685697ac70bfc72a6d6fe18755701b928187e81a977cd841ef94e}
 urdf: {file: "models/icub/model.urdf", sha256: 2956eb4a4f28797f78d0a6a045538f1ff63151cd360e1a23768aa58bb190f88f}
@@ -23,6 +23,7 @@ solver:
     max_iter: "3000"
     mu_strategy: "adaptive"
     linear_solver: "mumps"
+    mumps_pivot_order: "0"
     nlp_scaling_method: "gradient-based"
     locoman_max_wall_time: "120"
 status: converged
@@ -31,10 +32,10 @@ solver_status: Solve_Succeeded
 explanation: "converged to a point satisfying the tolerances"
 iterations: 32
 objective: 0.1323378695
-max_violation: 5.223578639e-08
+max_violation: 5.223578845e-08
 worst_row: "newton_euler[4]"
-wall_time_s: 6.480738412
-setup_time_s: {plan: 0.029886551, initial_guess: 0.0235931, build: 0.095249115}
+wall_time_s: 5.861615163
+setup_time_s: {plan: 0.041457959, initial_guess: 0.031874449, build: 0.101117579}
 initial_guess_max_violation: 1.787542161
 problem: {knots: 96, knot_interval: 0.04, variables: 5088, constraints: 9431, jacobian_nonzeros: 90943, gauss_newton_hessian_nonzeros: 111241}
 cost_terms:
