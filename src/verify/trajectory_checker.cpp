@@ -585,7 +585,8 @@ CheckReport checkTrajectory(const std::string& csv, const model::RobotDescriptio
 
   // Distances (DART/FCL), at collision_rate, pair by pair (DART 6.12's CollisionGroup::distance within one group
   // returned 0.65 m for iCub standing, far above the real minimum: not used). A pair is only queried when the
-  // bound from the bodies' bounding spheres is below the reported range (5 cm).
+  // distance of its bounding capsules is below the smallest distance found so far (so the minimum is exact) and
+  // below the reported range (5 cm).
   {
     constexpr double kRange = 0.05;  // m: distances above this are reported as "at least"
     // FCL on DART's mesh approximation of the primitives: FCL's primitive distance routines return uninitialised

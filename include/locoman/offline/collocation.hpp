@@ -12,14 +12,17 @@
 /// - `newton_euler` (6 per knot): (c_{k+1} - 2 c_k + c_{k-1}) / (g h^2) + e_z - sum_i phi_ki = 0 (c'' = 0 at
 ///   both ends), sum_i (p_ki - c_k) x phi_ki / L = 0 (L = 0.1 m; the angular-momentum rate is neglected).
 /// - `contact_pose` (6 per stance foot and knot): sole position = its target; sole z axis vertical (R02 = R12 = 0);
-///   heading: R10 cos(psi) - R00 sin(psi) = 0.
-/// - `swing` (4 per swing knot): flat and heading as above; clearance z >= z_ground + profile - tolerance.
-/// - `seat` (3 per seat point and seated knot): the point stays where it sits; after seat-off its z >= the seat.
+///   heading: R10 cos(psi) - R00 sin(psi) = 0; also at a swing's first and last knots (the foot unloaded but still
+///   on its pose, so it leaves and lands between knots where it carries no load).
+/// - `swing` (4 per free swing knot): flat and heading as above; clearance z >= z_ground + profile - tolerance.
+/// - `seat`: each seat point stays where it sits while seated (a frame's first point in x, y, z, its second in z
+///   and across the line between them); `seat_clearance`: after seat-off its z >= the seat.
 /// - `friction` (4 per active point): |phi_x|, |phi_y| <= mu / sqrt(2) phi_z (linear); phi_z >= 0 (bound).
-/// - `force_rate` (3 per point and consecutive knots in contact): |phi_{k+1} - phi_k| <= limit / (m g); a force's
-///   first and last contact knots are bounded by the limit too (bounds).
+/// - `force_rate` (3 per point and consecutive knots in contact): |phi_{k+1} - phi_k| <= limit / (m g); a point's
+///   first and last contact knots carry no force (bounds).
 /// - `joint_velocity`: |x_{k+1,j} - x_{k,j}| <= h * fraction * URDF velocity (joints with a URDF limit).
-/// - `boundary`: x_1 = x_0 and x_N = x_{N-1} (zero velocity at both ends).
+/// - `boundary`: at rest at both ends, x_0 = x_1 = x_2 and x_{N-2} = x_{N-1} = x_N (rows; bounds when the start or
+///   end configuration is fixed).
 /// - `torque` (per knot, joints with a URDF effort): quasi-static tau_j = -a_j . ((C_j - M_j o_j) x g +
 ///   sum_{i below j} (p_i - o_j) x f_i) within fraction * effort (C_j, M_j: first moment and mass of the subtree of
 ///   joint j, a_j, o_j its axis and origin, all world), exact Jacobian in q and f.
