@@ -38,6 +38,13 @@ class LatencyRecorder {
   void record(double seconds) {
     if (samples_.size() < samples_.capacity()) samples_.push_back(seconds * 1e6);
   }
+  /// \brief Median of the wall-clock samples so far (us; 0 without samples).
+  [[nodiscard]] double median() const {
+    if (samples_.empty()) return 0.0;
+    std::vector<double> v = samples_;
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  }
   void report(benchmark::State& state) {
     if (samples_.empty()) return;
     put(state, samples_, "");

@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "bench_stats.hpp"
+#include "dart_yardstick.hpp"
 #include "locoman/gait/gait_generator.hpp"
 
 namespace {
@@ -14,6 +15,7 @@ void BM_GaitTick(benchmark::State& state) {
   const locoman::gait::CommandSchedule cmd({{0.0, 0.15, 0.0, 0.05}});
   for (int k = 0; k < 500; ++k) (void)gen.step(cmd);  // start walking first
   locoman::bench::LatencyRecorder rec;
+  locoman::bench::DartYardstick dart;
   int failures = 0;
   for (auto _ : state) {
     rec.start();
@@ -21,8 +23,10 @@ void BM_GaitTick(benchmark::State& state) {
     rec.stop();
     if (out.status != locoman::qp::Status::kSolved) ++failures;
     benchmark::DoNotOptimize(out.com.data());
+    dart.maybeSample(10);
   }
   rec.report(state);
+  dart.report(state, rec.median());
   state.counters["failures"] = failures;
 }
 BENCHMARK(BM_GaitTick)->Iterations(20000);

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "bench_stats.hpp"
+#include "dart_yardstick.hpp"
 #include "locoman/io/robot_config.hpp"
 #include "model/robot_model_impl.hpp"
 
@@ -33,6 +34,7 @@ void BM_LocomanKinematicsTick(benchmark::State& state) {
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> u(-1e-3, 1e-3);
   LatencyRecorder rec;
+  locoman::bench::DartYardstick dart;
   for (auto _ : state) {
     for (int j = 0; j < m.nj(); ++j) q[7 + j] += u(rng);
     rec.start();
@@ -42,8 +44,10 @@ void BM_LocomanKinematicsTick(benchmark::State& state) {
     rec.stop();
     benchmark::DoNotOptimize(J.data());
     benchmark::DoNotOptimize(Jc.data());
+    dart.maybeSample(50);
   }
   rec.report(state);
+  dart.report(state, rec.median());
 }
 BENCHMARK(BM_LocomanKinematicsTick)->MinTime(1.0);
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "bench_stats.hpp"
+#include "dart_yardstick.hpp"
 #include "locoman/io/retarget_config.hpp"
 #include "locoman/io/robot_config.hpp"
 #include "locoman/retarget/retargeter.hpp"
@@ -66,6 +67,7 @@ void BM_RetargetAndStabilise(benchmark::State& state) {
   Eigen::Vector2d com(0.0, 0.0);
   Eigen::Vector2d com_velocity(0.0, 0.0);
   locoman::bench::LatencyRecorder rec;
+  locoman::bench::DartYardstick dart;
   size_t k = 0;
   int fallbacks = 0;
   for (auto _ : state) {
@@ -86,8 +88,10 @@ void BM_RetargetAndStabilise(benchmark::State& state) {
     com_velocity = sout.com_velocity;
     if (sout.status != stabilizer::StabilizerStatus::kSolved) ++fallbacks;
     benchmark::DoNotOptimize(sout.zmp.data());
+    dart.maybeSample(10);
   }
   rec.report(state);
+  dart.report(state, rec.median());
   state.counters["fallbacks"] = fallbacks;
 }
 BENCHMARK(BM_RetargetAndStabilise)->Iterations(20000);
@@ -101,6 +105,7 @@ void BM_StabiliserOnly(benchmark::State& state) {
   stabilizer::StabilizerInput in;
   stabilizer::StabilizerOutput out;
   locoman::bench::LatencyRecorder rec;
+  locoman::bench::DartYardstick dart;
   int k = 0;
   for (auto _ : state) {
     in.reference_com_velocity = {0.05 * std::sin(0.01 * k), 0.3 * std::cos(0.013 * k)};  // saturates at times
@@ -111,8 +116,10 @@ void BM_StabiliserOnly(benchmark::State& state) {
     in.measured_com = out.com;
     in.measured_com_velocity = out.com_velocity;
     benchmark::DoNotOptimize(out.zmp.data());
+    dart.maybeSample(10);
   }
   rec.report(state);
+  dart.report(state, rec.median());
 }
 BENCHMARK(BM_StabiliserOnly)->Iterations(20000);
 

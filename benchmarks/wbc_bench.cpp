@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "bench_stats.hpp"
+#include "dart_yardstick.hpp"
 #include "locoman/gait/gait_generator.hpp"
 #include "locoman/io/gait_config.hpp"
 #include "locoman/io/robot_config.hpp"
@@ -74,11 +75,13 @@ void BM_WbcQpSolveWarm(benchmark::State& state) {
   auto solver = qp::makeSolver("active_set");
   if (solver->setup(s.c.levelProblem(0), qp::Settings{}) != qp::Status::kSolved) state.SkipWithError("setup");
   bench::LatencyRecorder rec;
+  bench::DartYardstick dart;
   int failures = 0;
   for (auto _ : state) {
     state.PauseTiming();
     s.setTargets();
     (void)s.step();  // the controller moves on; its QP has new values
+    dart.maybeSample(5);
     state.ResumeTiming();
     rec.start();
     const qp::Status st = solver->solve(s.c.levelProblem(0));
@@ -86,6 +89,7 @@ void BM_WbcQpSolveWarm(benchmark::State& state) {
     if (st != qp::Status::kSolved) ++failures;
   }
   rec.report(state);
+  dart.report(state, rec.median());
   state.counters["failures"] = failures;
 }
 BENCHMARK(BM_WbcQpSolveWarm)->Iterations(5000);
@@ -93,6 +97,7 @@ BENCHMARK(BM_WbcQpSolveWarm)->Iterations(5000);
 void BM_WbcStep(benchmark::State& state) {
   Scenario s;
   bench::LatencyRecorder rec;
+  bench::DartYardstick dart;
   int held = 0;
   for (auto _ : state) {
     s.setTargets();
@@ -100,8 +105,10 @@ void BM_WbcStep(benchmark::State& state) {
     const auto& cmd = s.step();
     rec.stop();
     if (cmd.held) ++held;
+    dart.maybeSample(5);
   }
   rec.report(state);
+  dart.report(state, rec.median());
   state.counters["held"] = held;
 }
 BENCHMARK(BM_WbcStep)->Iterations(5000);
@@ -114,16 +121,25 @@ void BM_ClosedLoopControlTick(benchmark::State& state) {
   sim::WalkingSimulation walk(*config.robot.model, config.settings,
                               gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
   for (int k = 0; k < 150; ++k) (void)walk.tick();  // past the initial double support
-  bench::LatencyRecorder rec;
+  bench::LatencyRecorder rec, physics;
+  bench::DartYardstick dart;
   int fallen = 0;
   for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
     if (!walk.tick()) {
       ++fallen;
       break;
     }
+    const double tick = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     rec.record(walk.sample().controller_time);
+    physics.record(tick - walk.sample().controller_time);
+    dart.maybeSample(2);
   }
   rec.report(state);
+  // DART's own share of the same ticks (its 10 physics steps per tick), the second same-run reference.
+  state.counters["physics_median_us"] = physics.median();
+  if (physics.median() > 0.0) state.counters["control_to_physics"] = rec.median() / physics.median();
+  dart.report(state, rec.median());
   state.counters["fallen"] = fallen;
 }
 BENCHMARK(BM_ClosedLoopControlTick)->Iterations(1500)->Unit(benchmark::kMillisecond);
@@ -138,7 +154,8 @@ void BM_LowLevelControlTick(benchmark::State& state) {
       mocap::readRecording(std::string(LOCOMAN_SOURCE_DIR) + "/data/xsens_recordings/N-shift", 0).samples;
   sim::RetargetingSimulation loop(*config.robot.model, config.settings);
   sim::SamplePlayer player(samples, config.settings.settle_time);
-  bench::LatencyRecorder rec;
+  bench::LatencyRecorder rec, physics;
+  bench::DartYardstick dart;
   int fallen = 0;
   for (auto _ : state) {
     if (player.finished()) {
@@ -148,13 +165,19 @@ void BM_LowLevelControlTick(benchmark::State& state) {
     const mocap::HumanSample* sample = player.next(loop.time());
     const auto t0 = std::chrono::steady_clock::now();
     const bool ok = loop.control(sample);
-    rec.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    const auto t1 = std::chrono::steady_clock::now();
+    rec.record(std::chrono::duration<double>(t1 - t0).count());
     if (!ok || !loop.advance()) {
       ++fallen;
       break;
     }
+    physics.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+    dart.maybeSample(2);
   }
   rec.report(state);
+  state.counters["physics_median_us"] = physics.median();
+  if (physics.median() > 0.0) state.counters["control_to_physics"] = rec.median() / physics.median();
+  dart.report(state, rec.median());
   state.counters["fallen"] = fallen;
 }
 BENCHMARK(BM_LowLevelControlTick)->Iterations(900)->Unit(benchmark::kMillisecond);
@@ -170,7 +193,9 @@ void BM_ControlTickKinematicLoop(benchmark::State& state) {
   for (int k = 0; k < 300; ++k) (void)gen.step(cmd);
   s.c.setContacts(true, s.L, true, s.R);
   bench::LatencyRecorder rec;
+  bench::DartYardstick dart;
   for (auto _ : state) {
+    dart.maybeSample(5);
     rec.start();
     s.kin.update(s.m, s.q, s.v);
     const auto& g = gen.step(cmd);
@@ -181,6 +206,7 @@ void BM_ControlTickKinematicLoop(benchmark::State& state) {
     benchmark::DoNotOptimize(out.v.data());
   }
   rec.report(state);
+  dart.report(state, rec.median());
 }
 BENCHMARK(BM_ControlTickKinematicLoop)->Iterations(5000);
 

@@ -61,7 +61,8 @@ target_compile_definitions(gait_files_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:lo
 add_dependencies(gait_files_test locoman)
 add_test(NAME notebooks.execute COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_test.cmake)
-set_tests_properties(notebooks.execute PROPERTIES LABELS integration TIMEOUT 300)
+# The timeouts guard against a hang only (24 s here; a host 4x slower and busy must pass).
+set_tests_properties(notebooks.execute PROPERTIES LABELS integration TIMEOUT 900)
 
 # ---- wbc module ----
 locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp LIBS locoman::wbc locoman::io)

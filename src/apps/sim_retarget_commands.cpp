@@ -187,16 +187,24 @@ int runTeleop(const RetargetOptions& o) {
   const auto& st = receiver.statistics();
   char extra[512];
   std::snprintf(extra, sizeof extra,
-                "teleop_ticks: %ld\nteleop_samples: %ld\nstream_stopped: %s\nstopped_by_signal: %s\n"
-                "receiver_datagrams: %llu\nreceiver_samples: %llu\n",
-                r.ticks, r.samples, r.stream_stopped ? "yes" : "no", r.stopped ? "yes" : "no",
-                static_cast<unsigned long long>(st.datagrams), static_cast<unsigned long long>(st.samples));
+                "teleop_ticks: %ld\nteleop_samples: %ld\nteleop_samples_stale: %ld\nteleop_overruns: %ld\n"
+                "teleop_max_lag_s: %.4f\nstream_stopped: %s\nstopped_by_signal: %s\n"
+                "receiver_datagrams: %llu\nreceiver_samples: %llu\nreceiver_lost_samples: %llu\n",
+                r.ticks, r.samples, r.samples_stale, r.overruns, r.max_lag, r.stream_stopped ? "yes" : "no",
+                r.stopped ? "yes" : "no", static_cast<unsigned long long>(st.datagrams),
+                static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.lost_samples));
   if (!o.out.empty()) {
     writeSummary(o.out, "# locoman teleop --config " + o.config + " --listen " + o.listen + "\n",
                  sum);
     std::ofstream(o.out + "/summary.txt", std::ios::app) << extra;
   }
   std::printf("%s%s", sum.text().c_str(), extra);
+  if (r.overruns > 0) {
+    std::fprintf(stderr,
+                 "warning: %ld of %ld ticks ended after their %.0f ms period (at most %.3f s late): this host did "
+                 "not keep real time; %ld received samples were skipped as stale\n",
+                 r.overruns, r.ticks, 1e3 * config.settings.wbc.dt, r.max_lag, r.samples_stale);
+  }
   return sum.fell ? kExitFailed : kExitOk;
 }
 

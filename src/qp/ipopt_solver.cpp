@@ -10,7 +10,9 @@
 // lambda_i >= 0 at an active upper row bound, so locoman's y = lambda and w = z_U - z_L.
 //
 // Options beyond the Settings mapping (tol, constr_viol_tol, dual_inf_tol, compl_inf_tol =
-// eps_abs; max_iter; max_cpu_time = time_limit when finite, CPU rather than wall-clock time):
+// eps_abs; max_iter; the time limit is checked on the wall clock in intermediate_callback, which stops Ipopt and
+// reports kTimeLimit: Ipopt 3.11's own max_cpu_time reads the process CPU time at a clock tick's resolution, so a
+// small problem solved within one tick never exceeded even a limit of 1e-9 s, and how often depended on the host):
 // - jac_c_constant, jac_d_constant, hessian_constant: evaluated once per solve;
 // - bound_relax_factor 0: Ipopt by default relaxes every bound by 1e-8 max(1, |bound|), and rows
 //   then end outside the user's bounds by up to that much;
@@ -62,10 +64,22 @@ bool guarded(Body&& body) noexcept {
 /// writes the solution into the vectors it is given.
 class QpNlp final : public Ipopt::TNLP {
  public:
-  QpNlp(const Problem& problem, Eigen::VectorXd& x, Eigen::VectorXd& y, Eigen::VectorXd& w)
-      : p_(&problem), x_(&x), y_(&y), w_(&w) {}
+  QpNlp(const Problem& problem, Eigen::VectorXd& x, Eigen::VectorXd& y, Eigen::VectorXd& w,
+        std::chrono::steady_clock::time_point deadline)
+      : p_(&problem), x_(&x), y_(&y), w_(&w), deadline_(deadline) {}
 
   [[nodiscard]] bool finalized() const noexcept { return finalized_; }
+  [[nodiscard]] bool timedOut() const noexcept { return timed_out_; }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode /*mode*/, Ipopt::Index /*iter*/, Ipopt::Number /*obj_value*/,
+                             Ipopt::Number /*inf_pr*/, Ipopt::Number /*inf_du*/, Ipopt::Number /*mu*/,
+                             Ipopt::Number /*d_norm*/, Ipopt::Number /*regularization_size*/,
+                             Ipopt::Number /*alpha_du*/, Ipopt::Number /*alpha_pr*/, Ipopt::Index /*ls_trials*/,
+                             const Ipopt::IpoptData* /*ip_data*/,
+                             Ipopt::IpoptCalculatedQuantities* /*ip_cq*/) override {
+    if (std::chrono::steady_clock::now() > deadline_) timed_out_ = true;
+    return !timed_out_;
+  }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
                     Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) override {
@@ -216,7 +230,9 @@ class QpNlp final : public Ipopt::TNLP {
   Eigen::VectorXd* x_;
   Eigen::VectorXd* y_;
   Eigen::VectorXd* w_;
+  std::chrono::steady_clock::time_point deadline_;
   bool finalized_ = false;
+  bool timed_out_ = false;
 };
 
 Status mapStatus(Ipopt::ApplicationReturnStatus status) {
@@ -281,7 +297,7 @@ class IpoptSolver final : public Solver {
     info_.setup_time = setup_time;
     info_.status = Status::kInvalidInput;
     try {
-      info_.status = solveImpl(problem);
+      info_.status = solveImpl(problem, start);
     } catch (...) {
       // Ipopt catches its own exceptions; whatever escapes (std::bad_alloc) is a numerical outcome
       // here.
@@ -298,7 +314,7 @@ class IpoptSolver final : public Solver {
   [[nodiscard]] const Info& info() const noexcept override { return info_; }
 
  private:
-  Status solveImpl(const Problem& problem) {
+  Status solveImpl(const Problem& problem, std::chrono::steady_clock::time_point start) {
     if (!ready_ || problem.n != n_ || problem.m != m_ || problem.P.nonZeros() != nnz_p_ ||
         problem.A.nonZeros() != nnz_a_ || problem.hasBox() != has_box_ ||
         !problem.check().empty()) {
@@ -319,8 +335,6 @@ class IpoptSolver final : public Solver {
     ok = ok && options->SetNumericValue("dual_inf_tol", tol);
     ok = ok && options->SetNumericValue("compl_inf_tol", tol);
     ok = ok && options->SetIntegerValue("max_iter", settings_.max_iterations);
-    if (std::isfinite(settings_.time_limit))
-      ok = ok && options->SetNumericValue("max_cpu_time", settings_.time_limit);
     ok = ok && options->SetNumericValue("nlp_lower_bound_inf", -kIpoptInf);
     ok = ok && options->SetNumericValue("nlp_upper_bound_inf", kIpoptInf);
     ok = ok && options->SetStringValue("jac_c_constant", "yes");
@@ -334,13 +348,18 @@ class IpoptSolver final : public Solver {
     std::istringstream no_options_file;
     if (app->Initialize(no_options_file) != Ipopt::Solve_Succeeded) return Status::kInvalidInput;
 
-    auto* nlp = new QpNlp(problem, x_, y_, w_);
+    const auto deadline =
+        std::isfinite(settings_.time_limit)
+            ? start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                          std::chrono::duration<double>(std::min(settings_.time_limit, 1e9)))
+            : std::chrono::steady_clock::time_point::max();
+    auto* nlp = new QpNlp(problem, x_, y_, w_, deadline);
     const Ipopt::SmartPtr<Ipopt::TNLP> tnlp = nlp;  // owns nlp from here on
     const Ipopt::ApplicationReturnStatus ipopt_status = app->OptimizeTNLP(tnlp);
     const Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
     if (Ipopt::IsValid(stats)) info_.iterations = stats->IterationCount();
 
-    const Status status = mapStatus(ipopt_status);
+    const Status status = nlp->timedOut() ? Status::kTimeLimit : mapStatus(ipopt_status);
     if (nlp->finalized()) {
       const KktResiduals r = kktResiduals(problem, x_, y_, w_);
       info_.objective = r.objective;

@@ -663,14 +663,30 @@ RetargetSummary RetargetingSimulation::summary() const {
   return out;
 }
 
+namespace {
+class SteadyClock final : public TeleopClock {
+ public:
+  double now() noexcept override {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  }
+  void sleepUntil(double t) noexcept override {
+    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(t))));
+  }
+};
+}  // namespace
+
 TeleopResult runTeleop(RetargetingSimulation& simulation, mocap::mxtp::Receiver& receiver,
                        const TeleopOptions& options, const std::function<void(const RetargetSample&)>& on_sample,
                        const std::atomic<bool>* stop) {
   TeleopResult out;
   mocap::HumanSample sample;
+  SteadyClock steady;
+  TeleopClock& clock = options.clock != nullptr ? *options.clock : steady;
   const double dt = simulation.settings().wbc.dt;
   const double t_start = simulation.time();
-  const auto wall0 = std::chrono::steady_clock::now();
+  const double wall0 = clock.now();
+  const std::uint64_t superseded0 = receiver.statistics().superseded;
   bool had_data = false;
   while (options.duration <= 0.0 || simulation.time() - t_start + 0.5 * dt < options.duration) {
     if (stop != nullptr && stop->load()) {
@@ -695,10 +711,17 @@ TeleopResult runTeleop(RetargetingSimulation& simulation, mocap::mxtp::Receiver&
     }
     if (options.duration <= 0.0 && had_data && st == retarget::RetargetState::kHome) break;
     if (options.real_time) {
-      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(simulation.time() - t_start)));
+      // The tick was due to end when its period was over: later than that, the host is too slow for real time.
+      const double due = wall0 + (simulation.time() - t_start);
+      const double lag = clock.now() - due;
+      if (lag > 0.0) {
+        ++out.overruns;
+        out.max_lag = std::max(out.max_lag, lag);
+      }
+      clock.sleepUntil(due);
     }
   }
+  out.samples_stale = static_cast<long>(receiver.statistics().superseded - superseded0);
   return out;
 }
 

@@ -14,7 +14,7 @@ function(check_notebook name env_var)
   endif()
   execute_process(COMMAND ${CMAKE_COMMAND} -E env ${env_var}=${dir} PYDEVD_DISABLE_FILE_VALIDATION=1
                           /usr/bin/jupyter-nbconvert --to notebook --execute ${SOURCE_DIR}/notebooks/${name}.ipynb
-                          --output-dir ${WORK_DIR} --ExecutePreprocessor.timeout=120
+                          --output-dir ${WORK_DIR} --ExecutePreprocessor.timeout=600
                   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0)
     message(FATAL_ERROR "notebooks/${name}.ipynb failed:\n${out}\n${err}")

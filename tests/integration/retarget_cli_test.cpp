@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -110,24 +111,51 @@ TEST(RetargetCli, ExitCodes) {
   EXPECT_EQ(runCli("teleop --config " + cfg + " --listen not-an-address"), 2);
 }
 
+long summaryNumber(const std::string& text, const std::string& key) {
+  const auto at = text.find(key + ": ");
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "no " << key << " in the summary:\n" << text;
+    return -1;
+  }
+  return std::stol(text.substr(at + key.size() + 2));
+}
+
+// The live command on a wall clock: it is not paced by the test, so the test checks what the loop did with what it
+// received, whatever the host's speed (every sent sample received or counted lost, every received one used or
+// counted stale, the stream's end noticed, the lateness of slow ticks reported), never how much of the stream fits
+// into the wall-clock time.
 TEST(RetargetCli, TeleopReceivesAStreamOnLoopback) {
   const fs::path out = workDir("teleop");
   const std::string cfg = locoman::testing::sourcePath("problems/icub/retarget.yaml");
   const auto samples =
       mocap::readRecording(locoman::testing::sourcePath("data/xsens_recordings/T-N")).samples;
-  const auto port = static_cast<std::uint16_t>(20000 + getpid() % 20000);
-  int rc = -1;
-  std::thread teleop([&] {
-    rc = runCli("teleop --config " + cfg + " --listen 127.0.0.1:" + std::to_string(port) + " --out " + out.string());
+  // Port 0: the receiver binds any free port and prints it; the stream starts once that line is out.
+  FILE* pipe = popen((cli() + " teleop --config " + cfg + " --listen 127.0.0.1:0 --out " + out.string() + " 2>&1").c_str(),
+                     "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char line[1024];
+  int port = 0;
+  while (port == 0 && std::fgets(line, sizeof line, pipe) != nullptr) {
+    output += line;
+    const std::string l(line);
+    const auto at = l.find("listening on 127.0.0.1:");
+    if (at != std::string::npos) port = std::stoi(l.substr(at + 23));
+  }
+  if (port == 0) {
+    pclose(pipe);
+    FAIL() << "teleop never listened:\n" << output;
+  }
+  std::thread reader([&] {
+    while (std::fgets(line, sizeof line, pipe) != nullptr) output += line;
   });
-  // The receiver binds after the configuration and the robot are loaded: wait, then stream at twice real time.
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  mocap::mxtp::Sender sender(mocap::mxtp::Endpoint{"127.0.0.1", port});
+  mocap::mxtp::Sender sender(mocap::mxtp::Endpoint{"127.0.0.1", static_cast<std::uint16_t>(port)});
   mocap::mxtp::ReplayOptions ro;
   ro.rate = 2.0;
   const auto sent = mocap::mxtp::replay(samples, sender, ro);
-  teleop.join();
-  EXPECT_EQ(rc, 0);
+  reader.join();
+  const int rc = pclose(pipe);
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << output;
   EXPECT_EQ(sent.send_errors, 0u);
   std::ifstream summary(out / "summary.txt");
   std::stringstream ss;
@@ -135,9 +163,14 @@ TEST(RetargetCli, TeleopReceivesAStreamOnLoopback) {
   const std::string text = ss.str();
   EXPECT_NE(text.find("fell: no"), std::string::npos) << text;
   EXPECT_NE(text.find("stream_stopped: yes"), std::string::npos) << text;
-  const auto at = text.find("teleop_samples: ");
-  ASSERT_NE(at, std::string::npos);
-  EXPECT_GT(std::stol(text.substr(at + 16)), static_cast<long>(samples.size() / 4)) << text;
+  const long received = summaryNumber(text, "receiver_samples");
+  EXPECT_GT(received, 0) << text;
+  EXPECT_EQ(received + summaryNumber(text, "receiver_lost_samples"), static_cast<long>(samples.size())) << text;
+  EXPECT_EQ(summaryNumber(text, "teleop_samples") + summaryNumber(text, "teleop_samples_stale"), received) << text;
+  const long overruns = summaryNumber(text, "teleop_overruns");
+  EXPECT_GE(overruns, 0);
+  // A host that did not keep real time says so on stderr.
+  EXPECT_EQ(output.find("ticks ended after their") != std::string::npos, overruns > 0) << output;
   EXPECT_TRUE(fs::exists(out / "sim.csv"));
 }
 

@@ -213,17 +213,35 @@ class SamplePlayer {
   std::size_t next_ = 0;
 };
 
+/// \brief The clock the live loop paces itself by. The default is the steady wall clock; a test or a host
+/// integration can drive the loop from its own clock (the test's clock also delivers the stream, so a run does not
+/// depend on how fast the host is).
+class TeleopClock {
+ public:
+  virtual ~TeleopClock() = default;
+  /// \brief Seconds on a monotonic clock.
+  [[nodiscard]] virtual double now() noexcept = 0;
+  /// \brief Returns at `t` (s, on the same clock) or, if that has passed, at once.
+  virtual void sleepUntil(double t) noexcept = 0;
+};
+
 /// \brief Options of the live loop (runTeleop).
 struct TeleopOptions {
   /// s simulated; 0: until the stream has stopped after data came and the retargeter is back home.
   double duration = 0.0;
-  bool real_time = true;  ///< pace the ticks to the wall clock (false: as fast as the simulation goes)
+  bool real_time = true;  ///< pace the ticks to the clock (false: as fast as the simulation goes)
+  TeleopClock* clock = nullptr;  ///< nullptr: the steady wall clock
 };
 
-/// \brief What a live run did.
+/// \brief What a live run did. With real_time, a host too slow for the period shows here, not silently: the ticks
+/// that ended after their period was over are counted, and the receiver skips the samples that went stale while a
+/// tick ran (it gives the loop the newest one): received = used + stale.
 struct TeleopResult {
   long ticks = 0;
-  long samples = 0;           ///< samples received and given to the loop
+  long samples = 0;            ///< complete samples received and given to the loop
+  long samples_stale = 0;      ///< complete samples received but skipped as superseded by a newer one
+  long overruns = 0;           ///< ticks that ended after the start of the next period (real_time only)
+  double max_lag = 0.0;        ///< s, the largest lateness of a tick's end behind its period (real_time only)
   bool fell = false;
   bool stream_stopped = false;  ///< data came, then stopped for longer than the retargeter's timeout
   bool stopped = false;         ///< ended by `stop`
@@ -233,6 +251,7 @@ struct TeleopResult {
 /// ReceiverSettings::skip_to_latest so that a slow loop uses the newest sample) and ticks the simulation with it
 /// or with none. When the stream stops the retargeter holds, then returns home after its timeout. Ends at the
 /// duration, at a fall, when `stop` becomes true, or (duration 0) once the robot is home after the stream stopped.
+/// `on_sample` is called after each tick, before the tick's lateness is measured.
 TeleopResult runTeleop(RetargetingSimulation& simulation, mocap::mxtp::Receiver& receiver,
                        const TeleopOptions& options,
                        const std::function<void(const RetargetSample&)>& on_sample = {},
