@@ -44,9 +44,17 @@ locoman_add_module(mocap
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS PkgConfig::TINYXML2)
 
+# The multi-mode runtime: the modes, the state machine and the blend of the task references (no DART, no sockets,
+# no YAML).
+locoman_add_module(control
+  SOURCES control/settings.cpp control/task_references.cpp control/standing_mode.cpp control/walking_mode.cpp
+          control/low_level_mode.cpp control/runtime.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer)
+
 locoman_add_module(sim
-  SOURCES sim/simulator.cpp sim/closed_loop.cpp sim/walking.cpp sim/retargeting.cpp
+  SOURCES sim/simulator.cpp sim/closed_loop.cpp sim/loop.cpp sim/walking.cpp sim/retargeting.cpp
   PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::mocap
+              locoman::control
   PRIVATE_DEPS dart)
 
 locoman_add_module(io

@@ -7,6 +7,8 @@
 #include <string>
 
 #include "apps/commands.hpp"
+#include "apps/sim_csv.hpp"
+#include "locoman/core/error.hpp"
 #include "locoman/io/gait_config.hpp"
 #include "locoman/io/walk_config.hpp"
 #include "locoman/sim/walking.hpp"
@@ -28,19 +30,15 @@ int runWalk(const WalkOptions& o) {
   namespace fs = std::filesystem;
   fs::create_directories(o.out);
   sim::WalkingSimulation walk(*config.robot.model, config.settings, commands);
-  std::ofstream csv(o.out + "/sim.csv");
-  csv << "t,base_x,base_y,base_z,base_roll,base_pitch,base_yaw,com_ref_x,com_ref_y,com_ref_z,com_x,com_y,com_z,"
-         "zmp_ref_x,zmp_ref_y,zmp_x,zmp_y,left_contact,right_contact,fallen\n";
+  std::FILE* csv = std::fopen((o.out + "/sim.csv").c_str(), "w");
+  if (csv == nullptr) throw locoman::Error("cannot write '" + o.out + "/sim.csv'");
+  std::fprintf(csv, "%s\n", kSimCsvCommonHeader);
   char buf[512];
   walk.run(o.duration, [&](const sim::WalkSample& s) {
-    std::snprintf(buf, sizeof buf,
-                  "%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%d,%d,%d\n", s.t,
-                  s.base_position.x(), s.base_position.y(), s.base_position.z(), s.base_rpy.x(), s.base_rpy.y(),
-                  s.base_rpy.z(), s.com_ref.x(), s.com_ref.y(), s.com_ref.z(), s.com.x(), s.com.y(), s.com.z(),
-                  s.zmp_ref.x(), s.zmp_ref.y(), s.zmp.x(), s.zmp.y(), s.contact[0] ? 1 : 0, s.contact[1] ? 1 : 0,
-                  s.fallen ? 1 : 0);
-    csv << buf;
+    writeSimCsvCommon(csv, s);
+    std::fputc('\n', csv);
   });
+  std::fclose(csv);
   std::ofstream fsteps(o.out + "/footsteps.csv");
   fsteps << "index,side,x,y,theta,t_start,t_end\n";
   const auto& gen = walk.gait();

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "apps/sim_csv.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/io/retarget_sim_config.hpp"
 #include "locoman/mocap/bvh_reader.hpp"
@@ -60,21 +61,11 @@ std::vector<mocap::HumanSample> loadSamples(const std::string& recording, int ta
   return samples;
 }
 
-const char* kHeader =
-    "t,base_x,base_y,base_z,base_roll,base_pitch,base_yaw,com_ref_x,com_ref_y,com_ref_z,com_x,com_y,com_z,"
-    "zmp_ref_x,zmp_ref_y,zmp_x,zmp_y,left_contact,right_contact,fallen,com_retarget_x,com_retarget_y,"
-    "zmp_unstabilised_x,zmp_unstabilised_y\n";
+const char* kExtraHeader = ",com_retarget_x,com_retarget_y,zmp_unstabilised_x,zmp_unstabilised_y\n";
 
 void writeRow(std::FILE* f, const sim::RetargetSample& r) {
-  const sim::WalkSample& s = r.walk;
-  std::fprintf(f,
-               "%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
-               "%d,%d,%d,%.6f,%.6f,"
-               "%.6f,%.6f\n",
-               s.t, s.base_position.x(), s.base_position.y(), s.base_position.z(), s.base_rpy.x(), s.base_rpy.y(),
-               s.base_rpy.z(), s.com_ref.x(), s.com_ref.y(), s.com_ref.z(), s.com.x(), s.com.y(), s.com.z(),
-               s.zmp_ref.x(), s.zmp_ref.y(), s.zmp.x(), s.zmp.y(), s.contact[0] ? 1 : 0, s.contact[1] ? 1 : 0,
-               s.fallen ? 1 : 0, r.com_retarget.x(), r.com_retarget.y(), r.zmp_unstabilised.x(),
+  writeSimCsvCommon(f, r.walk);
+  std::fprintf(f, ",%.6f,%.6f,%.6f,%.6f\n", r.com_retarget.x(), r.com_retarget.y(), r.zmp_unstabilised.x(),
                r.zmp_unstabilised.y());
 }
 
@@ -99,7 +90,8 @@ struct CsvFile {
       if (support != nullptr) std::fclose(support);
       throw Error("cannot write '" + dir + "/sim.csv' and '" + dir + "/support.csv'");
     }
-    std::fputs(kHeader, f);
+    std::fputs(kSimCsvCommonHeader, f);
+    std::fputs(kExtraHeader, f);
     std::fputs(kSupportHeader, support);
   }
   void write(const sim::RetargetSample& r) const {

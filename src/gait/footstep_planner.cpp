@@ -39,6 +39,11 @@ const VelocityCommand& CommandSchedule::at(double t) const noexcept {
   return it == commands_.begin() ? commands_.front() : *(it - 1);
 }
 
+void CommandSchedule::setConstant(double vx, double vy, double omega) noexcept {
+  commands_.resize(1);  // shrinking never allocates; the schedule always holds at least one command
+  commands_.front() = VelocityCommand{0.0, vx, vy, omega};
+}
+
 double CommandSchedule::integralOmega(double t0, double t1) const noexcept {
   if (t1 <= t0) return 0.0;
   double sum = 0.0;

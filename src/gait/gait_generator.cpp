@@ -322,6 +322,38 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
   sample_.zmp = mid;
 }
 
+void GaitGenerator::reset(const Eigen::Vector3d& left_foot, const Eigen::Vector3d& right_foot,
+                          const Eigen::Vector2d& com, double t0) noexcept {
+  auto& d = *impl_;
+  footsteps_.clear();  // keeps the reserved capacity
+  footsteps_.push_back(Footstep{0, Side::kLeft, left_foot.head<2>(), left_foot.z(), t0, -1.0});
+  footsteps_.push_back(Footstep{1, Side::kRight, right_foot.head<2>(), right_foot.z(), t0, -1.0});
+  d.left = 0;
+  d.right = 1;
+  d.support = 1;
+  d.swing_from = 0;
+  d.target = -1;
+  d.mode = Impl::Mode::kStanding;
+  d.plan_count = 0;
+  d.plan_closes = false;
+  d.closing = false;
+  d.swinging = false;
+  d.num_segments = 0;
+  d.phase_start = d.ss_end = d.phase_end = t0;
+  d.tick = 0;
+  d.plan_end = -1;
+  d.have_previous = false;
+  t_ = t0;
+  x_ = LipState{com.x(), 0.0, com.x()};
+  y_ = LipState{com.y(), 0.0, com.y()};
+  sample_ = GaitSample{};
+  sample_.t = t0;
+  sample_.com = Eigen::Vector3d(x_.com, y_.com, settings_.com_height);
+  sample_.zmp = com;
+}
+
+bool GaitGenerator::standing() const noexcept { return impl_->mode == Impl::Mode::kStanding; }
+
 void GaitGenerator::Impl::buildTimeline(double t, const std::vector<Footstep>& feet, const GaitSettings& s) noexcept {
   num_segments = 0;
   auto fixed = [&](int idx) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace locoman::sim::detail {
 
@@ -39,6 +40,8 @@ void LoopMonitor::configure(const model::RobotModel& model, const model::SoleGeo
   time_capacity_ = std::max<std::size_t>(1, time_log);
   controller_times_.clear();
   controller_times_.reserve(time_capacity_);
+  cop_margins_.clear();
+  cop_margins_.reserve(time_capacity_);
 }
 
 void LoopMonitor::physics(Simulator& sim, int steps) noexcept {
@@ -84,6 +87,14 @@ bool LoopMonitor::observe(const Simulator& sim, const Eigen::VectorXd& q, const 
   s.contact[0] = sim.contacts().foot_contact[0];
   s.contact[1] = sim.contacts().foot_contact[1];
   s.zmp_in_support = all_inside_;
+  // The tick's CoP against the support polygon of the feet in contact at its end.
+  const ContactState& c = sim.contacts();
+  s.cop_margin = (force_ > 0.0 && (c.foot_contact[0] || c.foot_contact[1]))
+                     ? supportMargin(s.zmp, sole_, c.foot_contact[0], sim.framePose(frames_.left_sole),
+                                     c.foot_contact[1], sim.framePose(frames_.right_sole))
+                     : std::numeric_limits<double>::quiet_NaN();
+  s.sole_position[0] = sim.framePose(frames_.left_sole).translation();
+  s.sole_position[1] = sim.framePose(frames_.right_sole).translation();
   s.servo_effort_ratio = effort_ratio_;
   double margin = 1e9;
   const auto& lim = model_->limits();
@@ -118,6 +129,17 @@ void LoopMonitor::record(const WalkSample& s) noexcept {
   com_sq_ += e * e;
   com_max_ = std::max(com_max_, e);
   ++com_n_;
+  if (!std::isnan(s.cop_margin)) {
+    cop_min_ = std::min(cop_min_, s.cop_margin);
+    if (cop_margins_.size() < time_capacity_) {
+      cop_margins_.push_back(s.cop_margin);
+    } else {
+      cop_margins_[cop_cursor_] = s.cop_margin;
+      cop_cursor_ = (cop_cursor_ + 1) % time_capacity_;
+    }
+    zmp_sq_ += (s.zmp - s.zmp_ref).squaredNorm();
+    ++zmp_n_;
+  }
   worst_position_ = std::min(worst_position_, s.position_margin);
   worst_torque_ = std::min(worst_torque_, s.torque_margin);
   worst_effort_ = std::max(worst_effort_, s.servo_effort_ratio);

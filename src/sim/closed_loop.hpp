@@ -13,6 +13,7 @@
 #include "locoman/model/robot_description.hpp"
 #include "locoman/model/robot_model.hpp"
 #include "locoman/sim/simulator.hpp"
+#include "locoman/sim/loop.hpp"
 #include "locoman/sim/walking.hpp"
 
 namespace locoman::sim::detail {
@@ -34,6 +35,9 @@ void writeCommonSummary(std::ostream& o, const Summary& s) {
   o << "com_rms_error_m: " << s.com_rms_error << "\n"
     << "com_max_error_m: " << s.com_max_error << "\n"
     << "zmp_in_support_share: " << s.zmp_in_support_share << "\n"
+    << "cop_margin_min_m: " << s.cop_margin_min << "\n"
+    << "cop_margin_p05_m: " << s.cop_margin_p05 << "\n"
+    << "zmp_error_rms_m: " << s.zmp_error_rms << "\n"
     << "worst_joint_limit_margin_rad: " << s.worst_position_margin << "\n"
     << "worst_torque_margin_Nm: " << s.worst_torque_margin << "\n"
     << "worst_servo_effort_ratio: " << s.worst_servo_effort_ratio << "\n"
@@ -42,6 +46,29 @@ void writeCommonSummary(std::ostream& o, const Summary& s) {
     << "controller_time_max_us: " << s.controller_max * 1e6 << "\n"
     << "real_time_factor: " << s.real_time_factor << "\n"
     << "controller_failures: " << s.controller_failures << "\n";
+}
+
+/// \brief The statistics every closed loop reports, into a summary (WalkSummary, RetargetSummary).
+template <class Summary>
+void copyStatistics(const LoopStatistics& in, Summary& out) {
+  out.duration = in.duration;
+  out.fell = in.fell;
+  out.fall_time = in.fall_time;
+  out.fall_reason = in.fall_reason;
+  out.com_rms_error = in.com_rms_error;
+  out.com_max_error = in.com_max_error;
+  out.zmp_in_support_share = in.zmp_in_support_share;
+  out.cop_margin_min = in.cop_margin_min;
+  out.cop_margin_p05 = in.cop_margin_p05;
+  out.zmp_error_rms = in.zmp_error_rms;
+  out.worst_position_margin = in.worst_position_margin;
+  out.worst_torque_margin = in.worst_torque_margin;
+  out.worst_servo_effort_ratio = in.worst_servo_effort_ratio;
+  out.controller_median = in.controller_median;
+  out.controller_p99 = in.controller_p99;
+  out.controller_max = in.controller_max;
+  out.real_time_factor = in.real_time_factor;
+  out.controller_failures = in.controller_failures;
 }
 
 class LoopMonitor {
@@ -71,6 +98,9 @@ class LoopMonitor {
     out.com_max_error = com_max_;
     out.zmp_in_support_share =
         zmp_steps_ > 0 ? static_cast<double>(zmp_inside_) / static_cast<double>(zmp_steps_) : 0.0;
+    out.cop_margin_min = cop_margins_.empty() ? 0.0 : cop_min_;
+    out.cop_margin_p05 = percentile(cop_margins_, 0.05);
+    out.zmp_error_rms = zmp_n_ > 0 ? std::sqrt(zmp_sq_ / static_cast<double>(zmp_n_)) : 0.0;
     out.worst_position_margin = worst_position_;
     out.worst_torque_margin = worst_torque_;
     out.worst_servo_effort_ratio = worst_effort_;
@@ -99,6 +129,10 @@ class LoopMonitor {
   double worst_position_ = 1e9, worst_torque_ = 1e9, worst_effort_ = 0.0;
   std::vector<double> controller_times_;
   std::size_t time_capacity_ = 0, time_cursor_ = 0;
+  std::vector<double> cop_margins_;  // per tick in contact (a ring like the controller times)
+  std::size_t cop_cursor_ = 0;
+  double cop_min_ = 1e9, zmp_sq_ = 0.0;
+  long zmp_n_ = 0;
   double wall_ = 0.0;
 };
 

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 #include <unistd.h>
 
 #include "locoman/mocap/mxtp_network.hpp"
@@ -48,7 +49,8 @@ TEST(RetargetCli, WritesTheLogAndTheSummary) {
   std::getline(f, header);
   EXPECT_EQ(header,
             "t,base_x,base_y,base_z,base_roll,base_pitch,base_yaw,com_ref_x,com_ref_y,com_ref_z,com_x,com_y,com_z,"
-            "zmp_ref_x,zmp_ref_y,zmp_x,zmp_y,left_contact,right_contact,fallen,com_retarget_x,com_retarget_y,"
+            "zmp_ref_x,zmp_ref_y,zmp_x,zmp_y,left_contact,right_contact,fallen,left_sole_x,left_sole_y,left_sole_z,"
+            "right_sole_x,right_sole_y,right_sole_z,com_retarget_x,com_retarget_y,"
             "zmp_unstabilised_x,zmp_unstabilised_y");
   int rows = 0;
   std::string line;
@@ -58,11 +60,18 @@ TEST(RetargetCli, WritesTheLogAndTheSummary) {
     std::stringstream ss(line);
     std::string cell;
     int cols = 0;
+    std::vector<double> v;
     while (std::getline(ss, cell, ',')) {
       if (cols == 0) last_t = std::stod(cell);
+      v.push_back(std::stod(cell));
       ++cols;
     }
-    ASSERT_EQ(cols, 24) << line;
+    ASSERT_EQ(cols, 30) << line;
+    // The measured soles (columns 20-25): standing on the ground either side of the base, the left one to the left.
+    EXPECT_GT(v[21], v[1] + 0.05) << line;
+    EXPECT_LT(v[24], v[1] - 0.05) << line;
+    EXPECT_NEAR(v[22], v[25], 0.005) << line;
+    EXPECT_NEAR(v[22], 0.0, 0.02) << line;
   }
   EXPECT_EQ(rows, 200);  // 2 s of 10 ms ticks
   EXPECT_NEAR(last_t, 2.0, 1e-9);

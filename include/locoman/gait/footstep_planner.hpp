@@ -44,6 +44,9 @@ class CommandSchedule {
   /// \brief int_{t0}^{t1} omega dt (rad).
   [[nodiscard]] double integralOmega(double t0, double t1) const noexcept;
   [[nodiscard]] const std::vector<VelocityCommand>& commands() const noexcept { return commands_; }
+  /// \brief Makes the schedule one constant command (a live source: the current command is assumed to hold over
+  /// the preview). Allocation-free once the schedule holds a command (as a default-constructed one does).
+  void setConstant(double vx, double vy, double omega) noexcept;
 
  private:
   std::vector<VelocityCommand> commands_{VelocityCommand{}};

@@ -104,6 +104,13 @@ class GaitGenerator {
                  const Eigen::Vector3d& right_foot_xy_theta, std::size_t max_footsteps = 4096);
   /// \brief Advances by delta with the commands. Allocation-free, never throws.
   const GaitSample& step(const CommandSchedule& commands) noexcept;
+  /// \brief Starts afresh, standing, with the feet at the given sole poses (x, y, yaw) and the CoM at rest at `com`
+  /// (the ZMP under it), at time t0 (s; the commands are read at t0 onwards): what configure() leaves, without
+  /// allocating. The footstep history restarts with the two feet.
+  void reset(const Eigen::Vector3d& left_foot_xy_theta, const Eigen::Vector3d& right_foot_xy_theta,
+             const Eigen::Vector2d& com, double t0) noexcept;
+  /// \brief Standing: no step in progress or planned (a zero command after the stop's last double support).
+  [[nodiscard]] bool standing() const noexcept;
 
   [[nodiscard]] const std::vector<Footstep>& footsteps() const noexcept { return footsteps_; }
   [[nodiscard]] const GaitSettings& settings() const noexcept { return settings_; }

@@ -161,6 +161,8 @@ class Retargeter {
   [[nodiscard]] const std::vector<long>& spikeCounts() const noexcept { return spike_counts_; }
   /// \brief The home CoM offset (o, f) of the robot.
   [[nodiscard]] const Eigen::Vector2d& homeComOffset() const noexcept { return home_com_offset_; }
+  /// \brief The home waist height above the soles (m): RetargetOutput::base_height without a retargeted change.
+  [[nodiscard]] double homeBaseHeight() const noexcept { return home_base_height_; }
 
  private:
   struct Entry {

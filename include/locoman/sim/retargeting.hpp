@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "locoman/control/settings.hpp"
 #include "locoman/mocap/human_motion.hpp"
 #include "locoman/mocap/mxtp_network.hpp"
 #include "locoman/model/robot_description.hpp"
@@ -41,52 +42,13 @@
 
 namespace locoman::sim {
 
-/// \brief Where the operator's support (which feet are on the ground) comes from.
-enum class SupportSource {
-  kAuto,     ///< the samples' foot contacts when they have them, else the height rule
-  kContacts, ///< the samples' foot contacts only (samples without them keep the last support)
-  kHeights,  ///< the height rule only
-};
-/// \brief "auto", "contacts", "heights".
-[[nodiscard]] const char* toString(SupportSource s) noexcept;
-[[nodiscard]] bool parseSupportSource(const std::string& name, SupportSource& out) noexcept;
-
-/// \brief Which CoM state the stabiliser's LIP step starts from.
-enum class StabilizerState {
-  kMeasured,  ///< the measured CoM and its (low-passed) measured velocity: the paper's corrector
-  kCommand,   ///< the CoM command and its velocity (the stabiliser shapes the reference so that the commanded
-              ///< motion's LIP ZMP stays in the support; no feedback from the measured state)
-};
-/// \brief "measured", "command".
-[[nodiscard]] const char* toString(StabilizerState s) noexcept;
-[[nodiscard]] bool parseStabilizerState(const std::string& name, StabilizerState& out) noexcept;
-
-/// \brief The operator's support and the robot's foot release / touch-down.
-///
-/// Height rule (the recordings have no foot contacts): a human foot is lifted when its segment origin is more
-/// than `lift_height` above the other foot's, and down again below `land_height` (hysteresis); or unloaded by
-/// the offset rule below. The robot then
-/// releases that foot only once its measured CoM ground point lies inside the other foot's footprint shrunk by
-/// `com_margin`; the released foot rises by ratio_feet times the human foot's height gain over the stance foot,
-/// at most `max_lift` and at most `lift_velocity`; when the operator puts the foot down the robot's foot goes
-/// down at `lift_velocity` and the contact is restored when the simulated foot touches the ground (normal force
-/// above the simulator's threshold) or its controller pose reaches the ground.
-struct SupportSettings {
-  SupportSource source = SupportSource::kAuto;
-  double lift_height = 0.05;    ///< m
-  double land_height = 0.025;   ///< m
-  double com_margin = 0.02;     ///< m
-  double max_lift = 0.06;       ///< m
-  double lift_velocity = 0.15;  ///< m/s
-  /// Offset rule (also without foot heights): the operator's CoM offset o (0 on the left foot, 1 on the right)
-  /// below `unload_offset` unloads the right foot (above 1 - it the left one), until o is back beyond
-  /// `reload_offset`. Double support with all the weight on one leg makes the servos of the two legs fight
-  /// through the ground (a closed chain) until the effort limits give way; releasing the unloaded foot avoids it.
-  double unload_offset = 0.05;
-  double reload_offset = 0.15;
-  double min_lift = 0.01;       ///< m, clearance of a released foot
-  void validate() const;        ///< throws std::invalid_argument
-};
+// The support rule and the stabiliser's state are the low-level mode's (control/settings.hpp).
+using control::parseStabilizerState;
+using control::parseSupportSource;
+using control::StabilizerState;
+using control::SupportSettings;
+using control::SupportSource;
+using control::toString;
 
 /// \brief Everything a closed-loop retargeting run needs. Task names the loop drives: "com" (the stabilised CoM
 /// and the retargeted height), "left_foot" / "right_foot" (pose tasks on the soles, enabled while that foot is
@@ -147,6 +109,9 @@ struct RetargetSummary {
   double com_max_error = 0.0;         ///< m
   double com_retarget_rms_error = 0.0;  ///< m, measured CoM xy to the retargeted reference (tracking ticks)
   double zmp_in_support_share = 0.0;  ///< physics steps with the measured ZMP in the measured support polygon
+  double cop_margin_min = 0.0;        ///< m, the smallest CoP distance to the support polygon's edge
+  double cop_margin_p05 = 0.0;        ///< m, its 5th percentile over the ticks in contact
+  double zmp_error_rms = 0.0;         ///< m, measured CoP against the stabiliser's ZMP
   double worst_position_margin = 0.0; ///< rad (negative: a URDF limit was exceeded)
   double worst_torque_margin = 0.0;   ///< N m, predicted by the controller
   double worst_servo_effort_ratio = 0.0;

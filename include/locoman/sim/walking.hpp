@@ -78,6 +78,11 @@ struct WalkSample {
   Eigen::Vector2d zmp = Eigen::Vector2d::Zero();   ///< measured: CoP of the ground contact forces over the tick
   bool contact[2] = {false, false};                ///< measured left, right
   bool zmp_in_support = true;                      ///< measured ZMP inside the measured support polygon
+  /// m: the signed distance of the tick's measured CoP (`zmp`) to the edge of the support polygon of the feet in
+  /// contact at the tick's end (positive inside; NaN without contact). Push-only contact forces keep a single
+  /// step's CoP inside: how close to the edge the CoP comes is the balance measure, not its sign.
+  double cop_margin = 0.0;
+  Eigen::Vector3d sole_position[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  ///< measured, world, m
   bool fallen = false;
   double controller_time = 0.0;                    ///< s: kinematics, gait tick and whole-body solve
   double torque_margin = 0.0;                      ///< N m, predicted by the controller
@@ -98,6 +103,9 @@ struct WalkSummary {
   double com_rms_error = 0.0;         ///< m, 3D
   double com_max_error = 0.0;         ///< m
   double zmp_in_support_share = 0.0;  ///< over samples with at least one foot in contact
+  double cop_margin_min = 0.0;        ///< m, the smallest CoP distance to the support polygon's edge
+  double cop_margin_p05 = 0.0;        ///< m, its 5th percentile over the ticks in contact
+  double zmp_error_rms = 0.0;         ///< m, measured CoP against the reference ZMP
   double worst_position_margin = 0.0; ///< rad (negative: a limit was exceeded)
   double worst_torque_margin = 0.0;   ///< N m, predicted by the controller
   double worst_servo_effort_ratio = 0.0;
@@ -138,6 +146,12 @@ class WalkingSimulation {
 
 /// \brief Whether a point lies inside the convex hull of the sole rectangles of the feet in contact (world). Poses are the
 /// sole frames; the footprint is `sole` (the right foot mirrors it).
+/// \brief The signed distance (m) of a point to the edge of that convex hull: positive inside, negative outside;
+/// -infinity without a foot in contact.
+[[nodiscard]] double supportMargin(const Eigen::Vector2d& point, const model::SoleGeometry& sole, bool left,
+                                   const Eigen::Isometry3d& world_T_left, bool right,
+                                   const Eigen::Isometry3d& world_T_right) noexcept;
+
 [[nodiscard]] bool insideSupport(const Eigen::Vector2d& point, const model::SoleGeometry& sole, bool left,
                                  const Eigen::Isometry3d& world_T_left, bool right,
                                  const Eigen::Isometry3d& world_T_right, double tolerance = 1e-9) noexcept;
