@@ -97,3 +97,6 @@ locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_
 target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_cli_test locoman)
 locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)
+
+# ---- the multi-mode runtime: the paper's experiment ----
+locoman_add_test(pick_box_test integration SOURCES integration/pick_box_test.cpp LIBS locoman::sim locoman::io)

@@ -103,6 +103,8 @@ void LowLevelMode::enter(Context& ctx, const TaskReferences& current) noexcept {
   posture_target_ = current.posture;
   tick_ = 0;
   stop_requested_ = false;
+  holding_ = false;
+  grip_ = 0.0;
   status_ = LowLevelStatus{};
 }
 
@@ -277,7 +279,12 @@ void LowLevelMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
   com_cmd_velocity_ = stab_out_.com_velocity;
   if (polygon_.valid()) com_cmd_ = stabilizer::weightedProjection(polygon_, com_cmd_, Eigen::Vector2d::Ones());
   const double base_change = r.base_height - retargeter_.homeBaseHeight();
-  const double com_z = entry_com_z_ + r.blend * s_.com_height_offset + s_.com_height_from_waist * base_change;
+  double com_z = entry_com_z_ + r.blend * s_.com_height_offset + s_.com_height_from_waist * base_change;
+  if (s_.max_com_drop > 0.0) com_z = std::max(com_z, entry_com_z_ - s_.max_com_drop);
+  if (s_.com_height_rate_limit > 0.0 && tick_ > 0) {
+    const double step = s_.com_height_rate_limit * ctx.dt;
+    com_z = std::clamp(com_z, prev_com_z_ - step, prev_com_z_ + step);
+  }
   const double com_vz = tick_ > 0 ? (com_z - prev_com_z_) / ctx.dt : 0.0;
   prev_com_z_ = com_z;
   TaskTarget& com = out.tasks[static_cast<std::size_t>(ctx.task_com)];
@@ -287,7 +294,12 @@ void LowLevelMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
 
   // Joints: the retargeted ones, except the legs of the feet in contact: their joints follow from the contacts, the
   // CoM and the waist (a posture pull there, e.g. the operator's knee bend, would only fight the CoM height).
-  posture_target_ = r.q;
+  if (s_.posture_rate_limit > 0.0 && tick_ > 0) {
+    const double step = s_.posture_rate_limit * ctx.dt;
+    posture_target_ = posture_target_ + (r.q - posture_target_).cwiseMax(-step).cwiseMin(step);
+  } else {
+    posture_target_ = r.q;
+  }
   for (int side = 0; side < 2; ++side) {
     if (!contact_[side]) continue;
     for (const int j : leg_joints_[side]) posture_target_[j] = ctx.q_des[7 + j];
@@ -300,10 +312,35 @@ void LowLevelMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
     t.position = waist + heading_ * r.head;
     t.linear_velocity.setZero();
   }
+  // The grip: the operator's hands close together hold something; the robot's hands then squeeze it.
+  if (s_.grip.enabled && human != nullptr && human->has_segment_poses) {
+    const double d = (human->segment_position[static_cast<std::size_t>(mocap::Segment::kLeftHand)] -
+                      human->segment_position[static_cast<std::size_t>(mocap::Segment::kRightHand)])
+                         .norm();
+    if (std::isfinite(d)) {
+      if (!holding_ && d < s_.grip.hold_distance) holding_ = true;
+      if (holding_ && d > s_.grip.release_distance) holding_ = false;
+    }
+  }
+  if (s_.grip.enabled) {
+    const bool squeeze = holding_ && r.state == retarget::RetargetState::kTracking && !stop_requested_;
+    grip_ = std::clamp(grip_ + (squeeze ? 1.0 : -1.0) * ctx.dt / s_.grip.ramp, 0.0, 1.0);
+  }
+  Eigen::Vector3d hand[2] = {waist + heading_ * r.left_hand, waist + heading_ * r.right_hand};
+  if (grip_ > 0.0) {
+    const Eigen::Vector3d across = hand[1] - hand[0];
+    const double n = across.norm();
+    if (n > 1e-6) {
+      const Eigen::Vector3d u = across / n;
+      const double squeeze = retarget::minimumJerk(grip_) * s_.grip.squeeze;
+      hand[0] += squeeze * u;
+      hand[1] -= squeeze * u;
+    }
+  }
   for (int side = 0; side < 2; ++side) {
     if (task_hand_[side] < 0) continue;
     TaskTarget& t = out.tasks[static_cast<std::size_t>(task_hand_[side])];
-    t.position = waist + heading_ * (side == 0 ? r.left_hand : r.right_hand);
+    t.position = hand[side];
     t.linear_velocity.setZero();
   }
   for (const auto& ot : other_tasks_) {
@@ -334,6 +371,8 @@ void LowLevelMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
     status_.support_upper.setConstant(std::numeric_limits<double>::quiet_NaN());
   }
   status_.base_height_change = base_change;
+  status_.holding = holding_;
+  status_.grip = grip_;
 }
 
 Refusal LowLevelMode::mayLeave(const Context& ctx, Mode to) const noexcept {

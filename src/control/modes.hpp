@@ -97,6 +97,9 @@ class WalkingMode final : public ModeBase {
   int ticks_per_gait_ = 1;
   long tick_ = 0;
   double com_z_offset_ = 0.0;
+  double home_com_z_ = 0.0;           // the CoM height of the home posture on the ground (walking's CoM height)
+  Eigen::VectorXd home_legs_;         // nj: the home joints (the legs' posture targets while walking)
+  std::vector<int> leg_joints_;
   Eigen::Vector3d initial_foot_[2];  // x, y, yaw at entry
   bool planned_contact_[2] = {true, true};
   bool touched_down_[2] = {false, false};
@@ -178,6 +181,8 @@ class LowLevelMode final : public ModeBase {
   bool has_prev_ref_ = false;
   double prev_com_z_ = 0.0;
   Eigen::VectorXd posture_target_;
+  bool holding_ = false;
+  double grip_ = 0.0;
   LowLevelStatus status_;
 };
 

@@ -83,6 +83,16 @@ void SupportSettings::validate() const {
   }
 }
 
+void GripSettings::validate() const {
+  positive(hold_distance, "low-level mode: grip.hold_distance (m)");
+  if (!(release_distance > hold_distance) || !std::isfinite(release_distance)) {
+    throw std::invalid_argument("low-level mode: grip.release_distance (" + std::to_string(release_distance) +
+                                " m) must be above grip.hold_distance (" + std::to_string(hold_distance) + " m)");
+  }
+  nonNegative(squeeze, "low-level mode: grip.squeeze (m)");
+  positive(ramp, "low-level mode: grip.ramp (s)");
+}
+
 void LowLevelSettings::validate(double controller_dt) const {
   retarget.validate();
   stabilizer.validate();
@@ -104,6 +114,10 @@ void LowLevelSettings::validate(double controller_dt) const {
   }
   nonNegative(measured_velocity_filter, "low-level mode: measured_velocity_filter (s)");
   nonNegative(acceleration_filter, "low-level mode: acceleration_filter (s)");
+  nonNegative(com_height_rate_limit, "low-level mode: com_height_rate_limit (m/s)");
+  nonNegative(max_com_drop, "low-level mode: max_com_drop (m)");
+  nonNegative(posture_rate_limit, "low-level mode: posture_rate_limit (rad/s)");
+  if (grip.enabled) grip.validate();
 }
 
 void PlaybackSettings::validate() const {

@@ -26,6 +26,26 @@ void WalkingMode::configure(const Context& ctx, const WalkingSettings& settings)
     if (i == ctx.task_foot[0] || i == ctx.task_foot[1] || i == ctx.task_com || i == ctx.task_posture) continue;
     frame_tasks_.push_back({i, Eigen::Isometry3d::Identity()});
   }
+  // The home posture on the ground: the walking CoM height, and the legs' home joints (the joint columns of the
+  // soles' Jacobians).
+  const model::RobotModel& model = ctx.model;
+  Eigen::VectorXd q = ctx.settings.robot.home;
+  const Eigen::VectorXd v = Eigen::VectorXd::Zero(model.nv());
+  model::KinematicsData kin = model.createData();
+  kin.update(model, q, v);
+  const double sole_z = 0.5 * (kin.framePose(model, ctx.sole[0]).translation().z() +
+                               kin.framePose(model, ctx.sole[1]).translation().z());
+  q[2] += ctx.z0 - sole_z;
+  kin.update(model, q, v);
+  home_com_z_ = kin.com().z();
+  home_legs_ = q.tail(model.nj());
+  Eigen::MatrixXd J(6, model.nv());
+  for (int side = 0; side < 2; ++side) {
+    kin.frameJacobian(model, ctx.sole[side], J);
+    for (int j = 0; j < model.nj(); ++j) {
+      if (J.col(6 + j).norm() > 1e-12) leg_joints_.push_back(j);
+    }
+  }
 }
 
 double WalkingMode::footYaw(int side) const noexcept {
@@ -62,7 +82,9 @@ void WalkingMode::enter(Context& ctx, const TaskReferences& current) noexcept {
   ref_.com_velocity.setZero();
   ref_.zmp = Eigen::Vector2d(gait_.stateX().zmp, gait_.stateY().zmp);
   ref_.support = gait::Support::kDouble;
-  com_z_offset_ = com.position.z() - s_.gait.com_height;
+  // The CoM walks at the home posture's height (a crouch the mode is entered in is blended out by the switch), the
+  // legs' posture targets are their home joints; every other target is kept (the hands holding what they hold).
+  com_z_offset_ = home_com_z_ - s_.gait.com_height;
   tick_ = 0;
   stop_requested_ = false;
   const Eigen::Isometry3d W_inv = walkingFrame().inverse();
@@ -81,6 +103,7 @@ void WalkingMode::step(Context& ctx, const OperatorInput& input, const mocap::Hu
                        TaskReferences& out) noexcept {
   const model::RobotModel& model = ctx.model;
   const gait::GaitSample& r = ref_;
+  for (const int j : leg_joints_) out.posture[j] = home_legs_[j];
   // Planned contacts: kLeft is the left foot's single support (the right foot swings), and so on.
   bool plan_contact[2] = {r.support != gait::Support::kRight, r.support != gait::Support::kLeft};
   // Early touch-down: a swing foot that is coming down and already carries load is in contact (the measured

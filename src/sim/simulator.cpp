@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -70,6 +71,27 @@ void SimulatorSettings::validate() const {
   positive(servo_full_effort_error, "servo_full_effort_error");
   positive(servo_time_constant, "servo_time_constant");
   if (!(joint_damping >= 0.0)) throw std::invalid_argument("sim: joint_damping must be >= 0");
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const SceneBox& o = objects[i];
+    const std::string where = "sim: objects[" + std::to_string(i) + "] ('" + o.name + "'): ";
+    if (o.name.empty()) throw std::invalid_argument(where + "needs a name");
+    if (!(o.size.minCoeff() > 0.0) || !o.size.allFinite()) {
+      throw std::invalid_argument(where + "size must be positive and finite");
+    }
+    if (!(o.mass >= 0.0) || !std::isfinite(o.mass)) throw std::invalid_argument(where + "mass must be >= 0 kg");
+    if (!(o.friction > 0.0) || !std::isfinite(o.friction)) throw std::invalid_argument(where + "friction must be > 0");
+    if (!o.world_T_box.matrix().allFinite()) throw std::invalid_argument(where + "pose must be finite");
+    for (std::size_t j = 0; j < i; ++j) {
+      if (objects[j].name == o.name) throw std::invalid_argument(where + "the name is used twice");
+    }
+  }
+  if (grasp_links.size() > 30) throw std::invalid_argument("sim: at most 30 grasp_links");
+  if (!(grasp_friction >= 0.0) || !std::isfinite(grasp_friction)) {
+    throw std::invalid_argument("sim: grasp_friction must be >= 0, got " + std::to_string(grasp_friction));
+  }
+  if (!(grasp_effort_scale > 0.0 && grasp_effort_scale <= 1.0)) {
+    throw std::invalid_argument("sim: grasp_effort_scale must be in (0, 1], got " + std::to_string(grasp_effort_scale));
+  }
 }
 
 namespace {
@@ -119,11 +141,16 @@ struct Simulator::Impl {
   // Every URDF link: the merged body it belongs to and its pose in it.
   std::unordered_map<std::string, std::pair<dd::BodyNode*, Eigen::Isometry3d>> links;
   dd::BodyNode* foot_body[2] = {nullptr, nullptr};
+  std::vector<dd::SkeletonPtr> objects;  // settings.objects order
+  std::vector<dd::BodyNode*> grasp_body;  // settings.grasp_links order: the merged bodies
+  std::vector<bool> grasp_touch;         // a contact with an object in the last step
+  std::vector<double> grasp_untouched;   // s since the last one
   Eigen::VectorXd command, effort, vmax, efforts;
   std::vector<double> urdf_damping;
   std::vector<bool> saturated;
   std::vector<JointDrive> drive;        // configuration order: how each joint is driven in the next step
-  std::vector<unsigned char> chain_of;  // configuration order: bit 0/1, on the chain of the left/right foot
+  // configuration order: bit 0/1, on the chain of the left/right foot; bit 2 + k, on the chain of grasp link k.
+  std::vector<std::uint32_t> chain_of;
   std::vector<bool> overloaded;         // a velocity-driven joint that needed more than its effort limit
   std::vector<bool> implicit_pd;        // settings.implicit_pd_joints
   enum class Mode { kContactChains, kFootChains, kAll, kImplicitPd } servo_mode = Mode::kContactChains;
@@ -139,22 +166,25 @@ struct Simulator::Impl {
   Impl(const model::RobotModel& m, const SimulatorSettings& settings) : model(m), s(settings) {}
   void build();
   void updateContacts() noexcept;
-  void setDrive(std::size_t i, JointDrive mode) noexcept;
+  void setDrive(std::size_t i, JointDrive mode, double bound_scale = 1.0) noexcept;
+  std::vector<double> drive_scale;  // configuration order: the effort-bound scale the drive was set with
   JointDrive wantedDrive(std::size_t i, bool chain_closed) const noexcept;
 };
 
 // A joint changes drive: constraint servo (no spring or damper in DART; the velocity command's lag starts from the
 // joint's velocity, so the command is continuous), velocity-driven (DART's kinematic VELOCITY actuator, likewise)
 // or implicit PD (spring at the reference, damper).
-void Simulator::Impl::setDrive(std::size_t i, JointDrive mode) noexcept {
+void Simulator::Impl::setDrive(std::size_t i, JointDrive mode, double bound_scale) noexcept {
   const int j = static_cast<int>(i);
   dd::Joint* joint = joints[i];
   drive[i] = mode;
+  drive_scale[i] = bound_scale;
   saturated[i] = false;
   const bool pd = mode == JointDrive::kImplicitPd;
   joint->setActuatorType(pd ? dd::Joint::FORCE
                             : mode == JointDrive::kConstraintServo ? dd::Joint::SERVO : dd::Joint::VELOCITY);
-  const double bound = pd || s.servo_saturation ? effort[j] : std::numeric_limits<double>::infinity();
+  const double bound =
+      pd || s.servo_saturation ? bound_scale * effort[j] : std::numeric_limits<double>::infinity();
   joint->setForceLowerLimit(0, -bound);
   joint->setForceUpperLimit(0, bound);
   joint->setSpringStiffness(0, pd ? kp[j] : 0.0);
@@ -281,7 +311,7 @@ void Simulator::Impl::build() {
     urdf_damping.push_back(joint->getDampingCoefficient(0) + s.joint_damping);
   }
   robot->setSelfCollisionCheck(false);
-  chain_of.assign(nj, 0);
+  chain_of.assign(nj, 0u);
 
   for (int side = 0; side < 2; ++side) {
     const std::string& frame = side == 0 ? s.left_sole_frame : s.right_sole_frame;
@@ -294,15 +324,35 @@ void Simulator::Impl::build() {
     // The joints of the chain from this foot up to the floating base.
     for (dd::BodyNode* b = foot_body[side]; b != nullptr && b->getParentJoint() != root; b = b->getParentBodyNode()) {
       for (int j = 0; j < nj; ++j) {
-        if (joints[j] == b->getParentJoint()) chain_of[j] |= static_cast<unsigned char>(1u << side);
+        if (joints[j] == b->getParentJoint()) chain_of[j] |= 1u << side;
       }
     }
   }
+  for (std::size_t k = 0; k < s.grasp_links.size(); ++k) {
+    auto it = links.find(s.grasp_links[k]);
+    if (it == links.end()) {
+      throw std::invalid_argument("sim: grasp_links: '" + s.grasp_links[k] + "' is not a link of the robot");
+    }
+    grasp_body.push_back(it->second.first);
+    if (s.grasp_friction > 0.0) {
+      for (dd::ShapeNode* sn : it->second.first->getShapeNodesWith<dd::DynamicsAspect>()) {
+        sn->getDynamicsAspect()->setFrictionCoeff(s.grasp_friction);
+      }
+    }
+    for (dd::BodyNode* b = it->second.first; b != nullptr && b->getParentJoint() != root; b = b->getParentBodyNode()) {
+      for (int j = 0; j < nj; ++j) {
+        if (joints[j] == b->getParentJoint()) chain_of[j] |= 1u << (2 + k);
+      }
+    }
+  }
+  grasp_touch.assign(grasp_body.size(), false);
+  grasp_untouched.assign(grasp_body.size(), 1.0);
   servo_mode = s.servo == "all"           ? Mode::kAll
                : s.servo == "implicit_pd" ? Mode::kImplicitPd
                : s.servo == "foot_chains" ? Mode::kFootChains
                                           : Mode::kContactChains;  // validate() admits only these
   drive.assign(nj, JointDrive::kImplicitPd);
+  drive_scale.assign(nj, 1.0);
   implicit_pd.assign(nj, false);
   for (const std::string& name : s.implicit_pd_joints) {
     const auto it = std::find(model.jointNames().begin(), model.jointNames().end(), name);
@@ -310,7 +360,7 @@ void Simulator::Impl::build() {
       throw std::invalid_argument("sim: implicit_pd_joints: '" + name + "' is not a joint of the robot");
     }
     const auto j = static_cast<std::size_t>(it - model.jointNames().begin());
-    if (chain_of[j] != 0) {
+    if ((chain_of[j] & 3u) != 0u) {
       throw std::invalid_argument("sim: implicit_pd_joints: '" + name + "' is on a foot's chain (those are servos)");
     }
     implicit_pd[j] = true;
@@ -345,11 +395,34 @@ void Simulator::Impl::build() {
   world->getConstraintSolver()->setCollisionDetector(detector);
   world->addSkeleton(robot);
   world->addSkeleton(ground);
+  for (const SceneBox& o : s.objects) {
+    dd::SkeletonPtr obj = dd::Skeleton::create(o.name);
+    dd::BodyNode* body = nullptr;
+    if (o.mass > 0.0) {
+      body = obj->createJointAndBodyNodePair<dd::FreeJoint>().second;
+      const Eigen::Vector3d& a = o.size;
+      const Eigen::Matrix3d I = (o.mass / 12.0) * Eigen::Vector3d(a.y() * a.y() + a.z() * a.z(),
+                                                                   a.x() * a.x() + a.z() * a.z(),
+                                                                   a.x() * a.x() + a.y() * a.y()).asDiagonal();
+      body->setInertia(dd::Inertia(o.mass, Eigen::Vector3d::Zero(), I));
+      dynamic_cast<dd::FreeJoint*>(body->getParentJoint())->setPositions(dd::FreeJoint::convertToPositions(o.world_T_box));
+    } else {
+      auto pair = obj->createJointAndBodyNodePair<dd::WeldJoint>();
+      pair.first->setTransformFromParentBodyNode(o.world_T_box);
+      body = pair.second;
+    }
+    auto* sn = body->createShapeNodeWith<dd::CollisionAspect, dd::DynamicsAspect>(std::make_shared<dd::BoxShape>(o.size));
+    sn->getDynamicsAspect()->setFrictionCoeff(o.friction);
+    sn->getDynamicsAspect()->setRestitutionCoeff(0.0);
+    world->addSkeleton(obj);
+    objects.push_back(obj);
+  }
   {
     auto group = world->getConstraintSolver()->getCollisionGroup();
     group->removeShapeFramesOf(robot.get());
     group->addShapeFramesOf(foot_body[0]);
     group->addShapeFramesOf(foot_body[1]);
+    for (dd::BodyNode* b : grasp_body) group->addShapeFramesOf(b);
     for (std::size_t i = 0; i < robot->getNumBodyNodes(); ++i) {
       dd::BodyNode* b = robot->getBodyNode(i);
       if (b == foot_body[0] || b == foot_body[1]) {
@@ -362,6 +435,8 @@ void Simulator::Impl::build() {
     }
   }
 
+  contacts.grasp_force.assign(grasp_body.size(), 0.0);
+  contacts.grasp_contact.assign(grasp_body.size(), false);
   command = Eigen::VectorXd::Zero(nj);
   efforts = Eigen::VectorXd::Zero(nj);
   q_ref = Eigen::VectorXd::Zero(nj);
@@ -416,7 +491,18 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
   d.efforts.setZero();
   d.world->reset();
   d.world->setTime(0.0);
+  for (std::size_t i = 0; i < d.objects.size(); ++i) {
+    const SceneBox& o = d.s.objects[i];
+    if (o.mass <= 0.0) continue;
+    auto* joint = dynamic_cast<dd::FreeJoint*>(d.objects[i]->getRootJoint());
+    joint->setPositions(dd::FreeJoint::convertToPositions(o.world_T_box));
+    joint->setVelocities(Eigen::Vector6d::Zero());
+  }
   d.contacts = ContactState{};
+  d.contacts.grasp_force.assign(d.grasp_body.size(), 0.0);
+  d.contacts.grasp_contact.assign(d.grasp_body.size(), false);
+  std::fill(d.grasp_touch.begin(), d.grasp_touch.end(), false);
+  std::fill(d.grasp_untouched.begin(), d.grasp_untouched.end(), 1.0);
   d.foot_touch[0] = d.foot_touch[1] = true;
   d.untouched[0] = d.untouched[1] = 0.0;
 }
@@ -454,10 +540,21 @@ void Simulator::step() noexcept {
       closed[side] = closed[side] || lowestPoint(*sn) < d.s.servo_engage_height;
     }
   }
+  // A grasp link's chain is closed by an object it touches (with the same hysteresis as a foot's).
+  std::uint32_t closed_mask = (closed[0] ? 1u : 0u) | (closed[1] ? 2u : 0u);
+  for (std::size_t k = 0; k < d.grasp_body.size(); ++k) {
+    d.grasp_untouched[k] = d.grasp_touch[k] ? 0.0 : d.grasp_untouched[k] + dt;
+    if (d.grasp_untouched[k] < kOpenAfter - 0.5 * dt) closed_mask |= 1u << (2 + k);
+  }
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
-    const bool chain_closed = ((d.chain_of[i] & 1u) && closed[0]) || ((d.chain_of[i] & 2u) && closed[1]);
-    const JointDrive want = d.wantedDrive(i, chain_closed);
-    if (want != d.drive[i]) d.setDrive(i, want);
+    const std::uint32_t closing = d.chain_of[i] & closed_mask;
+    const JointDrive want = d.wantedDrive(i, closing != 0u);
+    // A chain closed only by a grasp contact has the grasp's torque budget (an overloaded joint its full limit).
+    const double scale = want == JointDrive::kConstraintServo && (closing & 3u) == 0u && closing != 0u &&
+                                 !d.overloaded[i]
+                             ? d.s.grasp_effort_scale
+                             : 1.0;
+    if (want != d.drive[i] || scale != d.drive_scale[i]) d.setDrive(i, want, scale);
   }
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     const int j = static_cast<int>(i);
@@ -543,6 +640,8 @@ void Simulator::Impl::updateContacts() noexcept {
   c.other_link.clear();
   c.num_contacts = 0;
   foot_touch[0] = foot_touch[1] = false;
+  std::fill(grasp_touch.begin(), grasp_touch.end(), false);
+  std::fill(c.grasp_force.begin(), c.grasp_force.end(), 0.0);
   const auto& result = world->getLastCollisionResult();
   for (std::size_t i = 0; i < result.getNumContacts(); ++i) {
     const auto& contact = result.getContact(i);
@@ -550,8 +649,18 @@ void Simulator::Impl::updateContacts() noexcept {
     const dd::BodyNode* b2 = contact.collisionObject2->getShapeFrame()->asShapeNode()->getBodyNodePtr().get();
     const dd::BodyNode* body = b1->getSkeleton() == robot ? b1 : b2;
     const dd::BodyNode* other = body == b1 ? b2 : b1;
-    // Only the feet are in the collision group.
-    if (other->getSkeleton() != ground || (body != foot_body[0] && body != foot_body[1])) continue;
+    if (body->getSkeleton() != robot) continue;  // between objects, or an object and the ground
+    if (other->getSkeleton() != ground) {
+      // A grasp link on an object.
+      for (std::size_t k = 0; k < grasp_body.size(); ++k) {
+        if (grasp_body[k] != body) continue;
+        grasp_touch[k] = true;
+        c.grasp_force[k] += std::abs(contact.force.dot(contact.normal));
+      }
+      continue;
+    }
+    // The feet on the ground (a grasp link on the ground is a fall, found from the shapes below).
+    if (body != foot_body[0] && body != foot_body[1]) continue;
     // DART's Contact::force acts on collisionObject1's body (and its opposite on the other one).
     const Eigen::Vector3d f = body == b1 ? contact.force : Eigen::Vector3d(-contact.force);
     const double fz = f.z();
@@ -573,6 +682,7 @@ void Simulator::Impl::updateContacts() noexcept {
       break;
     }
   }
+  for (std::size_t k = 0; k < grasp_body.size(); ++k) c.grasp_contact[k] = grasp_touch[k];
   for (int side = 0; side < 2; ++side) {
     c.foot_contact[side] = c.foot_force[side] > s.contact_force_threshold;
     if (c.foot_force[side] > 0.0) c.foot_cop[side] = moment[side] / c.foot_force[side];
@@ -608,6 +718,16 @@ int Simulator::numBodies() const noexcept { return static_cast<int>(impl_->robot
 double Simulator::totalMass() const noexcept { return impl_->robot->getMass(); }
 Eigen::Vector3d Simulator::com() const noexcept { return impl_->robot->getCOM(); }
 double Simulator::kineticEnergy() const noexcept { return impl_->robot->computeKineticEnergy(); }
+
+int Simulator::numObjects() const noexcept { return static_cast<int>(impl_->objects.size()); }
+Eigen::Isometry3d Simulator::objectPose(int index) const noexcept {
+  if (index < 0 || index >= numObjects()) return Eigen::Isometry3d::Identity();
+  return impl_->objects[static_cast<std::size_t>(index)]->getRootBodyNode()->getWorldTransform();
+}
+Eigen::Vector3d Simulator::objectVelocity(int index) const noexcept {
+  if (index < 0 || index >= numObjects()) return Eigen::Vector3d::Zero();
+  return impl_->objects[static_cast<std::size_t>(index)]->getRootBodyNode()->getLinearVelocity();
+}
 
 Eigen::Isometry3d Simulator::framePose(const std::string& name) const {
   auto it = impl_->links.find(name);

@@ -80,6 +80,8 @@ struct LowLevelStatus {
   Eigen::Vector2d support_lower = Eigen::Vector2d::Zero();  ///< bounding box of the stabiliser's polygon, m
   Eigen::Vector2d support_upper = Eigen::Vector2d::Zero();
   double base_height_change = 0.0;  ///< m, the retargeted waist-height change (negative: squatting)
+  bool holding = false;             ///< the operator holds something between the hands (GripSettings)
+  double grip = 0.0;                ///< the squeeze's blend, 0 to 1
 };
 
 /// \brief The result of a tick.

@@ -90,6 +90,19 @@ struct SupportSettings {
   void validate() const;
 };
 
+/// \brief Holding an object between the hands: the operator's hands closer together than `hold_distance` (back
+/// beyond `release_distance`) hold something between them; the robot's hand targets then move towards each other by
+/// `squeeze` each (blended over `ramp`), so its palms press the object's sides (the squeeze force is bounded by the
+/// arms' servos, as a real arm's is by its torque limits).
+struct GripSettings {
+  bool enabled = false;
+  double hold_distance = 0.40;     ///< m, the operator's hand segments
+  double release_distance = 0.45;  ///< m
+  double squeeze = 0.03;           ///< m per hand
+  double ramp = 0.3;               ///< s
+  void validate() const;
+};
+
 /// \brief The low-level mode (retargeting -> support rule -> CoM stabiliser -> controller). Task names it drives:
 /// "com" (the stabilised CoM and the retargeted height), "left_foot" / "right_foot" (pose tasks on the soles,
 /// enabled while that foot is lifted), "posture" (the retargeted joints); "head", "left_hand", "right_hand" when
@@ -111,6 +124,16 @@ struct LowLevelSettings {
   StabilizerState stabilizer_state = StabilizerState::kMeasured;
   /// s, time constant of the low-pass on the measured CoM velocity given to the stabiliser (0: none).
   double measured_velocity_filter = 0.05;
+  /// m/s: the CoM height command follows the retargeted one at most this fast (0: no limit). An operator squats in
+  /// about a second; the robot's CoM following at that speed pitches the upper body fast enough that the ZMP of the
+  /// motion leaves the feet.
+  double com_height_rate_limit = 0.0;
+  /// m: the CoM height command stays at most this far below its entry height (0: no limit). The squat's depth is
+  /// bounded by the knees' torque (iCub's 37 N m): deeper, the servoed knees sag and the robot sits back.
+  double max_com_drop = 0.0;
+  /// rad/s: each retargeted joint target moves at most this fast (0: no limit).
+  double posture_rate_limit = 0.0;
+  GripSettings grip;
   void validate(double controller_dt) const;
 };
 

@@ -53,6 +53,16 @@
 
 namespace locoman::sim {
 
+/// \brief A box in the world: a free rigid body (mass > 0; gravity acts on it) or fixed in the world (mass 0: a
+/// stand, a table). Its shape collides with the ground, the other objects and the robot's grasp links.
+struct SceneBox {
+  std::string name;
+  Eigen::Vector3d size = Eigen::Vector3d::Constant(0.1);          ///< m, along its x, y, z
+  double mass = 0.0;                                              ///< kg; 0: fixed
+  Eigen::Isometry3d world_T_box = Eigen::Isometry3d::Identity();  ///< the initial pose of its centre
+  double friction = 1.0;                                          ///< Coulomb coefficient of its faces
+};
+
 struct SimulatorSettings {
   double time_step = 0.001;             ///< s, physics step
   double gravity = 9.81;                ///< m/s^2
@@ -93,6 +103,18 @@ struct SimulatorSettings {
   double servo_time_constant = 0.005;      ///< s: implicit PD servos, kd = kp * this
   bool servo_saturation = true;            ///< bound the servo torque by the effort limit (false: unbounded)
   double joint_damping = 0.0;              ///< N m s/rad added to every joint (the URDF's own damping is kept)
+  std::vector<SceneBox> objects;           ///< boxes in the world (a box to pick up, its stand)
+  /// Robot links (URDF names) whose collision shapes collide with the objects (e.g. the hands; the other links pass
+  /// through them). With "contact_chains", the joints of the chain from the floating base to a grasp link that touches
+  /// an object are constraint servos (force-bounded, like a stance leg), so a squeeze is bounded by the effort limits.
+  std::vector<std::string> grasp_links;
+  /// The constraint servos of a chain closed only by a grasp link's contact are bounded by this fraction of their
+  /// effort limits (the torque a squeeze may take, as a real arm's grip is bounded; the arm's own weight needs a
+  /// few N m), in (0, 1].
+  double grasp_effort_scale = 1.0;
+  /// Coulomb coefficient of the grasp links' shapes (DART takes the smaller of two touching shapes' coefficients);
+  /// 0: the robot's `friction`.
+  double grasp_friction = 0.0;
   void validate() const;  ///< throws std::invalid_argument naming the bad field
 };
 
@@ -107,6 +129,10 @@ struct ContactState {
   double total_force = 0.0;               ///< N, over both feet
   Eigen::Vector2d zmp = Eigen::Vector2d::Zero();  ///< m, world: centre of pressure of the feet's ground contacts
   int num_contacts = 0;                   ///< the feet's contact points with the ground
+  /// Per grasp link (SimulatorSettings::grasp_links order): the total normal force (N) the objects exert on it, and
+  /// whether it touches one.
+  std::vector<double> grasp_force;
+  std::vector<bool> grasp_contact;
   bool other_contact = false;             ///< a link other than the feet touches the ground (from its shapes)
   std::string other_link;                 ///< its name (setup-reserved; the first one found)
 };
@@ -156,6 +182,10 @@ class Simulator {
   [[nodiscard]] double kineticEnergy() const noexcept;  ///< J, of the merged skeleton
   /// \brief World pose of a URDF link or frame of the model, from the simulated skeleton.
   [[nodiscard]] Eigen::Isometry3d framePose(const std::string& name) const;
+  /// \brief The objects (SimulatorSettings::objects order): world pose of the centre, linear velocity (m/s).
+  [[nodiscard]] int numObjects() const noexcept;
+  [[nodiscard]] Eigen::Isometry3d objectPose(int index) const noexcept;
+  [[nodiscard]] Eigen::Vector3d objectVelocity(int index) const noexcept;
 
  private:
   struct Impl;
