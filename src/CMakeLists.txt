@@ -51,9 +51,15 @@ locoman_add_module(sim
 
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp io/sim_settings_reader.cpp
-          io/retarget_sim_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
+          io/retarget_sim_config.cpp io/gamepad_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim locoman::input
   PRIVATE_DEPS yaml-cpp)
 
+# ---- input: operator input devices (gamepad mapping, SDL2 game controller, scripted timeline). No DART, no sim. ----
+find_package(SDL2 REQUIRED CONFIG)
+locoman_add_module(input
+  SOURCES input/event_spec.cpp input/gamepad_mapping.cpp input/timeline.cpp input/sdl_gamepad.cpp
+  PUBLIC_DEPS locoman::core Eigen3::Eigen
+  PRIVATE_DEPS SDL2::SDL2)
 
 add_subdirectory(apps)
