@@ -97,3 +97,10 @@ locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_
 target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_cli_test locoman)
 locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)
+
+# ---- input module (gamepad mapping, scripted timeline, SDL2 game controller) and its YAML reader in io ----
+locoman_add_test(input_test unit SOURCES unit/input/gamepad_mapping_test.cpp unit/input/timeline_test.cpp
+                 unit/input/gamepad_config_test.cpp LIBS locoman::input locoman::io)
+find_package(SDL2 REQUIRED CONFIG)  # the test drives SDL's virtual joystick itself
+locoman_add_test(sdl_gamepad_test integration SOURCES integration/sdl_gamepad_test.cpp
+                 LIBS locoman::input locoman::io SDL2::SDL2)

@@ -1,5 +1,6 @@
 #include "locoman/io/gamepad_config.hpp"
 
+#include <algorithm>
 #include <cctype>
 
 #include "io/yaml_reader.hpp"
@@ -11,12 +12,20 @@ namespace {
 
 constexpr const char* kNone = "none";
 
+// The known name a mistyped one most likely means: its lower-case spelling if known, else the closest by edits.
+std::string suggestion(const std::string& name, const std::vector<std::string>& known) {
+  std::string lower = name;
+  for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (std::find(known.begin(), known.end(), lower) != known.end()) return lower;
+  return closestName(name, known);
+}
+
 int axisIndex(MapReader& m, const std::string& key) {
   const std::string name = m.string(key);
   if (name == kNone) return -1;
   const int index = input::gamepadAxisIndex(name);
   if (index < 0) {
-    throw m.error(key, "unknown axis '" + name + "'; did you mean '" + closestName(name, input::gamepadAxisNames()) +
+    throw m.error(key, "unknown axis '" + name + "'; did you mean '" + suggestion(name, input::gamepadAxisNames()) +
                            "'? (SDL's game-controller axes: leftx, lefty, rightx, righty, lefttrigger, "
                            "righttrigger; or none)");
   }
@@ -87,7 +96,7 @@ input::GamepadConfig loadGamepadConfig(const std::string& path) {
       c.mapping.enable_button = input::gamepadButtonIndex(name);
       if (c.mapping.enable_button < 0) {
         throw root.error("enable_button", "unknown button '" + name + "'; did you mean '" +
-                                              closestName(name, input::gamepadButtonNames()) +
+                                              suggestion(name, input::gamepadButtonNames()) +
                                               "'? (SDL's game-controller buttons: " + buttonList() + "; or none)");
       }
     }
@@ -104,7 +113,7 @@ input::GamepadConfig loadGamepadConfig(const std::string& path) {
       if (binding.button < 0) {
         throw ConfigError(path, binding.line, key,
                           "unknown button '" + button + "'; did you mean '" +
-                              closestName(button, input::gamepadButtonNames()) +
+                              suggestion(button, input::gamepadButtonNames()) +
                               "'? (SDL's game-controller buttons: " + buttonList() + ")");
       }
       for (const input::ButtonBinding& other : c.mapping.buttons) {
