@@ -269,6 +269,26 @@ TEST(GamepadMapping, ReconnectedDeviceResumesOnlyOnceCentred) {
   EXPECT_NEAR(out.velocity.x(), 0.0015, 1e-12);
 }
 
+TEST(GamepadMapping, AButtonHeldWhileConnectingDoesNotFire) {
+  GamepadMapping m(standardSettings(), kPrimitives);
+  OperatorInput out;
+  GamepadState s = connectedState();  // sticks centred: active in this very tick
+  s.held[kB] = true;
+  s.pressed[kX] = true;               // a press SDL queued before the connection
+  m.update(s, 0.01, out);
+  EXPECT_TRUE(out.device_ok);
+  EXPECT_EQ(out.num_events, 0);
+  s.pressed[kX] = false;
+  m.update(s, 0.01, out);
+  EXPECT_EQ(out.num_events, 0);
+  s.held[kB] = false;
+  m.update(s, 0.01, out);
+  s.held[kB] = true;
+  m.update(s, 0.01, out);
+  ASSERT_EQ(out.num_events, 1);
+  EXPECT_EQ(out.events[0].type, EventType::kStop);
+}
+
 TEST(GamepadMapping, AnotherConnectionIsALossFollowedByCentring) {
   GamepadMapping m(standardSettings(), kPrimitives);
   OperatorInput out;
