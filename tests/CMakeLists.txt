@@ -104,3 +104,6 @@ locoman_add_test(input_test unit SOURCES unit/input/gamepad_mapping_test.cpp uni
 find_package(SDL2 REQUIRED CONFIG)  # the test drives SDL's virtual joystick itself
 locoman_add_test(sdl_gamepad_test integration SOURCES integration/sdl_gamepad_test.cpp
                  LIBS locoman::input locoman::io SDL2::SDL2)
+add_test(NAME cli.gamepad COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/gamepad_cli_work -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/gamepad_cli_test.cmake)
+set_tests_properties(cli.gamepad PROPERTIES LABELS integration)
