@@ -357,5 +357,31 @@ TEST_F(SdlGamepadTest, ReadAllocatesNothingWhileTheControllersStayTheSame) {
   EXPECT_GT(pad.mapping().status().events, 100);
 }
 
+// SDL's Linux joystick and HIDAPI back-ends rescan for devices on a 3 s wall-clock interval when they get no
+// hot-plug notifications (no udev, no inotify): reads spread over 3.5 s of wall time include those rescans.
+TEST_F(SdlGamepadTest, ReadsOverSdlsRescanIntervalAllocateNothing) {
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "malloc counting unavailable under ASan";
+  SdlGamepad pad(config_, kPrimitives);
+  VirtualPad virtual_pad("locoman virtual pad");
+  for (int k = 0; k < 20; ++k) tick(pad);
+  ASSERT_TRUE(pad.status().open);
+  const Uint32 start = SDL_GetTicks();
+  std::size_t allocations = 0;
+  int reads = 0;
+  for (int k = 0; SDL_GetTicks() - start < 3500; ++k) {
+    virtual_pad.axis(SDL_CONTROLLER_AXIS_LEFTY, static_cast<Sint16>((k % 2) * 1000));
+    t_ += kDt;
+    {
+      testing::ScopedAllocationCount count;
+      pad.read(t_, out_);
+      allocations += count.count();
+    }
+    ++reads;
+    SDL_Delay(5);
+  }
+  EXPECT_EQ(allocations, 0u) << "over " << reads << " reads";
+  EXPECT_TRUE(out_.device_ok);
+}
+
 }  // namespace
 }  // namespace locoman::input
