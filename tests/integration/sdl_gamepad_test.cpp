@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "alloc_counter.hpp"
+#include "sdl_virtual_pad.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/io/gamepad_config.hpp"
 #include "test_paths.hpp"
@@ -20,55 +21,10 @@ namespace {
 using control::EventType;
 using control::Mode;
 using control::OperatorInput;
+using testing::VirtualPad;
 
 const std::vector<std::string> kPrimitives = {"foot_spread_left", "foot_spread_right", "stand_up"};
 constexpr double kDt = 0.01;
-
-// One virtual game controller (SDL's automatic mapping: button i and axis i are SDL's game-controller ones).
-class VirtualPad {
- public:
-  explicit VirtualPad(const char* name, SDL_JoystickType type = SDL_JOYSTICK_TYPE_GAMECONTROLLER) : name_(name) {
-    attach(type);
-  }
-  ~VirtualPad() { detach(); }
-  VirtualPad(const VirtualPad&) = delete;
-  VirtualPad& operator=(const VirtualPad&) = delete;
-
-  void attach(SDL_JoystickType type = SDL_JOYSTICK_TYPE_GAMECONTROLLER) {
-    SDL_VirtualJoystickDesc desc;
-    SDL_zero(desc);
-    desc.version = SDL_VIRTUAL_JOYSTICK_DESC_VERSION;
-    desc.type = static_cast<Uint16>(type);
-    desc.naxes = SDL_CONTROLLER_AXIS_MAX;
-    desc.nbuttons = SDL_CONTROLLER_BUTTON_MAX;
-    desc.name = name_;
-    const int index = SDL_JoystickAttachVirtualEx(&desc);
-    ASSERT_GE(index, 0) << SDL_GetError();
-    joystick_ = SDL_JoystickOpen(index);  // the handle the virtual values are set through
-    ASSERT_NE(joystick_, nullptr) << SDL_GetError();
-    id_ = SDL_JoystickInstanceID(joystick_);
-  }
-  void detach() {
-    if (joystick_ == nullptr) return;
-    int index = -1;
-    for (int i = 0; i < SDL_NumJoysticks(); ++i) {
-      if (SDL_JoystickGetDeviceInstanceID(i) == id_) index = i;
-    }
-    SDL_JoystickClose(joystick_);
-    joystick_ = nullptr;
-    ASSERT_GE(index, 0);
-    ASSERT_EQ(SDL_JoystickDetachVirtual(index), 0) << SDL_GetError();
-  }
-  void axis(SDL_GameControllerAxis a, Sint16 value) { ASSERT_EQ(SDL_JoystickSetVirtualAxis(joystick_, a, value), 0); }
-  void button(SDL_GameControllerButton b, bool down) {
-    ASSERT_EQ(SDL_JoystickSetVirtualButton(joystick_, b, down ? 1 : 0), 0);
-  }
-
- private:
-  const char* name_;
-  SDL_Joystick* joystick_ = nullptr;
-  SDL_JoystickID id_ = -1;
-};
 
 class SdlGamepadTest : public ::testing::Test {
  protected:
