@@ -135,7 +135,9 @@ void addGamepadCommands(CLI::App& app, Job& job) {
   auto o = std::make_shared<GamepadOptions>();
   CLI::App* cmd = app.add_subcommand(
       "gamepad", "List the game controllers SDL sees and print the operator input the mapping makes of one, live");
-  cmd->add_option("--config", o->config, "gamepad mapping (problems/icub/gamepad.yaml)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--config", o->config, "gamepad mapping (problems/icub/gamepad.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--primitives", o->primitives,
                   "the runtime's primitive names, comma-separated (checks the file's primitive:<name>)");
   cmd->add_flag("--list", o->list, "list the controllers and the mapping, then exit");

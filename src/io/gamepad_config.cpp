@@ -123,7 +123,8 @@ input::GamepadConfig loadGamepadConfig(const std::string& path) {
         }
       }
       if (binding.button == c.mapping.enable_button) {
-        throw ConfigError(path, binding.line, key, "'" + button + "' is the enable_button; it cannot also fire an event");
+        throw ConfigError(path, binding.line, key,
+                          "'" + button + "' is the enable_button; it cannot also fire an event");
       }
       if (!kv.second.IsScalar()) {
         throw ConfigError(path, binding.line, key,

@@ -44,7 +44,8 @@ class SdlGamepadTest : public ::testing::Test {
     return out_;
   }
   int countEvents(EventType type) const {
-    return static_cast<int>(std::count_if(events_.begin(), events_.end(), [&](const auto& e) { return e.type == type; }));
+    return static_cast<int>(
+        std::count_if(events_.begin(), events_.end(), [&](const auto& e) { return e.type == type; }));
   }
 
   GamepadConfig config_;
@@ -281,7 +282,8 @@ TEST_F(SdlGamepadTest, ReadAllocatesNothingWhileTheControllersStayTheSame) {
   }
   auto drive = [&](int k) {  // every axis and four buttons change every tick: 10+ SDL events per read
     for (int a = 0; a < SDL_CONTROLLER_AXIS_MAX; ++a) {
-      virtual_pad.axis(static_cast<SDL_GameControllerAxis>(a), static_cast<Sint16>(((k * 977 + a * 131) % 60000) - 30000));
+      const auto value = static_cast<Sint16>(((k * 977 + a * 131) % 60000) - 30000);
+      virtual_pad.axis(static_cast<SDL_GameControllerAxis>(a), value);
     }
     for (const auto b : {SDL_CONTROLLER_BUTTON_A, SDL_CONTROLLER_BUTTON_B, SDL_CONTROLLER_BUTTON_X,
                          SDL_CONTROLLER_BUTTON_LEFTSHOULDER}) {

@@ -187,7 +187,8 @@ TEST_P(TimelineBadFile, FailsAtItsLine) {
 INSTANTIATE_TEST_SUITE_P(
     Timeline, TimelineBadFile,
     ::testing::Values(
-        BadFile{"malformed_number", "t,vx,vy,omega\n0,0.1,0,0\n1,0.1x,0,0\n", 3, "column vx: expected a number, got '0.1x'"},
+        BadFile{"malformed_number", "t,vx,vy,omega\n0,0.1,0,0\n1,0.1x,0,0\n", 3,
+                "column vx: expected a number, got '0.1x'"},
         BadFile{"empty_number", "t,vx,vy,omega\n0,,0,0\n", 2, "column vx: expected a number, got ''"},
         BadFile{"nan", "t,vx,vy,omega\n0,0,0,0\n2,0,nan,0\n", 3, "column vy: expected a finite number, got 'nan'"},
         BadFile{"infinite", "t,vx,vy,omega\n0,0,0,inf\n", 2, "column omega: expected a finite number"},
@@ -201,7 +202,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"unknown_primitive", "t,vx,vy,omega,event\n0,0,0,0,\n\n5,0,0,0,primitive:foot_spread\n", 4,
                 "unknown primitive 'foot_spread'; did you mean 'foot_spread_left'?"},
         BadFile{"header", "time,vx,vy,omega\n0,0,0,0\n", 1, "expected the header 't,vx,vy,omega' or"},
-        BadFile{"too_few_fields", "t,vx,vy,omega,event\n0,0,0,0\n", 2, "expected 5 fields (t,vx,vy,omega,event), got 4"},
+        BadFile{"too_few_fields", "t,vx,vy,omega,event\n0,0,0,0\n", 2,
+                "expected 5 fields (t,vx,vy,omega,event), got 4"},
         BadFile{"too_many_fields", "t,vx,vy,omega\n0,0,0,0,stop\n", 2, "expected 4 fields (t,vx,vy,omega), got 5"},
         BadFile{"empty", "\n# nothing\n", 2, "empty file"},
         BadFile{"no_rows", "t,vx,vy,omega\n", 1, "no rows after the header"}),
