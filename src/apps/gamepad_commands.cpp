@@ -48,7 +48,10 @@ void printControllers(const input::SdlGamepad& pad) {
                 c.game_controller ? "game controller" : "no game-controller mapping (see SDL_GAMECONTROLLERCONFIG)",
                 c.is_virtual ? ", virtual" : "", c.open ? ", in use" : (c.matches ? ", matches" : ""));
   }
-  if (list.empty()) std::printf("  (none: plug a controller in; it is picked up while this runs)\n");
+  if (list.empty()) {
+    std::printf("  (none: plug a controller in, it is picked up while this runs; if one is plugged in, check that\n"
+                "   this user can read /dev/input/event*)\n");
+  }
 }
 
 std::string axesLine(const input::GamepadState& s) {
