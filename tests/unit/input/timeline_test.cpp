@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <ostream>
 
 #include "alloc_counter.hpp"
 #include "locoman/core/error.hpp"
@@ -168,6 +169,8 @@ struct BadFile {
   int line;
   const char* fragment;
 };
+
+void PrintTo(const BadFile& b, std::ostream* os) { *os << b.name; }  // readable ctest names
 
 class TimelineBadFile : public ::testing::TestWithParam<BadFile> {};
 
