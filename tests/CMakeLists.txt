@@ -100,3 +100,12 @@ locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_conf
 
 # ---- the multi-mode runtime: the paper's experiment ----
 locoman_add_test(pick_box_test integration SOURCES integration/pick_box_test.cpp LIBS locoman::sim locoman::io)
+# ---- input module (gamepad mapping, scripted timeline, SDL2 game controller) and its YAML reader in io ----
+locoman_add_test(input_test unit SOURCES unit/input/gamepad_mapping_test.cpp unit/input/timeline_test.cpp
+                 unit/input/gamepad_config_test.cpp LIBS locoman::input locoman::io)
+find_package(SDL2 REQUIRED CONFIG)  # the test drives SDL's virtual joystick itself
+locoman_add_test(sdl_gamepad_test integration SOURCES integration/sdl_gamepad_test.cpp
+                 LIBS locoman::input locoman::io SDL2::SDL2)
+add_test(NAME cli.gamepad COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/gamepad_cli_work -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/gamepad_cli_test.cmake)
+set_tests_properties(cli.gamepad PROPERTIES LABELS integration)
