@@ -27,7 +27,10 @@ locoman_add_module(gait
   PUBLIC_DEPS locoman::qp)
 
 locoman_add_module(wbc
-  SOURCES wbc/whole_body_controller.cpp
+  SOURCES wbc/whole_body_controller.cpp wbc/task.cpp wbc/task_registry.cpp wbc/tasks/task_support.cpp
+          wbc/tasks/com_task.cpp wbc/tasks/pose_task.cpp wbc/tasks/position_task.cpp wbc/tasks/orientation_task.cpp
+          wbc/tasks/height_task.cpp wbc/tasks/posture_task.cpp wbc/tasks/relative_position_task.cpp
+          wbc/tasks/joint_task.cpp
   PUBLIC_DEPS locoman::model locoman::qp)
 
 locoman_add_module(stabilizer
@@ -51,6 +54,7 @@ locoman_add_module(sim
 
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp io/sim_settings_reader.cpp
+          io/controller_config.cpp
           io/retarget_sim_config.cpp
   PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
   PRIVATE_DEPS yaml-cpp)

@@ -65,7 +65,8 @@ add_test(NAME notebooks.execute COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE
 set_tests_properties(notebooks.execute PROPERTIES LABELS integration TIMEOUT 900)
 
 # ---- wbc module ----
-locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp LIBS locoman::wbc locoman::io)
+locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp unit/wbc/task_test.cpp
+                 LIBS locoman::wbc locoman::io)
 
 # ---- sim module ----
 locoman_add_test(sim_test unit SOURCES unit/sim/simulator_test.cpp LIBS locoman::sim locoman::io)

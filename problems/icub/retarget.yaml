@@ -1,7 +1,7 @@
 # The low-level teleoperation mode in closed loop (`locoman sim retarget`, `locoman teleop`): retargeting ->
 # LIP CoM stabiliser -> whole-body controller -> DART. Units: m, s, rad. Every key is required unless marked
 # optional; unknown keys are errors. Paths are relative to this file.
-schema_version: 1
+schema_version: 2
 robot: robot.yaml
 retargeting: retargeting.yaml      # the joint map, limb ratios and safety layer (min-jerk approach, timeout)
 
@@ -43,21 +43,27 @@ com:
   height_from_waist: 0.0           # the CoM height follows the retargeted waist-height change times this (1.0
                                    # bends the knees beyond their 37 N m effort limit in N-squat and Tbottle)
 
-wbc:                               # include/locoman/wbc/whole_body_controller.hpp
+controller:                        # the whole-body QP, in the schema of walk.yaml (wbc/whole_body_controller.hpp)
   dt: 0.01                         # s, control period (the stabiliser's T)
-  contact_gain: 10.0               # 1/s
-  regularization: 1.0e-6
+  contact_gain: 10.0               # 1/s, feedback on the stance soles' pose error
+  regularization: 1.0e-6           # weight of |v|^2
+  hierarchy_tolerance: 1.0e-6      # slack on the rows of higher priority levels
   joint_limit_margin: 0.02         # rad kept from the URDF limits
+  default_velocity_limit: 3.0      # rad/s where the URDF gives none (torso, neck, arms)
+  default_effort_limit: 40.0       # N m where the URDF gives none
+  torque_activation: 0.85          # torque rows for joints predicted above 85 % of their effort limit
+  max_torque_rows: 6
   solver: active_set
-  tasks:                           # the loop drives com, left_foot, right_foot, posture (and head, left_hand,
+  tasks:                           # name: {type, frame, gain, weight, priority, enabled, ...} as in walk.yaml. The
+                                   # loop drives com, left_foot, right_foot, posture (and head, left_hand,
                                    # right_hand as position tasks when present); other tasks: orientation / height
-    - {name: com, type: com, gain: 10.0, weight: 10.0}
-    - {name: left_foot, type: pose, frame: l_sole, gain: 10.0, weight: 10.0}    # enabled while the foot is lifted
-    - {name: right_foot, type: pose, frame: r_sole, gain: 10.0, weight: 10.0}
-    - {name: waist, type: orientation, frame: root_link, gain: 5.0, weight: 1.0}  # the pelvis keeps its home attitude
-    - {name: left_hand, type: position, frame: l_hand_dh_frame, gain: 5.0, weight: 0.1, enabled: false}
-    - {name: right_hand, type: position, frame: r_hand_dh_frame, gain: 5.0, weight: 0.1, enabled: false}
-    - {name: posture, type: posture, gain: 10.0, weight: 0.01}   # the retargeted joints
+    com: {type: com, gain: 10.0, weight: 10.0}
+    left_foot: {type: pose, frame: l_sole, gain: 10.0, weight: 10.0}    # enabled while the foot is lifted
+    right_foot: {type: pose, frame: r_sole, gain: 10.0, weight: 10.0}
+    waist: {type: orientation, frame: root_link, gain: 5.0, weight: 1.0}  # the pelvis keeps its home attitude
+    left_hand: {type: position, frame: l_hand_dh_frame, gain: 5.0, weight: 0.1, enabled: false}
+    right_hand: {type: position, frame: r_hand_dh_frame, gain: 5.0, weight: 0.1, enabled: false}
+    posture: {type: posture, gain: 10.0, weight: 0.01}   # the retargeted joints
 
 sim:                               # include/locoman/sim/simulator.hpp
   time_step: 0.001                 # s

@@ -14,7 +14,12 @@ controller:                       # the whole-body QP (include/locoman/wbc/whole
   torque_activation: 0.85         # torque rows for joints predicted above 85 % of their effort limit
   max_torque_rows: 6
   solver: active_set
-  tasks:                          # name: {type, frame (frame tasks), gain, weight, priority, enabled (optional)}
+  tasks:                          # name: {type, frame (frame types), gain (1/s), weight, priority (optional, 0 is
+                                  # the highest; equal priorities share one weighted QP), enabled (optional, true),
+                                  # the type's own keys}. Types (include/locoman/wbc/task_registry.hpp): com, pose,
+                                  # position, orientation, height (frame), posture (every joint; lowest priority),
+                                  # relative_position (frame, relative_to, expressed_in: relative_to | world),
+                                  # joint (joints: [names])
     com: {type: com, gain: 10.0, weight: 10.0, priority: 0}                     # tracks the IS-MPC CoM
     left_foot: {type: pose, frame: l_sole, gain: 10.0, weight: 10.0, priority: 0}   # the swing trajectory
     right_foot: {type: pose, frame: r_sole, gain: 10.0, weight: 10.0, priority: 0}

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "io/controller_config.hpp"
 #include "io/sim_settings_reader.hpp"
 #include "io/yaml_reader.hpp"
 #include "locoman/core/error.hpp"
@@ -24,44 +25,24 @@ Eigen::Vector2d vector2(MapReader& m, const std::string& key) {
   return {v[0], v[1]};
 }
 
-wbc::TaskSettings readTask(const YAML::Node& node, const std::string& file, const std::string& path) {
-  MapReader m(node, file, path);
-  if (!node.IsMap()) throw ConfigError(file, node.Mark().line + 1, path, "expected a mapping (a task)");
-  wbc::TaskSettings t;
-  t.name = m.string("name");
-  const std::string type = m.string("type");
-  try {
-    t.type = wbc::taskTypeFromString(type);
-  } catch (const std::invalid_argument&) {
-    throw m.error("type", "expected com, pose, position, orientation, height or posture, got '" + type + "'");
-  }
-  const bool framed = t.type != wbc::TaskType::kCom && t.type != wbc::TaskType::kPosture;
-  if (framed) {
-    t.frame = m.string("frame");
-  } else if (m.has("frame")) {
-    throw m.error("frame", "a " + type + " task has no frame");
-  }
-  t.gain = m.positive("gain");
-  t.weight = m.positive("weight");
-  if (m.has("priority")) {
-    t.priority = m.integer("priority");
-    if (t.priority < 0) throw m.error("priority", "expected an integer >= 0");
-  }
-  t.enabled = m.boolean("enabled", true);
-  m.finish();
-  return t;
-}
-
 }  // namespace
 
 RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
   const YAML::Node node = loadYamlFile(path);
   MapReader root(node, path, "");
+  if (root.has("schema_version") && root.integer("schema_version") == 1) {
+    throw root.error("schema_version",
+                     "schema version 1 is no longer read: version 2 replaces its `wbc:` task list by the `controller:` "
+                     "mapping of walk.yaml (tasks as a map name: {type, frame, gain, weight, priority, enabled}, "
+                     "every controller key required); see problems/icub/retarget.yaml");
+  }
   requireSchemaVersion(root, kRetargetSimSchemaVersion);
   RetargetSimConfig c;
   c.source_file = path;
   c.robot_file = resolve(path, root.string("robot"));
   c.retargeting_file = resolve(path, root.string("retargeting"));
+  // The robot first: the controller's frames and joints are checked against it where they are read.
+  c.robot = loadRobot(c.robot_file);
   auto& s = c.settings;
   detail::KeyLocation pd_joints_at;
   {
@@ -140,29 +121,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
     }
     m.finish();
   }
-  {
-    MapReader m = root.map("wbc");
-    auto& w = s.wbc;
-    w.dt = m.positive("dt");
-    w.contact_gain = m.positive("contact_gain");
-    w.regularization = m.positive("regularization");
-    w.joint_limit_margin = m.number("joint_limit_margin");
-    if (w.joint_limit_margin < 0.0) throw m.error("joint_limit_margin", "expected a number >= 0");
-    w.solver = m.string("solver");
-    const YAML::Node tasks = m.raw("tasks");
-    if (!tasks.IsSequence() || tasks.size() == 0) {
-      throw m.error("tasks", "expected a non-empty list of tasks, got " + describe(tasks));
-    }
-    for (size_t i = 0; i < tasks.size(); ++i) {
-      w.tasks.push_back(readTask(tasks[i], path, m.keyPath("tasks") + "[" + std::to_string(i) + "]"));
-    }
-    m.finish();
-    try {
-      w.validate();
-    } catch (const std::invalid_argument& e) {
-      throw m.error("tasks", e.what());
-    }
-  }
+  s.wbc = detail::readControllerSettings(root.map("controller"), *c.robot.model);
   {
     MapReader m = root.map("sim");
     auto& sm = s.sim;
@@ -176,8 +135,7 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
   s.sim.gravity = s.stabilizer.gravity;
   s.wbc.gravity = s.stabilizer.gravity;
 
-  // The robot and its retargeting map.
-  c.robot = loadRobot(c.robot_file);
+  // The robot's retargeting map.
   detail::checkSimulatorJoints(pd_joints_at, s.sim, *c.robot.model);
   const auto& desc = c.robot.description;
   if (!desc.home) {

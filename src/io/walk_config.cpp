@@ -5,11 +5,10 @@
 #include <filesystem>
 #include <sstream>
 
+#include "io/controller_config.hpp"
 #include "io/sim_settings_reader.hpp"
 #include "io/yaml_reader.hpp"
 #include "locoman/core/error.hpp"
-#include "locoman/core/strings.hpp"
-#include "locoman/qp/solver.hpp"
 
 namespace locoman::io {
 
@@ -49,68 +48,10 @@ WalkConfig loadWalkConfig(const std::string& path) {
   s.sole = c.robot.description.sole;
   s.frames = c.robot.description.frames;
   s.home = c.robot.description.home->q;
-  {
-    MapReader w = root.map("controller");
-    auto& k = s.wbc;
-    k.dt = w.positive("dt");
-    k.contact_gain = w.positive("contact_gain");
-    k.regularization = w.positive("regularization");
-    k.hierarchy_tolerance = w.positive("hierarchy_tolerance");
-    k.joint_limit_margin = w.number("joint_limit_margin");
-    k.default_velocity_limit = w.positive("default_velocity_limit");
-    k.default_effort_limit = w.positive("default_effort_limit");
-    k.torque_activation = w.positive("torque_activation");
-    k.max_torque_rows = w.integer("max_torque_rows");
-    k.solver = w.string("solver");
-    {
-      bool known = false;
-      std::string names;
-      for (const auto n : qp::solverNames()) {
-        known = known || n == k.solver;
-        names += (names.empty() ? "" : ", ") + std::string(n);
-      }
-      if (!known) throw w.error("solver", "unknown QP solver '" + k.solver + "' (expected one of " + names + ")");
-    }
-    k.left_foot_frame = s.frames.left_sole;
-    k.right_foot_frame = s.frames.right_sole;
-    k.gravity = s.gait.gravity;
-    MapReader tasks = w.map("tasks");
-    for (const std::string& name : tasks.keys()) {
-      MapReader t = tasks.map(name);
-      wbc::TaskSettings ts;
-      ts.name = name;
-      const std::string type = t.string("type");
-      try {
-        ts.type = wbc::taskTypeFromString(type);
-      } catch (const std::invalid_argument& e) {
-        throw t.error("type", e.what());
-      }
-      const bool frame_task = ts.type != wbc::TaskType::kCom && ts.type != wbc::TaskType::kPosture;
-      if (frame_task) {
-        ts.frame = t.string("frame");
-        if (!c.robot.model->hasFrame(ts.frame)) {
-          std::vector<std::string> names;
-          for (int f = 0; f < c.robot.model->numFrames(); ++f) names.push_back(c.robot.model->frameName(f));
-          throw t.error("frame", "unknown frame '" + ts.frame + "' (did you mean '" + closestName(ts.frame, names) +
-                                     "'?)");
-        }
-      }
-      ts.gain = t.number("gain");
-      ts.weight = t.positive("weight");
-      ts.priority = t.integer("priority");
-      ts.enabled = t.boolean("enabled", true);
-      t.finish();
-      k.tasks.push_back(ts);
-    }
-    tasks.finish();
-    w.finish();
-    try {
-      k.validate();
-    } catch (const std::invalid_argument& e) {
-      const std::string what = e.what();
-      throw w.error(what.find("task '") != std::string::npos ? "tasks" : "dt", what);
-    }
-  }
+  s.wbc = detail::readControllerSettings(root.map("controller"), *c.robot.model);
+  s.wbc.left_foot_frame = s.frames.left_sole;
+  s.wbc.right_foot_frame = s.frames.right_sole;
+  s.wbc.gravity = s.gait.gravity;
   {
     MapReader m = root.map("simulation");
     auto& p = s.sim;
@@ -144,23 +85,7 @@ std::string walkConfigYaml(const WalkConfig& c) {
   o << "schema_version: 1\n"
     << "gait: " << c.gait.source_file << "\n"
     << "controller:\n"
-    << "  dt: " << s.wbc.dt << "\n"
-    << "  contact_gain: " << s.wbc.contact_gain << "\n"
-    << "  regularization: " << s.wbc.regularization << "\n"
-    << "  hierarchy_tolerance: " << s.wbc.hierarchy_tolerance << "\n"
-    << "  joint_limit_margin: " << s.wbc.joint_limit_margin << "\n"
-    << "  default_velocity_limit: " << s.wbc.default_velocity_limit << "\n"
-    << "  default_effort_limit: " << s.wbc.default_effort_limit << "\n"
-    << "  torque_activation: " << s.wbc.torque_activation << "\n"
-    << "  max_torque_rows: " << s.wbc.max_torque_rows << "\n"
-    << "  solver: " << s.wbc.solver << "\n"
-    << "  tasks:\n";
-  for (const auto& t : s.wbc.tasks) {
-    o << "    " << t.name << ": {type: " << wbc::toString(t.type);
-    if (!t.frame.empty()) o << ", frame: " << t.frame;
-    o << ", gain: " << t.gain << ", weight: " << t.weight << ", priority: " << t.priority
-      << ", enabled: " << (t.enabled ? "true" : "false") << "}\n";
-  }
+    << detail::controllerSettingsYaml(s.wbc, "  ");
   o << "simulation:\n"
     << "  time_step: " << s.sim.time_step << "\n"
     << "  friction: " << s.sim.friction << "\n"

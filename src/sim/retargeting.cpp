@@ -185,7 +185,7 @@ struct RetargetingSimulation::Impl {
   int task_head = -1, task_hand[2] = {-1, -1};
   struct OtherTask {
     int task;
-    wbc::TaskType type;
+    std::string type;
     Eigen::Matrix3d home_R;
     double home_z;
   };
@@ -392,16 +392,16 @@ RetargetingSimulation::RetargetingSimulation(const model::RobotModel& model, con
   d.task_foot[0] = d.wbc->taskIndex("left_foot");
   d.task_foot[1] = d.wbc->taskIndex("right_foot");
   d.task_posture = d.wbc->taskIndex("posture");
-  if (d.wbc->task(d.task_com).type != wbc::TaskType::kCom) {
+  if (d.wbc->task(d.task_com).type != "com") {
     throw std::invalid_argument("retarget sim: task 'com' must be of type com");
   }
-  if (d.wbc->task(d.task_posture).type != wbc::TaskType::kPosture) {
+  if (d.wbc->task(d.task_posture).type != "posture") {
     throw std::invalid_argument("retarget sim: task 'posture' must be of type posture");
   }
   for (int side = 0; side < 2; ++side) {
     const auto& t = d.wbc->task(d.task_foot[side]);
     const std::string& want = side == 0 ? settings.frames.left_sole : settings.frames.right_sole;
-    if (t.type != wbc::TaskType::kPose || t.frame != want) {
+    if (t.type != "pose" || t.frame != want) {
       throw std::invalid_argument("retarget sim: task '" + t.name + "' must be a pose task on frame '" + want + "'");
     }
   }
@@ -410,9 +410,9 @@ RetargetingSimulation::RetargetingSimulation(const model::RobotModel& model, con
     if (i == d.task_com || i == d.task_posture || i == d.task_foot[0] || i == d.task_foot[1]) continue;
     const bool cartesian = t.name == "head" || t.name == "left_hand" || t.name == "right_hand";
     if (cartesian) {
-      if (t.type != wbc::TaskType::kPosition) {
+      if (t.type != "position") {
         throw std::invalid_argument("retarget sim: task '" + t.name + "' must be a position task (got " +
-                                    wbc::toString(t.type) + ")");
+                                    t.type + ")");
       }
       const std::string& want = t.name == "head"        ? settings.frames.head
                                 : t.name == "left_hand" ? settings.frames.left_hand
@@ -426,8 +426,8 @@ RetargetingSimulation::RetargetingSimulation(const model::RobotModel& model, con
       if (t.name == "right_hand") d.task_hand[1] = i;
       continue;
     }
-    if (t.type != wbc::TaskType::kOrientation && t.type != wbc::TaskType::kHeight) {
-      throw std::invalid_argument("retarget sim: task '" + t.name + "' (" + wbc::toString(t.type) +
+    if (t.type != "orientation" && t.type != "height") {
+      throw std::invalid_argument("retarget sim: task '" + t.name + "' (" + t.type +
                                   "): the loop drives com, posture, left_foot, right_foot, head, left_hand, "
                                   "right_hand; other tasks must be orientation or height tasks");
     }
@@ -563,7 +563,7 @@ bool RetargetingSimulation::control(const mocap::HumanSample* human) noexcept {
                          Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   }
   for (const auto& ot : d.other_tasks) {
-    if (ot.type == wbc::TaskType::kHeight) {
+    if (ot.type == "height") {
       d.wbc->setHeightTarget(ot.task, ot.home_z + base_change, 0.0);
     } else {
       Eigen::Isometry3d target = Eigen::Isometry3d::Identity();

@@ -233,14 +233,14 @@ WalkingSimulation::WalkingSimulation(const model::RobotModel& model, const WalkS
   d.task_foot[0] = d.wbc->taskIndex("left_foot");
   d.task_foot[1] = d.wbc->taskIndex("right_foot");
   d.task_posture = d.wbc->taskIndex("posture");
-  if (d.wbc->task(d.task_com).type != wbc::TaskType::kCom) throw std::invalid_argument("walk: task 'com' must be of type com");
-  if (d.wbc->task(d.task_posture).type != wbc::TaskType::kPosture) {
+  if (d.wbc->task(d.task_com).type != "com") throw std::invalid_argument("walk: task 'com' must be of type com");
+  if (d.wbc->task(d.task_posture).type != "posture") {
     throw std::invalid_argument("walk: task 'posture' must be of type posture");
   }
   for (int side = 0; side < 2; ++side) {
     const auto& t = d.wbc->task(d.task_foot[side]);
     const std::string& want = side == 0 ? settings.frames.left_sole : settings.frames.right_sole;
-    if (t.type != wbc::TaskType::kPose || t.frame != want) {
+    if (t.type != "pose" || t.frame != want) {
       throw std::invalid_argument("walk: task '" + t.name + "' must be a pose task on frame '" + want + "'");
     }
   }
@@ -317,13 +317,10 @@ bool WalkingSimulation::tick() {
   const Eigen::Vector3d w_vel(r.com_velocity.x(), r.com_velocity.y(), 0.0);
   for (const auto& ft : d.frame_tasks) {
     const Eigen::Isometry3d target = W * ft.walk_T_frame;
-    switch (d.wbc->task(ft.task).type) {
-      case wbc::TaskType::kHeight:
-        d.wbc->setHeightTarget(ft.task, target.translation().z(), 0.0);
-        break;
-      default:
-        d.wbc->setPoseTarget(ft.task, target, w_vel, Eigen::Vector3d::Zero());
-        break;
+    if (d.wbc->task(ft.task).type == "height") {
+      d.wbc->setHeightTarget(ft.task, target.translation().z(), 0.0);
+    } else {
+      d.wbc->setPoseTarget(ft.task, target, w_vel, Eigen::Vector3d::Zero());
     }
   }
   if (d.tick_count == 0) {

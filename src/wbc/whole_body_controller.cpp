@@ -5,7 +5,6 @@
 #include <chrono>
 #include <limits>
 #include <cmath>
-#include <map>
 #include <stdexcept>
 
 #include "locoman/core/strings.hpp"
@@ -18,20 +17,6 @@ namespace {
 
 constexpr double kInf = qp::kInf;
 
-int taskRows(TaskType type, int nj) noexcept {
-  switch (type) {
-    case TaskType::kCom:
-    case TaskType::kPosition:
-    case TaskType::kOrientation: return 3;
-    case TaskType::kPose: return 6;
-    case TaskType::kHeight: return 1;
-    case TaskType::kPosture: return nj;
-  }
-  return 0;
-}
-
-bool needsFrame(TaskType type) noexcept { return type != TaskType::kCom && type != TaskType::kPosture; }
-
 std::string didYouMean(const std::string& name, const std::vector<std::string>& candidates) {
   const std::string c = closestName(name, candidates);
   return c.empty() ? std::string() : " (did you mean '" + c + "'?)";
@@ -39,33 +24,7 @@ std::string didYouMean(const std::string& name, const std::vector<std::string>& 
 
 }  // namespace
 
-const char* toString(TaskType type) noexcept {
-  switch (type) {
-    case TaskType::kCom: return "com";
-    case TaskType::kPose: return "pose";
-    case TaskType::kPosition: return "position";
-    case TaskType::kOrientation: return "orientation";
-    case TaskType::kHeight: return "height";
-    case TaskType::kPosture: return "posture";
-  }
-  return "unknown";
-}
-
-TaskType taskTypeFromString(const std::string& name) {
-  for (TaskType t : {TaskType::kCom, TaskType::kPose, TaskType::kPosition, TaskType::kOrientation,
-                     TaskType::kHeight, TaskType::kPosture}) {
-    if (name == toString(t)) return t;
-  }
-  throw std::invalid_argument("unknown task type '" + name +
-                              "' (expected com, pose, position, orientation, height or posture)");
-}
-
-Eigen::Vector3d orientationError(const Eigen::Matrix3d& world_R_target, const Eigen::Matrix3d& world_R_frame) noexcept {
-  const Eigen::AngleAxisd aa(world_R_target * world_R_frame.transpose());
-  return aa.angle() * aa.axis();
-}
-
-void ControllerSettings::validate() const {
+void ControllerSettings::validate(const TaskRegistry& registry) const {
   auto positive = [](double value, const char* what) {
     if (!(value > 0.0) || !std::isfinite(value)) {
       throw std::invalid_argument(std::string("wbc: ") + what + " must be positive and finite, got " +
@@ -104,32 +63,22 @@ void ControllerSettings::validate() const {
     }
     if (!(t.weight > 0.0) || !std::isfinite(t.weight)) throw std::invalid_argument(where + "weight must be > 0");
     if (t.priority < 0) throw std::invalid_argument(where + "priority must be >= 0");
-    if (needsFrame(t.type) && t.frame.empty()) throw std::invalid_argument(where + "needs a frame");
-    if (t.type == TaskType::kPosture && t.priority != lowest) {
-      throw std::invalid_argument(where +
-                                  "a posture task spans every joint, so it must be in the lowest priority level");
+    registry.check(t);
+    if (registry.get(t.type).lowest_priority_only && t.priority != lowest) {
+      throw std::invalid_argument(where + "a " + t.type + " task spans every joint, so it must be in the lowest " +
+                                  "priority level (" + std::to_string(lowest) + "), got priority " +
+                                  std::to_string(t.priority));
     }
   }
 }
 
 struct WholeBodyController::Impl {
   struct TaskData {
-    TaskSettings s;
+    std::unique_ptr<Task> task;
     int rows = 0;
-    model::FrameId frame = -1;
     bool enabled = true;
     double weight = 1.0;
-    Eigen::Vector3d p_target = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d R_target = Eigen::Matrix3d::Identity();
-    Eigen::Vector3d v_ff = Eigen::Vector3d::Zero();
-    Eigen::Vector3d w_ff = Eigen::Vector3d::Zero();
-    double z_target = 0.0, z_ff = 0.0;
-    Eigen::VectorXd posture_target;
-    Eigen::MatrixXd J;      // rows x nv
-    Eigen::VectorXd e;      // rows
-    Eigen::VectorXd r;      // rows
     Eigen::VectorXd achieved;  // J v* of the level it belongs to (rows)
-    bool target_set = false;
   };
   struct Level {
     int priority = 0;
@@ -167,7 +116,7 @@ struct WholeBodyController::Impl {
   Eigen::MatrixXd H;
   Eigen::VectorXd g, hvals, gvals, avals, lo, hi, lo1, hi1;
   Eigen::VectorXd vstar, vprev;
-  Eigen::MatrixXd Jcom_pred, Jfoot_pred[2], J6;
+  Eigen::MatrixXd Jcom_pred, Jfoot_pred[2];
   Eigen::Matrix<double, 12, 6> Jcb;
   int torque_active = 0;
   int consecutive_failures = 0;
@@ -177,6 +126,7 @@ struct WholeBodyController::Impl {
   std::vector<int> torque_joints;   // reserved
   std::vector<std::pair<double, int>> torque_candidates;  // reserved nj
 
+  Eigen::VectorXd zero_velocity;    // a task's zero feed-forward (the widest task's rows)
   Command cmd;
   int failures = 0, level_failures = 0;
 
@@ -191,9 +141,10 @@ struct WholeBodyController::Impl {
                           Eigen::Ref<Eigen::VectorXd> tau) noexcept;
 };
 
-WholeBodyController::WholeBodyController(const model::RobotModel& model, const ControllerSettings& settings)
+WholeBodyController::WholeBodyController(const model::RobotModel& model, const ControllerSettings& settings,
+                                         const TaskRegistry& registry)
     : impl_(std::make_unique<Impl>(model, settings)) {
-  settings.validate();
+  settings.validate(registry);
   Impl& d = *impl_;
   d.nv = model.nv();
   d.nj = model.nj();
@@ -201,29 +152,19 @@ WholeBodyController::WholeBodyController(const model::RobotModel& model, const C
   d.kin = model.createData();
   d.kin_pred = model.createData();
 
-  // Tasks.
+  // Tasks: each type checks its settings against the model and declares its rows and pattern.
+  int widest = 1;
   for (const auto& ts : settings.tasks) {
     Impl::TaskData t;
-    t.s = ts;
-    t.rows = taskRows(ts.type, nj);
-    if (needsFrame(ts.type)) {
-      if (!model.hasFrame(ts.frame)) {
-        std::vector<std::string> names;
-        for (int f = 0; f < model.numFrames(); ++f) names.push_back(model.frameName(f));
-        throw std::invalid_argument("wbc: task '" + ts.name + "': unknown frame '" + ts.frame + "'" +
-                                    didYouMean(ts.frame, names));
-      }
-      t.frame = model.frameId(ts.frame);
-    }
+    t.task = registry.create(ts, model);
+    t.rows = t.task->rows();
     t.enabled = ts.enabled;
     t.weight = ts.weight;
-    t.posture_target = Eigen::VectorXd::Zero(nj);
-    t.J = Eigen::MatrixXd::Zero(t.rows, nv);
-    t.e = Eigen::VectorXd::Zero(t.rows);
-    t.r = Eigen::VectorXd::Zero(t.rows);
     t.achieved = Eigen::VectorXd::Zero(t.rows);
+    widest = std::max(widest, t.rows);
     d.tasks.push_back(std::move(t));
   }
+  d.zero_velocity = Eigen::VectorXd::Zero(widest);
   for (int side = 0; side < 2; ++side) {
     const std::string& name = side == 0 ? settings.left_foot_frame : settings.right_foot_frame;
     if (!model.hasFrame(name)) throw std::invalid_argument("wbc: unknown foot frame '" + name + "'");
@@ -257,8 +198,8 @@ WholeBodyController::WholeBodyController(const model::RobotModel& model, const C
     Impl::Level level;
     level.priority = p;
     for (int i = 0; i < static_cast<int>(d.tasks.size()); ++i) {
-      if (d.tasks[i].s.priority == p) level.tasks.push_back(i);
-      if (d.tasks[i].s.priority < p) level.above.push_back(i);
+      if (settings.tasks[i].priority == p) level.tasks.push_back(i);
+      if (settings.tasks[i].priority < p) level.above.push_back(i);
     }
     qp::ProblemBuilder b;
     d.vblock = b.addVariables("v", nv);
@@ -275,7 +216,7 @@ WholeBodyController::WholeBodyController(const model::RobotModel& model, const C
                                          qp::denseRowEntries(settings.max_torque_rows, d.vblock));
     }
     for (int i : level.above) {
-      level.above_terms.push_back(b.addConstraintTerm("keep_" + d.tasks[i].s.name, d.tasks[i].rows,
+      level.above_terms.push_back(b.addConstraintTerm("keep_" + settings.tasks[i].name, d.tasks[i].rows,
                                                       qp::denseRowEntries(d.tasks[i].rows, d.vblock)));
     }
     level.sp = b.build();
@@ -298,7 +239,6 @@ WholeBodyController::WholeBodyController(const model::RobotModel& model, const C
   d.vprev = Eigen::VectorXd::Zero(nv);
   d.Jcom_pred = Eigen::MatrixXd::Zero(3, nv);
   d.Jcb.setZero();
-  d.J6 = Eigen::MatrixXd::Zero(6, nv);
   d.gfull = Eigen::VectorXd::Zero(nv);
   d.tau_tmp = Eigen::VectorXd::Zero(nj);
   d.tau0 = Eigen::VectorXd::Zero(nj);
@@ -348,49 +288,45 @@ WholeBodyController::~WholeBodyController() = default;
 int WholeBodyController::taskIndex(const std::string& name) const {
   std::vector<std::string> names;
   for (int i = 0; i < numTasks(); ++i) {
-    if (impl_->tasks[i].s.name == name) return i;
-    names.push_back(impl_->tasks[i].s.name);
+    if (impl_->tasks[i].task->name() == name) return i;
+    names.push_back(impl_->tasks[i].task->name());
   }
   throw std::invalid_argument("wbc: no task named '" + name + "'" + didYouMean(name, names));
 }
 int WholeBodyController::numTasks() const noexcept { return static_cast<int>(impl_->tasks.size()); }
-const TaskSettings& WholeBodyController::task(int index) const noexcept { return impl_->tasks[index].s; }
+const TaskSettings& WholeBodyController::task(int index) const noexcept { return impl_->tasks[index].task->settings(); }
+const Task& WholeBodyController::taskObject(int index) const noexcept { return *impl_->tasks[index].task; }
 void WholeBodyController::setEnabled(int task, bool enabled) noexcept { impl_->tasks[task].enabled = enabled; }
 bool WholeBodyController::enabled(int task) const noexcept { return impl_->tasks[task].enabled; }
 void WholeBodyController::setWeight(int task, double weight) noexcept {
   if (weight > 0.0 && std::isfinite(weight)) impl_->tasks[task].weight = weight;
 }
 
-void WholeBodyController::setComTarget(int task, const Eigen::Vector3d& position,
-                                       const Eigen::Vector3d& velocity) noexcept {
-  auto& t = impl_->tasks[task];
-  t.p_target = position;
-  t.v_ff = velocity;
-  t.target_set = true;
+bool WholeBodyController::setTarget(int task, const Eigen::Ref<const Eigen::VectorXd>& value,
+                                    const Eigen::Ref<const Eigen::VectorXd>& velocity) noexcept {
+  return impl_->tasks[task].task->setTarget(value, velocity);
 }
 
-void WholeBodyController::setPoseTarget(int task, const Eigen::Isometry3d& world_T_frame,
+bool WholeBodyController::setComTarget(int task, const Eigen::Vector3d& position,
+                                       const Eigen::Vector3d& velocity) noexcept {
+  return impl_->tasks[task].task->setTarget(position, velocity);
+}
+
+bool WholeBodyController::setPoseTarget(int task, const Eigen::Isometry3d& world_T_frame,
                                         const Eigen::Vector3d& linear_velocity,
                                         const Eigen::Vector3d& angular_velocity) noexcept {
-  auto& t = impl_->tasks[task];
-  t.p_target = world_T_frame.translation();
-  t.R_target = world_T_frame.linear();
-  t.v_ff = linear_velocity;
-  t.w_ff = angular_velocity;
-  t.target_set = true;
+  return impl_->tasks[task].task->setPoseTarget(world_T_frame, linear_velocity, angular_velocity);
 }
 
-void WholeBodyController::setHeightTarget(int task, double z, double z_velocity) noexcept {
-  auto& t = impl_->tasks[task];
-  t.z_target = z;
-  t.z_ff = z_velocity;
-  t.target_set = true;
+bool WholeBodyController::setHeightTarget(int task, double z, double z_velocity) noexcept {
+  const Eigen::Matrix<double, 1, 1> value(z), velocity(z_velocity);
+  return impl_->tasks[task].task->setTarget(value, velocity);
 }
 
-void WholeBodyController::setPostureTarget(int task, const Eigen::Ref<const Eigen::VectorXd>& joints) noexcept {
-  auto& t = impl_->tasks[task];
-  if (joints.size() == t.posture_target.size()) t.posture_target = joints;
-  t.target_set = true;
+bool WholeBodyController::setPostureTarget(int task, const Eigen::Ref<const Eigen::VectorXd>& joints) noexcept {
+  Impl& d = *impl_;
+  if (joints.size() > d.zero_velocity.size()) return false;
+  return d.tasks[task].task->setTarget(joints, d.zero_velocity.head(joints.size()));
 }
 
 void WholeBodyController::setContacts(bool left, const Eigen::Isometry3d& world_T_left, bool right,
@@ -402,53 +338,7 @@ void WholeBodyController::setContacts(bool left, const Eigen::Isometry3d& world_
 }
 
 void WholeBodyController::Impl::evaluateTasks(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
-  for (auto& t : tasks) {
-    const double k = t.s.gain;
-    switch (t.s.type) {
-      case TaskType::kCom: {
-        kin.comJacobian(model, t.J);
-        t.e = t.p_target - kin.com();
-        t.r = t.v_ff + k * t.e;
-        break;
-      }
-      case TaskType::kPose: {
-        kin.frameJacobian(model, t.frame, t.J);
-        const Eigen::Isometry3d x = kin.framePose(model, t.frame);
-        t.e.head<3>() = t.p_target - x.translation();
-        t.e.tail<3>() = orientationError(t.R_target, x.linear());
-        t.r.head<3>() = t.v_ff + k * t.e.head<3>();
-        t.r.tail<3>() = t.w_ff + k * t.e.tail<3>();
-        break;
-      }
-      case TaskType::kPosition:
-      case TaskType::kOrientation:
-      case TaskType::kHeight: {
-        kin.frameJacobian(model, t.frame, J6);
-        const Eigen::Isometry3d x = kin.framePose(model, t.frame);
-        if (t.s.type == TaskType::kPosition) {
-          t.J = J6.topRows<3>();
-          t.e = t.p_target - x.translation();
-          t.r = t.v_ff + k * t.e;
-        } else if (t.s.type == TaskType::kOrientation) {
-          t.J = J6.bottomRows<3>();
-          t.e = orientationError(t.R_target, x.linear());
-          t.r = t.w_ff + k * t.e;
-        } else {
-          t.J = J6.row(2);
-          t.e[0] = t.z_target - x.translation().z();
-          t.r[0] = t.z_ff + k * t.e[0];
-        }
-        break;
-      }
-      case TaskType::kPosture: {
-        t.J.setZero();
-        t.J.rightCols(nj).setIdentity();
-        t.e = t.posture_target - q.tail(nj);
-        t.r = k * t.e;
-        break;
-      }
-    }
-  }
+  for (auto& t : tasks) t.task->update(model, kin, q);
   for (int side = 0; side < 2; ++side) {
     kin.frameJacobian(model, foot_frame[side], Jc[side]);
     const Eigen::Isometry3d x = kin.framePose(model, foot_frame[side]);
@@ -483,12 +373,20 @@ bool WholeBodyController::Impl::solveLevel(Level& level) noexcept {
     const auto& t = tasks[i];
     if (!t.enabled) continue;
     ++enabled_tasks;
-    if (t.s.type == TaskType::kPosture) {
-      H.diagonal().tail(nj).array() += t.weight;
-      g.tail(nj).noalias() -= t.weight * t.r;
+    const Task& task = *t.task;
+    const Eigen::VectorXd& r = task.reference();
+    const JacobianPattern& pattern = task.pattern();
+    if (pattern.kind == JacobianPattern::Kind::kSelection) {
+      // J' J is diagonal: weight on the selected columns' diagonal, J' r scattered.
+      for (int k = 0; k < t.rows; ++k) {
+        const int c = pattern.columns[k];
+        H(c, c) += t.weight;
+        g[c] -= t.weight * r[k];
+      }
     } else {
-      H.selfadjointView<Eigen::Upper>().rankUpdate(t.J.transpose(), t.weight);
-      g.noalias() -= t.weight * (t.J.transpose() * t.r);
+      const Eigen::MatrixXd& J = task.jacobian();
+      H.selfadjointView<Eigen::Upper>().rankUpdate(J.transpose(), t.weight);
+      g.noalias() -= t.weight * (J.transpose() * r);
     }
   }
   if (enabled_tasks == 0) return true;  // nothing to do at this level: keep v*
@@ -520,7 +418,8 @@ bool WholeBodyController::Impl::solveLevel(Level& level) noexcept {
   }
   for (size_t a = 0; a < level.above.size(); ++a) {
     const auto& t = tasks[level.above[a]];
-    for (int r = 0; r < t.rows; ++r) avals.segment(r * nv, nv) = t.J.row(r).transpose();
+    const Eigen::MatrixXd& J = t.task->jacobian();
+    for (int r = 0; r < t.rows; ++r) avals.segment(r * nv, nv) = J.row(r).transpose();
     if (t.enabled) {
       lo.head(t.rows) = t.achieved.array() - s.hierarchy_tolerance;
       hi.head(t.rows) = t.achieved.array() + s.hierarchy_tolerance;
@@ -534,7 +433,7 @@ bool WholeBodyController::Impl::solveLevel(Level& level) noexcept {
   const Eigen::VectorXd& x = level.solver->x();
   if (!x.allFinite()) return false;
   vstar = x;
-  for (int i : level.tasks) tasks[i].achieved.noalias() = tasks[i].J * vstar;
+  for (int i : level.tasks) tasks[i].achieved.noalias() = tasks[i].task->jacobian() * vstar;
   return true;
 }
 
@@ -691,8 +590,8 @@ const Command& WholeBodyController::command() const noexcept { return impl_->cmd
 int WholeBodyController::failures() const noexcept { return impl_->failures; }
 int WholeBodyController::levelFailures() const noexcept { return impl_->level_failures; }
 int WholeBodyController::numLevels() const noexcept { return static_cast<int>(impl_->levels.size()); }
-Eigen::VectorXd WholeBodyController::taskError(int task) const { return impl_->tasks[task].e; }
-Eigen::MatrixXd WholeBodyController::taskJacobian(int task) const { return impl_->tasks[task].J; }
+Eigen::VectorXd WholeBodyController::taskError(int task) const { return impl_->tasks[task].task->error(); }
+Eigen::MatrixXd WholeBodyController::taskJacobian(int task) const { return impl_->tasks[task].task->jacobian(); }
 const qp::Problem& WholeBodyController::levelProblem(int level) const noexcept {
   return impl_->levels[level].sp.problem();
 }

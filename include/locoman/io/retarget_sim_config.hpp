@@ -13,8 +13,9 @@
 
 namespace locoman::io {
 
-/// \brief The schema version this build reads.
-inline constexpr int kRetargetSimSchemaVersion = 1;
+/// \brief The schema version this build reads (2: the controller's `controller:` mapping, the schema walk.yaml
+/// uses; version 1 had a `wbc:` task list).
+inline constexpr int kRetargetSimSchemaVersion = 2;
 
 struct RetargetSimConfig {
   std::string source_file;

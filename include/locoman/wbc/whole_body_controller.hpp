@@ -23,31 +23,10 @@
 
 #include "locoman/model/robot_model.hpp"
 #include "locoman/qp/problem.hpp"
+#include "locoman/wbc/task.hpp"
+#include "locoman/wbc/task_registry.hpp"
 
 namespace locoman::wbc {
-
-/// \brief What a task controls.
-enum class TaskType {
-  kCom,               ///< centre of mass position, 3 rows (world)
-  kPose,              ///< frame position and orientation, 6 rows [lin; ang] (world)
-  kPosition,          ///< frame position, 3 rows (world)
-  kOrientation,       ///< frame orientation, 3 rows (world angular velocity)
-  kHeight,            ///< frame height z, 1 row (world)
-  kPosture,           ///< the joint positions, nj rows
-};
-[[nodiscard]] const char* toString(TaskType type) noexcept;
-/// \brief "com", "pose", "position", "orientation", "height", "posture"; throws std::invalid_argument otherwise.
-[[nodiscard]] TaskType taskTypeFromString(const std::string& name);
-
-struct TaskSettings {
-  std::string name;           ///< unique, e.g. "com", "swing_left", "head"
-  TaskType type = TaskType::kCom;
-  std::string frame;          ///< URDF frame for the frame tasks (empty for com and posture)
-  double gain = 10.0;         ///< 1/s: r = v_ff + gain * error (gain * dt must stay below 1)
-  double weight = 1.0;        ///< relative weight inside its priority level (> 0)
-  int priority = 0;           ///< 0 is the highest; tasks with equal priority are weighted in one QP
-  bool enabled = true;        ///< initial on/off (switchable at run time)
-};
 
 struct ControllerSettings {
   double dt = 0.01;                    ///< s, control period (position limits become velocity bounds over it)
@@ -66,7 +45,9 @@ struct ControllerSettings {
   double gravity = 9.81;               ///< m/s^2
   std::string solver = "active_set";
   qp::Settings solver_settings{};
-  void validate() const;  ///< throws std::invalid_argument naming the bad field
+  /// \brief Throws std::invalid_argument naming the bad field; the tasks are checked against their types
+  /// (TaskRegistry::check), not yet against a robot model (the controller's constructor does that).
+  void validate(const TaskRegistry& registry = defaultTaskRegistry()) const;
 };
 
 /// \brief The output of one tick.
@@ -86,7 +67,11 @@ struct Command {
 
 class WholeBodyController {
  public:
-  WholeBodyController(const model::RobotModel& model, const ControllerSettings& settings);
+  /// \brief Builds the tasks through `registry` (their types, frames and joints are checked against the model),
+  /// the QP of every priority level and their solvers. Throws std::invalid_argument (settings) or
+  /// std::runtime_error (a solver's setup).
+  WholeBodyController(const model::RobotModel& model, const ControllerSettings& settings,
+                      const TaskRegistry& registry = defaultTaskRegistry());
   ~WholeBodyController();
   WholeBodyController(const WholeBodyController&) = delete;
   WholeBodyController& operator=(const WholeBodyController&) = delete;
@@ -95,16 +80,27 @@ class WholeBodyController {
   [[nodiscard]] int taskIndex(const std::string& name) const;
   [[nodiscard]] int numTasks() const noexcept;
   [[nodiscard]] const TaskSettings& task(int index) const noexcept;
+  /// \brief The task object (its rows, pattern, Jacobian, error and reference as of the last step).
+  [[nodiscard]] const Task& taskObject(int index) const noexcept;
 
-  // Targets (allocation-free). Frames and velocities in world; orientations as world_R_frame.
+  // Targets (allocation-free). Frames and velocities in world; orientations as world_R_frame. A setter that does
+  // not fit the task's type (or sizes that differ from its rows) changes nothing and returns false.
   void setEnabled(int task, bool enabled) noexcept;
   [[nodiscard]] bool enabled(int task) const noexcept;
   void setWeight(int task, double weight) noexcept;
-  void setComTarget(int task, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity) noexcept;
-  void setPoseTarget(int task, const Eigen::Isometry3d& world_T_frame, const Eigen::Vector3d& linear_velocity,
+  /// \brief Task::setTarget: a vector target of the task's rows and its feed-forward velocity (com, position,
+  /// height, posture, joint, relative_position).
+  bool setTarget(int task, const Eigen::Ref<const Eigen::VectorXd>& value,
+                 const Eigen::Ref<const Eigen::VectorXd>& velocity) noexcept;
+  /// \brief setTarget with 3 values: the CoM position (m) and velocity (m/s), world.
+  bool setComTarget(int task, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity) noexcept;
+  /// \brief Task::setPoseTarget (pose; position: its translation; orientation: its rotation).
+  bool setPoseTarget(int task, const Eigen::Isometry3d& world_T_frame, const Eigen::Vector3d& linear_velocity,
                      const Eigen::Vector3d& angular_velocity) noexcept;
-  void setHeightTarget(int task, double z, double z_velocity) noexcept;
-  void setPostureTarget(int task, const Eigen::Ref<const Eigen::VectorXd>& joints) noexcept;
+  /// \brief setTarget with one value: a height task's z (m, world) and its velocity (m/s).
+  bool setHeightTarget(int task, double z, double z_velocity) noexcept;
+  /// \brief setTarget with the joint positions (rad) and zero feed-forward (posture: nj values; joint: its joints).
+  bool setPostureTarget(int task, const Eigen::Ref<const Eigen::VectorXd>& joints) noexcept;
   /// \brief Feet in contact, with the pose each stance sole must keep (world_T_sole).
   void setContacts(bool left, const Eigen::Isometry3d& world_T_left, bool right,
                    const Eigen::Isometry3d& world_T_right) noexcept;
@@ -138,9 +134,5 @@ class WholeBodyController {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-/// \brief The orientation error log(world_R_target * world_R_frame') as a world rotation vector (rad).
-[[nodiscard]] Eigen::Vector3d orientationError(const Eigen::Matrix3d& world_R_target,
-                                               const Eigen::Matrix3d& world_R_frame) noexcept;
 
 }  // namespace locoman::wbc

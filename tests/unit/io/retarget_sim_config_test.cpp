@@ -83,7 +83,7 @@ TEST(RetargetSimConfig, ShippedFileGivesItsSettings) {
   EXPECT_EQ(s.wbc.tasks[0].name, "com");
   EXPECT_EQ(s.wbc.tasks[4].name, "left_hand");
   EXPECT_FALSE(s.wbc.tasks[4].enabled);
-  EXPECT_EQ(s.wbc.tasks[6].type, wbc::TaskType::kPosture);
+  EXPECT_EQ(s.wbc.tasks[6].type, "posture");
   // The stabiliser's footprint is the robot's sole (robot.yaml) with the configured margin.
   EXPECT_DOUBLE_EQ(s.foot.length, c.robot.description.sole.length);
   EXPECT_DOUBLE_EQ(s.foot.width, c.robot.description.sole.width);
@@ -137,15 +137,15 @@ TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {
     EXPECT_EQ(e.keyPath(), "support.land_height");
   }
   {
-    const std::string p = edited("{name: waist, type: orientation,", "{name: waist, type: orient,", &text);
+    const std::string p = edited("waist: {type: orientation,", "waist: {type: orient,", &text);
     const ConfigError e = loadError(p);
-    EXPECT_EQ(e.keyPath(), "wbc.tasks[3].type");
-    EXPECT_EQ(e.line(), lineOf(text, "{name: waist"));
+    EXPECT_EQ(e.keyPath(), "controller.tasks.waist.type");
+    EXPECT_EQ(e.line(), lineOf(text, "waist: {type: orient"));
   }
   {
-    const std::string p = edited("{name: com, type: com, gain", "{name: com, type: com, frame: root_link, gain", &text);
+    const std::string p = edited("com: {type: com, gain", "com: {type: com, frame: root_link, gain", &text);
     const ConfigError e = loadError(p);
-    EXPECT_EQ(e.keyPath(), "wbc.tasks[0].frame");
+    EXPECT_EQ(e.keyPath(), "controller.tasks.com.frame");
   }
   {
     const std::string p = edited("  time_step: 0.001 ", "  time_step: fast ", &text);
@@ -157,6 +157,20 @@ TEST(RetargetSimConfig, MistakesNameFileLineAndKey) {
     const std::string p = edited("fall:\n  min_base_height: 0.35 ", "fall:\n ", &text);
     const ConfigError e = loadError(p);
     EXPECT_NE(std::string(e.what()).find("min_base_height"), std::string::npos) << e.what();
+  }
+  {
+    // The schema walk.yaml uses: a task of another type's keys, a missing controller key.
+    const std::string p = edited("  max_torque_rows: 6\n", "", &text);
+    const ConfigError e = loadError(p);
+    EXPECT_EQ(e.keyPath(), "controller.max_torque_rows");
+    EXPECT_NE(std::string(e.what()).find("missing required key"), std::string::npos) << e.what();
+  }
+  {
+    // Version 1 (a `wbc:` task list) says how it changed.
+    const std::string p = edited("schema_version: 2", "schema_version: 1", &text);
+    const ConfigError e = loadError(p);
+    EXPECT_EQ(e.keyPath(), "schema_version");
+    EXPECT_NE(std::string(e.what()).find("`controller:`"), std::string::npos) << e.what();
   }
   {
     const std::string p = edited("retargeting: retargeting.yaml", "retargeting: missing.yaml", &text);

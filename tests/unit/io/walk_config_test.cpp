@@ -104,7 +104,85 @@ TEST(WalkConfig, UnknownKeyMissingKeyAndBadValues) {
   expectError(variant("cfm", "  servo_constraint_mixing: 0.01", "  servo_constraint_mixing: 5"),
               "simulation.servo_constraint_mixing", "must be in [1e-9, 1]");
   expectError(variant("gain", "    com: {type: com, gain: 10.0", "    com: {type: com, gain: 150.0"),
-              "controller.tasks", "gain * dt must be below 1");
+              "controller.tasks.com.gain", "gain * dt must be below 1");
+}
+
+// The task types' own keys are read and checked through the registry (wbc/task_registry.hpp): each mistake is a
+// ConfigError at the task's key, saying what was expected.
+TEST(WalkConfig, TaskTypeKeysAreCheckedThroughTheRegistry) {
+  const std::string posture = "    posture: {type: posture,";
+  auto add = [&](const std::string& name, const std::string& task) {
+    return variant(name, posture, "    " + task + "\n" + posture);
+  };
+  const std::string box = "box: {type: relative_position, frame: r_hand_dh_frame, gain: 5.0, weight: 1.0";
+  expectError(add("tt_type", "box: {type: relative_pos, frame: r_hand_dh_frame, gain: 5.0, weight: 1.0}"),
+              "controller.tasks.box.type",
+              "unknown task type 'relative_pos' (known types: com, pose, position, orientation, height, posture, "
+              "relative_position, joint) (did you mean 'relative_position'?)");
+  expectError(add("tt_missing", box + "}"), "controller.tasks.box.relative_to", "missing required key");
+  expectError(add("tt_frame", box + ", relative_to: l_hand_dh_fram}"), "controller.tasks.box.relative_to",
+              "unknown frame 'l_hand_dh_fram' (did you mean 'l_hand_dh_frame'?)");
+  expectError(add("tt_choice", box + ", relative_to: l_hand_dh_frame, expressed_in: base}"),
+              "controller.tasks.box.expressed_in", "expected one of relative_to, world, got 'base'");
+  expectError(add("tt_same", box + ", relative_to: r_hand_dh_frame}"), "controller.tasks.box",
+              "relative_to must differ from frame");
+  expectError(add("tt_other", "lf: {type: pose, frame: l_sole, relative_to: r_sole, gain: 5.0, weight: 1.0}"),
+              "controller.tasks.lf.relative_to", "a pose task takes no 'relative_to' (a key of relative_position tasks");
+  expectError(add("tt_noframe", "c2: {type: com, frame: root_link, gain: 5.0, weight: 1.0}"),
+              "controller.tasks.c2.frame", "a com task takes no 'frame'");
+  expectError(add("tt_joint", "neck: {type: joint, joints: [neck_pitch, neck_rol], gain: 5.0, weight: 1.0}"),
+              "controller.tasks.neck.joints[1]", "unknown joint 'neck_rol' (did you mean 'neck_roll'?)");
+  expectError(add("tt_twice", "neck: {type: joint, joints: [neck_pitch, neck_pitch], gain: 5.0, weight: 1.0}"),
+              "controller.tasks.neck.joints[1]", "joint 'neck_pitch' is listed twice");
+  expectError(add("tt_typo", "neck: {type: joint, joints: [neck_pitch], gain: 5.0, weight: 1.0, enable: false}"),
+              "controller.tasks.neck.enable", "did you mean 'enabled'");
+  expectError(add("tt_gain", "neck: {type: joint, joints: [neck_pitch], gain: -1.0, weight: 1.0}"),
+              "controller.tasks.neck.gain", "expected a number >= 0");
+  expectError(variant("tt_posture", "    posture: {type: posture, gain: 5.0, weight: 0.01, priority: 0}",
+                      "    posture: {type: posture, gain: 5.0, weight: 0.01, priority: 0}\n"
+                      "    neck: {type: joint, joints: [neck_pitch], gain: 5.0, weight: 1.0, priority: 1}"),
+              "controller.tasks.posture.priority", "must be in the lowest priority level (1), got 0");
+}
+
+// A configuration with the two newer types loads, and its effective configuration (walkConfigYaml) writes every
+// task key back in the same schema: read again, it gives the same tasks.
+TEST(WalkConfig, EffectiveConfigurationWritesEveryTaskKeyBack) {
+  const auto v = variant("tt_ok", "    posture: {type: posture,",
+                         "    box: {type: relative_position, frame: r_hand_dh_frame, relative_to: l_hand_dh_frame, "
+                         "expressed_in: world, gain: 5.0, weight: 1.0, enabled: false}\n"
+                         "    neck: {type: joint, joints: [neck_yaw, neck_pitch], gain: 2.0, weight: 0.5}\n"
+                         "    posture: {type: posture,");
+  const WalkConfig c = loadWalkConfig(v.first);
+  ASSERT_EQ(c.settings.wbc.tasks.size(), 9u);
+  const auto& box = c.settings.wbc.tasks[6];
+  EXPECT_EQ(box.type, "relative_position");
+  EXPECT_EQ(box.frame, "r_hand_dh_frame");
+  EXPECT_EQ(box.parameters.string("relative_to"), "l_hand_dh_frame");
+  EXPECT_EQ(box.parameters.string("expressed_in"), "world");
+  EXPECT_FALSE(box.enabled);
+  const auto& neck = c.settings.wbc.tasks[7];
+  EXPECT_EQ(neck.parameters.strings("joints"), (std::vector<std::string>{"neck_yaw", "neck_pitch"}));
+  EXPECT_TRUE(neck.frame.empty());
+  const std::string written = testing::binaryPath("tests/config_variants/walk_effective.yaml");
+  std::ofstream(written) << walkConfigYaml(c);
+  const WalkConfig again = loadWalkConfig(written);
+  ASSERT_EQ(again.settings.wbc.tasks.size(), c.settings.wbc.tasks.size());
+  for (size_t i = 0; i < c.settings.wbc.tasks.size(); ++i) {
+    const auto& a = c.settings.wbc.tasks[i];
+    const auto& b = again.settings.wbc.tasks[i];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.type, b.type);
+    EXPECT_EQ(a.frame, b.frame);
+    EXPECT_EQ(a.gain, b.gain);
+    EXPECT_EQ(a.weight, b.weight);
+    EXPECT_EQ(a.priority, b.priority);
+    EXPECT_EQ(a.enabled, b.enabled);
+    EXPECT_EQ(a.parameters.keys(), b.parameters.keys()) << a.name;
+  }
+  EXPECT_EQ(again.settings.wbc.tasks[7].parameters.strings("joints"), neck.parameters.strings("joints"));
+  EXPECT_DOUBLE_EQ(again.settings.wbc.contact_moment_arm, c.settings.wbc.contact_moment_arm);
+  std::filesystem::remove(v.first);
+  std::filesystem::remove(written);
 }
 
 }  // namespace

@@ -14,8 +14,8 @@
 namespace locoman::wbc {
 namespace {
 
-TaskSettings task(const std::string& name, TaskType type, const std::string& frame, double gain, double weight,
-                  int priority = 0) {
+TaskSettings task(const std::string& name, const std::string& type, const std::string& frame, double gain,
+                  double weight, int priority = 0) {
   TaskSettings t;
   t.name = name;
   t.type = type;
@@ -29,15 +29,15 @@ TaskSettings task(const std::string& name, TaskType type, const std::string& fra
 ControllerSettings walkingTasks(bool strict) {
   ControllerSettings s;
   s.dt = 0.01;
-  s.tasks = {task("com", TaskType::kCom, "", 10.0, 10.0, 0),
-             task("left_foot", TaskType::kPose, "l_sole", 10.0, 10.0, 0),
-             task("right_foot", TaskType::kPose, "r_sole", 10.0, 10.0, 0),
-             task("waist", TaskType::kOrientation, "root_link", 5.0, 1.0, strict ? 1 : 0),
-             task("waist_height", TaskType::kHeight, "root_link", 5.0, 0.1, strict ? 1 : 0),
-             task("torso", TaskType::kOrientation, "chest", 5.0, 1.0, strict ? 1 : 0),
-             task("head", TaskType::kOrientation, "head", 5.0, 0.1, strict ? 1 : 0),
-             task("left_hand", TaskType::kPosition, "l_hand_dh_frame", 5.0, 0.1, strict ? 1 : 0),
-             task("posture", TaskType::kPosture, "", 5.0, 0.01, strict ? 2 : 0)};
+  s.tasks = {task("com", "com", "", 10.0, 10.0, 0),
+             task("left_foot", "pose", "l_sole", 10.0, 10.0, 0),
+             task("right_foot", "pose", "r_sole", 10.0, 10.0, 0),
+             task("waist", "orientation", "root_link", 5.0, 1.0, strict ? 1 : 0),
+             task("waist_height", "height", "root_link", 5.0, 0.1, strict ? 1 : 0),
+             task("torso", "orientation", "chest", 5.0, 1.0, strict ? 1 : 0),
+             task("head", "orientation", "head", 5.0, 0.1, strict ? 1 : 0),
+             task("left_hand", "position", "l_hand_dh_frame", 5.0, 0.1, strict ? 1 : 0),
+             task("posture", "posture", "", 5.0, 0.01, strict ? 2 : 0)};
   s.tasks[1].enabled = false;
   s.tasks[2].enabled = false;
   s.tasks[6].enabled = true;
@@ -73,7 +73,7 @@ TEST_F(WbcTest, TaskJacobiansAndErrorsMatchFiniteDifferences) {
   for (int i = 0; i < c.numTasks(); ++i) {
     c.setEnabled(i, true);
     const auto& t = c.task(i);
-    if (t.type == TaskType::kCom) c.setComTarget(i, kin.com() + Eigen::Vector3d(0.01, -0.02, 0.005), Eigen::Vector3d::Zero());
+    if (t.type == "com") c.setComTarget(i, kin.com() + Eigen::Vector3d(0.01, -0.02, 0.005), Eigen::Vector3d::Zero());
     if (!t.frame.empty()) {
       Eigen::Isometry3d target = kin.framePose(m, m.frameId(t.frame));
       target.translation() += Eigen::Vector3d(0.003, 0.002, -0.004);
@@ -81,7 +81,7 @@ TEST_F(WbcTest, TaskJacobiansAndErrorsMatchFiniteDifferences) {
       c.setPoseTarget(i, target, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
       c.setHeightTarget(i, target.translation().z(), 0.0);
     }
-    if (t.type == TaskType::kPosture) c.setPostureTarget(i, home().tail(m.nj()));
+    if (t.type == "posture") c.setPostureTarget(i, home().tail(m.nj()));
   }
   c.setContacts(false, Eigen::Isometry3d::Identity(), false, Eigen::Isometry3d::Identity());
   (void)c.step(q, v);
@@ -90,11 +90,8 @@ TEST_F(WbcTest, TaskJacobiansAndErrorsMatchFiniteDifferences) {
   auto value = [&](const Eigen::VectorXd& qq, int i) -> Eigen::VectorXd {
     kin.update(m, qq, v);
     const auto& t = c.task(i);
-    switch (t.type) {
-      case TaskType::kCom: return kin.com();
-      case TaskType::kPosture: return qq.tail(m.nj());
-      default: break;
-    }
+    if (t.type == "com") return kin.com();
+    if (t.type == "posture") return qq.tail(m.nj());
     const Eigen::Isometry3d x = kin.framePose(m, m.frameId(t.frame));
     Eigen::VectorXd out(6);
     out.head<3>() = x.translation();
@@ -103,9 +100,9 @@ TEST_F(WbcTest, TaskJacobiansAndErrorsMatchFiniteDifferences) {
     const Eigen::Matrix3d R0 = kin.framePose(m, m.frameId(t.frame)).linear();
     const Eigen::AngleAxisd aa(x.linear() * R0.transpose());
     out.tail<3>() = aa.angle() * aa.axis();
-    if (t.type == TaskType::kPose) return out;
-    if (t.type == TaskType::kPosition) return out.head<3>();
-    if (t.type == TaskType::kOrientation) return out.tail<3>();
+    if (t.type == "pose") return out;
+    if (t.type == "position") return out.head<3>();
+    if (t.type == "orientation") return out.tail<3>();
     return out.segment<1>(2);
   };
   const double h = 1e-6;
@@ -126,21 +123,21 @@ TEST_F(WbcTest, TaskJacobiansAndErrorsMatchFiniteDifferences) {
   for (int i = 0; i < c.numTasks(); ++i) {
     const auto& t = c.task(i);
     const Eigen::VectorXd e = c.taskError(i);
-    if (t.type == TaskType::kCom) {
+    if (t.type == "com") {
       EXPECT_LT((e - Eigen::Vector3d(0.01, -0.02, 0.005)).norm(), 1e-12);
     }
-    if (t.type == TaskType::kPosition || t.type == TaskType::kPose) {
+    if (t.type == "position" || t.type == "pose") {
       EXPECT_LT((e.head<3>() - Eigen::Vector3d(0.003, 0.002, -0.004)).norm(), 1e-12) << t.name;
     }
-    if (t.type == TaskType::kOrientation || t.type == TaskType::kPose) {
+    if (t.type == "orientation" || t.type == "pose") {
       const Eigen::Vector3d rot = e.tail<3>();
       EXPECT_NEAR(rot.norm(), 0.05, 1e-12) << t.name;
       EXPECT_LT((rot.normalized() - Eigen::Vector3d(1, 2, 3).normalized()).norm(), 1e-9) << t.name;
     }
-    if (t.type == TaskType::kHeight) {
+    if (t.type == "height") {
       EXPECT_NEAR(e[0], -0.004, 1e-12);
     }
-    if (t.type == TaskType::kPosture) {
+    if (t.type == "posture") {
       EXPECT_LT((e - (home().tail(m.nj()) - q.tail(m.nj()))).norm(), 1e-12);
     }
   }
@@ -237,7 +234,7 @@ TEST_F(WbcTest, LevelQpIsTheTaskCostAndAgreesWithIpopt) {
         const auto& t = c.task(i);
         const Eigen::MatrixXd J = c.taskJacobian(i);
         Eigen::VectorXd r = t.gain * c.taskError(i);
-        if (t.type == TaskType::kCom) r += Eigen::Vector3d(0.05, 0.0, 0.0);
+        if (t.type == "com") r += Eigen::Vector3d(0.05, 0.0, 0.0);
         P += t.weight * J.transpose() * J;
         g -= t.weight * J.transpose() * r;
       }
