@@ -17,6 +17,36 @@ namespace {
 
 constexpr double kInf = qp::kInf;
 
+// A task's Jacobian entries (row, column) as its pattern declares them: every listed column of every row (dense), or
+// the one column of each row (selection).
+std::vector<qp::Entry> patternEntries(const Task& task) {
+  std::vector<qp::Entry> entries;
+  const JacobianPattern& p = task.pattern();
+  for (int r = 0; r < task.rows(); ++r) {
+    if (p.kind == JacobianPattern::Kind::kSelection) {
+      entries.emplace_back(r, p.columns[r]);
+    } else {
+      for (const int c : p.columns) entries.emplace_back(r, c);
+    }
+  }
+  return entries;
+}
+
+// The values of patternEntries(task), in its order, into `values`; returns their count. Allocation-free.
+int patternValues(const Task& task, Eigen::VectorXd& values) noexcept {
+  const JacobianPattern& p = task.pattern();
+  const Eigen::MatrixXd& J = task.jacobian();
+  int k = 0;
+  for (int r = 0; r < task.rows(); ++r) {
+    if (p.kind == JacobianPattern::Kind::kSelection) {
+      values[k++] = 1.0;
+    } else {
+      for (const int c : p.columns) values[k++] = J(r, c);
+    }
+  }
+  return k;
+}
+
 std::string didYouMean(const std::string& name, const std::vector<std::string>& candidates) {
   const std::string c = closestName(name, candidates);
   return c.empty() ? std::string() : " (did you mean '" + c + "'?)";
@@ -79,6 +109,7 @@ struct WholeBodyController::Impl {
     bool enabled = true;
     double weight = 1.0;
     Eigen::VectorXd achieved;  // J v* of the level it belongs to (rows)
+    bool target_set = false;   // until a setter succeeds, the first step holds the task where it is
   };
   struct Level {
     int priority = 0;
@@ -132,6 +163,10 @@ struct WholeBodyController::Impl {
 
   Impl(const model::RobotModel& m, const ControllerSettings& settings) : model(m), s(settings) {}
 
+  bool markSet(int task, bool set) noexcept {
+    tasks[task].target_set = tasks[task].target_set || set;
+    return set;
+  }
   void evaluateTasks(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept;
   void updateJointBounds(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept;
   /// Solves every level with the current task data; false when the first level fails.
@@ -216,8 +251,9 @@ WholeBodyController::WholeBodyController(const model::RobotModel& model, const C
                                          qp::denseRowEntries(settings.max_torque_rows, d.vblock));
     }
     for (int i : level.above) {
-      level.above_terms.push_back(b.addConstraintTerm("keep_" + settings.tasks[i].name, d.tasks[i].rows,
-                                                      qp::denseRowEntries(d.tasks[i].rows, d.vblock)));
+      // The task's declared pattern is the pattern of its rows in the levels below.
+      level.above_terms.push_back(
+          b.addConstraintTerm("keep_" + settings.tasks[i].name, d.tasks[i].rows, patternEntries(*d.tasks[i].task)));
     }
     level.sp = b.build();
     level.solver = qp::makeSolver(settings.solver);
@@ -274,7 +310,8 @@ WholeBodyController::WholeBodyController(const model::RobotModel& model, const C
     }
     for (size_t a = 0; a < level.above.size(); ++a) {
       const int rows = d.tasks[level.above[a]].rows;
-      level.sp.setConstraint(level.above_terms[a], zeros.head(rows * nv), d.lo1.head(rows), d.hi1.head(rows));
+      const int count = static_cast<int>(patternEntries(*d.tasks[level.above[a]].task).size());
+      level.sp.setConstraint(level.above_terms[a], zeros.head(count), d.lo1.head(rows), d.hi1.head(rows));
     }
     const qp::Status st = level.solver->setup(level.sp.problem(), settings.solver_settings);
     if (st != qp::Status::kSolved) {
@@ -304,29 +341,30 @@ void WholeBodyController::setWeight(int task, double weight) noexcept {
 
 bool WholeBodyController::setTarget(int task, const Eigen::Ref<const Eigen::VectorXd>& value,
                                     const Eigen::Ref<const Eigen::VectorXd>& velocity) noexcept {
-  return impl_->tasks[task].task->setTarget(value, velocity);
+  return impl_->markSet(task, impl_->tasks[task].task->setTarget(value, velocity));
 }
 
 bool WholeBodyController::setComTarget(int task, const Eigen::Vector3d& position,
                                        const Eigen::Vector3d& velocity) noexcept {
-  return impl_->tasks[task].task->setTarget(position, velocity);
+  return impl_->markSet(task, impl_->tasks[task].task->setTarget(position, velocity));
 }
 
 bool WholeBodyController::setPoseTarget(int task, const Eigen::Isometry3d& world_T_frame,
                                         const Eigen::Vector3d& linear_velocity,
                                         const Eigen::Vector3d& angular_velocity) noexcept {
-  return impl_->tasks[task].task->setPoseTarget(world_T_frame, linear_velocity, angular_velocity);
+  Impl& d = *impl_;
+  return d.markSet(task, d.tasks[task].task->setPoseTarget(world_T_frame, linear_velocity, angular_velocity));
 }
 
 bool WholeBodyController::setHeightTarget(int task, double z, double z_velocity) noexcept {
   const Eigen::Matrix<double, 1, 1> value(z), velocity(z_velocity);
-  return impl_->tasks[task].task->setTarget(value, velocity);
+  return impl_->markSet(task, impl_->tasks[task].task->setTarget(value, velocity));
 }
 
 bool WholeBodyController::setPostureTarget(int task, const Eigen::Ref<const Eigen::VectorXd>& joints) noexcept {
   Impl& d = *impl_;
   if (joints.size() > d.zero_velocity.size()) return false;
-  return d.tasks[task].task->setTarget(joints, d.zero_velocity.head(joints.size()));
+  return d.markSet(task, d.tasks[task].task->setTarget(joints, d.zero_velocity.head(joints.size())));
 }
 
 void WholeBodyController::setContacts(bool left, const Eigen::Isometry3d& world_T_left, bool right,
@@ -338,7 +376,13 @@ void WholeBodyController::setContacts(bool left, const Eigen::Isometry3d& world_
 }
 
 void WholeBodyController::Impl::evaluateTasks(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept {
-  for (auto& t : tasks) t.task->update(model, kin, q);
+  for (auto& t : tasks) {
+    if (!t.target_set) {  // never given a target: hold the value of this (the first) state
+      t.task->holdCurrent(model, kin, q);
+      t.target_set = true;
+    }
+    t.task->update(model, kin, q);
+  }
   for (int side = 0; side < 2; ++side) {
     kin.frameJacobian(model, foot_frame[side], Jc[side]);
     const Eigen::Isometry3d x = kin.framePose(model, foot_frame[side]);
@@ -418,14 +462,13 @@ bool WholeBodyController::Impl::solveLevel(Level& level) noexcept {
   }
   for (size_t a = 0; a < level.above.size(); ++a) {
     const auto& t = tasks[level.above[a]];
-    const Eigen::MatrixXd& J = t.task->jacobian();
-    for (int r = 0; r < t.rows; ++r) avals.segment(r * nv, nv) = J.row(r).transpose();
+    const int count = patternValues(*t.task, avals);
     if (t.enabled) {
       lo.head(t.rows) = t.achieved.array() - s.hierarchy_tolerance;
       hi.head(t.rows) = t.achieved.array() + s.hierarchy_tolerance;
-      level.sp.setConstraint(level.above_terms[a], avals.head(t.rows * nv), lo.head(t.rows), hi.head(t.rows));
+      level.sp.setConstraint(level.above_terms[a], avals.head(count), lo.head(t.rows), hi.head(t.rows));
     } else {
-      level.sp.setConstraint(level.above_terms[a], avals.head(t.rows * nv), lo1.head(t.rows), hi1.head(t.rows));
+      level.sp.setConstraint(level.above_terms[a], avals.head(count), lo1.head(t.rows), hi1.head(t.rows));
     }
   }
   const qp::Status st = level.solver->solve(level.sp.problem());

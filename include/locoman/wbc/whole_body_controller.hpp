@@ -11,6 +11,12 @@
 /// values that level achieved (within a small tolerance). Stance feet are equality constraints
 /// J_foot v = gain * error_foot (6 rows per foot in contact).
 ///
+/// The tasks are objects (task.hpp) made by type name from a TaskRegistry (task_registry.hpp: com, pose, position,
+/// orientation, height, posture, relative_position, joint, and any type a program registers); each declares its
+/// rows and Jacobian pattern at construction and fills its Jacobian, error and reference every tick. A selection
+/// pattern (posture, joint) goes onto the QP's diagonal; in a cascade a task's pattern is its rows' pattern in the
+/// levels below.
+///
 /// Lifecycle: construct (allocates, builds the QPs and their solvers), then every tick set targets and call
 /// step(), which is noexcept and allocation-free. A failed solve of the first level holds the last valid command
 /// (counted); a failed lower level keeps the solution of the level above (counted).
@@ -84,7 +90,8 @@ class WholeBodyController {
   [[nodiscard]] const Task& taskObject(int index) const noexcept;
 
   // Targets (allocation-free). Frames and velocities in world; orientations as world_R_frame. A setter that does
-  // not fit the task's type (or sizes that differ from its rows) changes nothing and returns false.
+  // not fit the task's type (or sizes that differ from its rows) changes nothing and returns false. A task that was
+  // never given a target holds the value of the state of its first step (Task::holdCurrent).
   void setEnabled(int task, bool enabled) noexcept;
   [[nodiscard]] bool enabled(int task) const noexcept;
   void setWeight(int task, double weight) noexcept;

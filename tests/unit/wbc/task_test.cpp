@@ -497,5 +497,38 @@ TEST_F(TaskTest, JointTaskAboveThePostureReachesItsTarget) {
   EXPECT_GT(run(false).norm(), 0.1);  // equal weights: half way
 }
 
+// A task never given a target holds the value of the first step's state (here the neck at 0.2 rad of yaw,
+// against a posture that wants 0.5): it does not pull towards a default of zero.
+TEST_F(TaskTest, ATaskWithoutATargetHoldsWhereItStarted) {
+  const auto& m = model();
+  ControllerSettings s;
+  TaskSettings neck;
+  neck.name = "neck";
+  neck.type = "joint";
+  neck.gain = 10.0;
+  neck.weight = 1.0;
+  neck.parameters.setStrings("joints", {"neck_yaw"});
+  TaskSettings posture;
+  posture.name = "posture";
+  posture.type = "posture";
+  posture.gain = 10.0;
+  posture.weight = 0.01;
+  s.tasks = {neck, posture};
+  WholeBodyController c(m, s);
+  auto kin = m.createData();
+  Eigen::VectorXd q = home();
+  const int yaw = m.jointIndex("neck_yaw");
+  q[7 + yaw] = 0.2;
+  const Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv());
+  kin.update(m, q, v);
+  c.setContacts(true, kin.framePose(m, m.frameId("l_sole")), true, kin.framePose(m, m.frameId("r_sole")));
+  Eigen::VectorXd joints = q.tail(m.nj());
+  joints[yaw] = 0.5;
+  c.setPostureTarget(c.taskIndex("posture"), joints);
+  for (int k = 0; k < 300; ++k) q = c.step(q, v).q_next;
+  // The weighted optimum of 1 (y - 0.2)^2 + 0.01 (y - 0.5)^2.
+  EXPECT_NEAR(q[7 + yaw], (0.2 + 0.01 * 0.5) / 1.01, 1e-4);
+}
+
 }  // namespace
 }  // namespace locoman::wbc
