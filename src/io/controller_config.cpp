@@ -163,8 +163,8 @@ wbc::ControllerSettings readControllerSettings(MapReader m, const model::RobotMo
   for (const auto& t : k.tasks) {
     if (registry.get(t.type).lowest_priority_only && t.priority != lowest) {
       MapReader tm = tasks.map(t.name);
-      throw tm.error("priority", "a " + t.type + " task spans every joint, so it must be in the lowest priority level (" +
-                                     std::to_string(lowest) + "), got " + std::to_string(t.priority));
+      throw tm.error("priority", "a " + t.type + " task spans every joint, so it must be in the lowest priority " +
+                                     "level (" + std::to_string(lowest) + "), got " + std::to_string(t.priority));
     }
   }
   m.finish();

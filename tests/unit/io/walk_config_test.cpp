@@ -127,7 +127,8 @@ TEST(WalkConfig, TaskTypeKeysAreCheckedThroughTheRegistry) {
   expectError(add("tt_same", box + ", relative_to: r_hand_dh_frame}"), "controller.tasks.box",
               "relative_to must differ from frame");
   expectError(add("tt_other", "lf: {type: pose, frame: l_sole, relative_to: r_sole, gain: 5.0, weight: 1.0}"),
-              "controller.tasks.lf.relative_to", "a pose task takes no 'relative_to' (a key of relative_position tasks");
+              "controller.tasks.lf.relative_to",
+              "a pose task takes no 'relative_to' (a key of relative_position tasks");
   expectError(add("tt_noframe", "c2: {type: com, frame: root_link, gain: 5.0, weight: 1.0}"),
               "controller.tasks.c2.frame", "a com task takes no 'frame'");
   expectError(add("tt_joint", "neck: {type: joint, joints: [neck_pitch, neck_rol], gain: 5.0, weight: 1.0}"),
