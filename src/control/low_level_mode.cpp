@@ -48,7 +48,7 @@ void LowLevelMode::configure(const Context& ctx, const LowLevelSettings& setting
     const auto& t = wbc.task(i);
     if (i == ctx.task_com || i == ctx.task_posture || i == ctx.task_foot[0] || i == ctx.task_foot[1]) continue;
     const bool cartesian = t.name == "head" || t.name == "left_hand" || t.name == "right_hand";
-    if (cartesian && t.type == wbc::TaskType::kPosition) {
+    if (cartesian && t.type == "position") {
       const std::string& want = t.name == "head"        ? robot.frames.head
                                 : t.name == "left_hand" ? robot.frames.left_hand
                                                         : robot.frames.right_hand;
@@ -61,13 +61,12 @@ void LowLevelMode::configure(const Context& ctx, const LowLevelSettings& setting
       if (t.name == "right_hand") task_hand_[1] = i;
       continue;
     }
-    if (t.type != wbc::TaskType::kOrientation && t.type != wbc::TaskType::kHeight &&
-        t.type != wbc::TaskType::kPosition && t.type != wbc::TaskType::kPose) {
-      throw std::invalid_argument("low-level mode: task '" + t.name + "' (" + wbc::toString(t.type) +
+    if (t.type != "orientation" && t.type != "height" && t.type != "position" && t.type != "pose") {
+      throw std::invalid_argument("low-level mode: task '" + t.name + "' (" + t.type +
                                   "): the mode drives com, posture, left_foot, right_foot, head, left_hand, "
                                   "right_hand; other tasks must be frame or height tasks");
     }
-    other_tasks_.push_back({i, t.type == wbc::TaskType::kHeight, Eigen::Matrix3d::Identity(), 0.0});
+    other_tasks_.push_back({i, t.type == "height", Eigen::Matrix3d::Identity(), 0.0});
   }
 }
 

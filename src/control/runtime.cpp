@@ -139,16 +139,16 @@ Runtime::Runtime(const model::RobotModel& model, const RuntimeSettings& settings
   ctx.task_foot[0] = d.wbc->taskIndex("left_foot");
   ctx.task_foot[1] = d.wbc->taskIndex("right_foot");
   ctx.task_posture = d.wbc->taskIndex("posture");
-  if (d.wbc->task(ctx.task_com).type != wbc::TaskType::kCom) {
+  if (d.wbc->task(ctx.task_com).type != "com") {
     throw std::invalid_argument("runtime: task 'com' must be of type com");
   }
-  if (d.wbc->task(ctx.task_posture).type != wbc::TaskType::kPosture) {
+  if (d.wbc->task(ctx.task_posture).type != "posture") {
     throw std::invalid_argument("runtime: task 'posture' must be of type posture");
   }
   for (int side = 0; side < 2; ++side) {
     const auto& t = d.wbc->task(ctx.task_foot[side]);
     const std::string& want = side == 0 ? settings.robot.frames.left_sole : settings.robot.frames.right_sole;
-    if (t.type != wbc::TaskType::kPose || t.frame != want) {
+    if (t.type != "pose" || t.frame != want) {
       throw std::invalid_argument("runtime: task '" + t.name + "' must be a pose task on frame '" + want + "'");
     }
   }

@@ -23,9 +23,9 @@ void referencesFromState(const wbc::WholeBodyController& controller, const model
     TaskTarget& target = out.tasks[static_cast<std::size_t>(i)];
     target.linear_velocity.setZero();
     target.angular_velocity.setZero();
-    if (t.type == wbc::TaskType::kCom) {
+    if (t.type == "com") {
       target.position = kin.com();
-    } else if (t.type != wbc::TaskType::kPosture && model.hasFrame(t.frame)) {
+    } else if (t.type != "posture" && model.hasFrame(t.frame)) {
       const Eigen::Isometry3d T = kin.framePose(model, model.frameId(t.frame));
       target.position = T.translation();
       target.rotation = T.linear();
@@ -69,23 +69,18 @@ void apply(const TaskReferences& refs, wbc::WholeBodyController& controller) noe
     const TaskTarget& t = refs.tasks[static_cast<std::size_t>(i)];
     controller.setEnabled(i, t.enabled);
     controller.setWeight(i, t.weight);
-    switch (controller.task(i).type) {
-      case wbc::TaskType::kCom:
-        controller.setComTarget(i, t.position, t.linear_velocity);
-        break;
-      case wbc::TaskType::kHeight:
-        controller.setHeightTarget(i, t.position.z(), t.linear_velocity.z());
-        break;
-      case wbc::TaskType::kPosture:
-        controller.setPostureTarget(i, refs.posture);
-        break;
-      default: {
-        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-        T.linear() = t.rotation;
-        T.translation() = t.position;
-        controller.setPoseTarget(i, T, t.linear_velocity, t.angular_velocity);
-        break;
-      }
+    const std::string& type = controller.task(i).type;
+    if (type == "com") {
+      controller.setComTarget(i, t.position, t.linear_velocity);
+    } else if (type == "height") {
+      controller.setHeightTarget(i, t.position.z(), t.linear_velocity.z());
+    } else if (type == "posture") {
+      controller.setPostureTarget(i, refs.posture);
+    } else {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = t.rotation;
+      T.translation() = t.position;
+      controller.setPoseTarget(i, T, t.linear_velocity, t.angular_velocity);
     }
   }
   controller.setContacts(refs.contact[0], refs.contact_pose[0], refs.contact[1], refs.contact_pose[1]);

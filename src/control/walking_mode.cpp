@@ -147,7 +147,7 @@ void WalkingMode::step(Context& ctx, const OperatorInput& input, const mocap::Hu
     TaskTarget& t = out.tasks[static_cast<std::size_t>(ft.task)];
     t.position = target.translation();
     t.rotation = target.linear();
-    const bool height = ctx.wbc.task(ft.task).type == wbc::TaskType::kHeight;
+    const bool height = ctx.wbc.task(ft.task).type == "height";
     t.linear_velocity = height ? Eigen::Vector3d::Zero() : w_vel;
     t.angular_velocity.setZero();
   }
