@@ -22,7 +22,7 @@ TEST(PickBox, DISABLED_Prototype) {
   const auto& model = *walk.robot.model;
   control::RuntimeSettings rs;
   rs.wbc = walk.settings.wbc;
-  auto add = [&](const char* name, wbc::TaskType type, const char* frame, double gain, double weight) {
+  auto add = [&](const char* name, const char* type, const char* frame, double gain, double weight) {
     wbc::TaskSettings t;
     t.name = name;
     t.type = type;
@@ -31,8 +31,8 @@ TEST(PickBox, DISABLED_Prototype) {
     t.weight = weight;
     rs.wbc.tasks.push_back(t);
   };
-  add("left_hand", wbc::TaskType::kPosition, "l_hand_dh_frame", 5.0, std::getenv("HANDW") ? std::atof(std::getenv("HANDW")) : 1.0);
-  add("right_hand", wbc::TaskType::kPosition, "r_hand_dh_frame", 5.0, std::getenv("HANDW") ? std::atof(std::getenv("HANDW")) : 1.0);
+  add("left_hand", "position", "l_hand_dh_frame", 5.0, std::getenv("HANDW") ? std::atof(std::getenv("HANDW")) : 1.0);
+  add("right_hand", "position", "r_hand_dh_frame", 5.0, std::getenv("HANDW") ? std::atof(std::getenv("HANDW")) : 1.0);
   rs.robot.frames = walk.settings.frames;
   rs.robot.sole = walk.settings.sole;
   rs.robot.home = walk.settings.home;
