@@ -106,6 +106,7 @@ class WalkingMode final : public ModeBase {
   Eigen::Isometry3d contact_pose_[2];
   struct FrameTask {
     int task = -1;
+    bool height = false;
     Eigen::Isometry3d walk_T_target = Eigen::Isometry3d::Identity();
   };
   std::vector<FrameTask> frame_tasks_;

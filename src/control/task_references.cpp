@@ -7,7 +7,13 @@ namespace locoman::control {
 
 void TaskReferences::resize(const wbc::WholeBodyController& controller, int nj) {
   tasks.assign(static_cast<std::size_t>(controller.numTasks()), TaskTarget{});
+  kinds.assign(static_cast<std::size_t>(controller.numTasks()), TargetKind::kFrame);
   for (int i = 0; i < controller.numTasks(); ++i) {
+    const std::string& type = controller.task(i).type;
+    kinds[static_cast<std::size_t>(i)] = type == "com"       ? TargetKind::kCom
+                                         : type == "height"  ? TargetKind::kHeight
+                                         : type == "posture" ? TargetKind::kPosture
+                                                             : TargetKind::kFrame;
     tasks[static_cast<std::size_t>(i)].enabled = controller.task(i).enabled;
     tasks[static_cast<std::size_t>(i)].weight = controller.task(i).weight;
   }
@@ -69,12 +75,13 @@ void apply(const TaskReferences& refs, wbc::WholeBodyController& controller) noe
     const TaskTarget& t = refs.tasks[static_cast<std::size_t>(i)];
     controller.setEnabled(i, t.enabled);
     controller.setWeight(i, t.weight);
-    const std::string& type = controller.task(i).type;
-    if (type == "com") {
+    const TargetKind kind = i < static_cast<int>(refs.kinds.size()) ? refs.kinds[static_cast<std::size_t>(i)]
+                                                                      : TargetKind::kFrame;
+    if (kind == TargetKind::kCom) {
       controller.setComTarget(i, t.position, t.linear_velocity);
-    } else if (type == "height") {
+    } else if (kind == TargetKind::kHeight) {
       controller.setHeightTarget(i, t.position.z(), t.linear_velocity.z());
-    } else if (type == "posture") {
+    } else if (kind == TargetKind::kPosture) {
       controller.setPostureTarget(i, refs.posture);
     } else {
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

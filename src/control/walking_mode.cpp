@@ -24,7 +24,7 @@ void WalkingMode::configure(const Context& ctx, const WalkingSettings& settings)
   stab_.configure(ss);
   for (int i = 0; i < ctx.wbc.numTasks(); ++i) {
     if (i == ctx.task_foot[0] || i == ctx.task_foot[1] || i == ctx.task_com || i == ctx.task_posture) continue;
-    frame_tasks_.push_back({i, Eigen::Isometry3d::Identity()});
+    frame_tasks_.push_back({i, ctx.wbc.task(i).type == "height", Eigen::Isometry3d::Identity()});
   }
   // The home posture on the ground: the walking CoM height, and the legs' home joints (the joint columns of the
   // soles' Jacobians).
@@ -147,8 +147,7 @@ void WalkingMode::step(Context& ctx, const OperatorInput& input, const mocap::Hu
     TaskTarget& t = out.tasks[static_cast<std::size_t>(ft.task)];
     t.position = target.translation();
     t.rotation = target.linear();
-    const bool height = ctx.wbc.task(ft.task).type == "height";
-    t.linear_velocity = height ? Eigen::Vector3d::Zero() : w_vel;
+    t.linear_velocity = ft.height ? Eigen::Vector3d::Zero() : w_vel;
     t.angular_velocity.setZero();
   }
   if (!ctx.settings.state_feedback && s_.anchor_to_feet) {

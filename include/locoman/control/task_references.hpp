@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <vector>
 
 #include "locoman/wbc/whole_body_controller.hpp"
@@ -25,8 +26,12 @@ struct TaskTarget {
   double weight = 1.0;  ///< the task's weight in its priority level (> 0)
 };
 
+/// \brief Which setter of the controller a task's target goes through (from the task's type, once at resize()).
+enum class TargetKind : std::uint8_t { kCom, kHeight, kPosture, kFrame };
+
 struct TaskReferences {
   std::vector<TaskTarget> tasks;       ///< one per controller task, in the controller's task order
+  std::vector<TargetKind> kinds;       ///< per task
   Eigen::VectorXd posture;             ///< nj, rad: the posture task's target
   bool contact[2] = {true, true};      ///< feet kept in contact (left, right)
   Eigen::Isometry3d contact_pose[2] = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};  ///< world_T_sole
