@@ -48,7 +48,9 @@ void LowLevelMode::configure(const Context& ctx, const LowLevelSettings& setting
     const auto& t = wbc.task(i);
     if (i == ctx.task_com || i == ctx.task_posture || i == ctx.task_foot[0] || i == ctx.task_foot[1]) continue;
     const bool cartesian = t.name == "head" || t.name == "left_hand" || t.name == "right_hand";
-    if (cartesian && t.type == "position") {
+    // A position task follows the retargeted point; a pose task too, its orientation held as entered (e.g. palms
+    // that keep facing each other for a grip).
+    if (cartesian && (t.type == "position" || t.type == "pose")) {
       const std::string& want = t.name == "head"        ? robot.frames.head
                                 : t.name == "left_hand" ? robot.frames.left_hand
                                                         : robot.frames.right_hand;
@@ -59,6 +61,17 @@ void LowLevelMode::configure(const Context& ctx, const LowLevelSettings& setting
       if (t.name == "head") task_head_ = i;
       if (t.name == "left_hand") task_hand_[0] = i;
       if (t.name == "right_hand") task_hand_[1] = i;
+      continue;
+    }
+    if (t.name == "hands" && t.type == "relative_position") {
+      if (t.frame != robot.frames.right_hand || t.parameters.string("relative_to") != robot.frames.left_hand ||
+          t.parameters.string("expressed_in", "relative_to") != "world") {
+        throw std::invalid_argument("low-level mode: task 'hands' must be the right hand ('" + robot.frames.right_hand +
+                                    "') relative to the left ('" + robot.frames.left_hand +
+                                    "') expressed_in world");
+      }
+      task_hands_ = i;
+      hands_weight_ = t.weight;
       continue;
     }
     if (t.type != "orientation" && t.type != "height" && t.type != "position" && t.type != "pose") {
@@ -103,6 +116,7 @@ void LowLevelMode::enter(Context& ctx, const TaskReferences& current) noexcept {
   tick_ = 0;
   stop_requested_ = false;
   holding_ = false;
+  grip_commanded_ = false;
   grip_ = 0.0;
   status_ = LowLevelStatus{};
 }
@@ -312,7 +326,8 @@ void LowLevelMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
     t.linear_velocity.setZero();
   }
   // The grip: the operator's hands close together hold something; the robot's hands then squeeze it.
-  if (s_.grip.enabled && human != nullptr && human->has_segment_poses) {
+  if (s_.grip.enabled && !s_.grip.from_hands) holding_ = grip_commanded_;
+  if (s_.grip.enabled && s_.grip.from_hands && human != nullptr && human->has_segment_poses) {
     const double d = (human->segment_position[static_cast<std::size_t>(mocap::Segment::kLeftHand)] -
                       human->segment_position[static_cast<std::size_t>(mocap::Segment::kRightHand)])
                          .norm();
@@ -326,20 +341,33 @@ void LowLevelMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
     grip_ = std::clamp(grip_ + (squeeze ? 1.0 : -1.0) * ctx.dt / s_.grip.ramp, 0.0, 1.0);
   }
   Eigen::Vector3d hand[2] = {waist + heading_ * r.left_hand, waist + heading_ * r.right_hand};
-  if (grip_ > 0.0) {
+  {
     const Eigen::Vector3d across = hand[1] - hand[0];
     const double n = across.norm();
-    if (n > 1e-6) {
+    if (!holding_ || grip_ <= 0.0) hold_width_ = n;
+    hold_width_ = std::min(hold_width_, n);
+    if (grip_ > 0.0 && n > 1e-6) {
       const Eigen::Vector3d u = across / n;
-      const double squeeze = retarget::minimumJerk(grip_) * s_.grip.squeeze;
-      hand[0] += squeeze * u;
-      hand[1] -= squeeze * u;
+      const Eigen::Vector3d mid = 0.5 * (hand[0] + hand[1]);
+      const double b = retarget::minimumJerk(grip_);
+      const double half = 0.5 * ((1.0 - b) * n + b * hold_width_) - b * s_.grip.squeeze;
+      hand[0] = mid - half * u;
+      hand[1] = mid + half * u;
     }
   }
   for (int side = 0; side < 2; ++side) {
     if (task_hand_[side] < 0) continue;
     TaskTarget& t = out.tasks[static_cast<std::size_t>(task_hand_[side])];
     t.position = hand[side];
+    t.linear_velocity.setZero();
+  }
+  if (task_hands_ >= 0) {
+    // While gripping, the hands keep their spacing relative to each other first (an arm at its reach limit would
+    // otherwise let the other palm move away from the object).
+    TaskTarget& t = out.tasks[static_cast<std::size_t>(task_hands_)];
+    t.enabled = grip_ > 0.0;
+    t.weight = std::max(1e-6, retarget::minimumJerk(grip_) * hands_weight_);
+    t.position = hand[1] - hand[0];
     t.linear_velocity.setZero();
   }
   for (const auto& ot : other_tasks_) {
@@ -382,8 +410,16 @@ Refusal LowLevelMode::mayLeave(const Context& ctx, Mode to) const noexcept {
     const Eigen::Vector2d rr = ctx.kin.framePose(ctx.model, ctx.sole[1]).translation().head<2>();
     Eigen::Vector2d o = Eigen::Vector2d::Zero();
     if (!retarget::comGroundOffset(ctx.kin.com().head<2>(), l, rr, o)) return Refusal::kComNotCentred;
-    const double tol = ctx.settings.switching.com_centred_tolerance;
-    if (std::abs(o.x() - 0.5) > tol || std::abs(o.y()) > tol) return Refusal::kComNotCentred;
+    if (std::abs(o.x() - 0.5) > ctx.settings.switching.com_centred_tolerance) return Refusal::kComNotCentred;
+    stabilizer::FootRectangle r = s_.foot;
+    r.margin = std::min(0.49 * std::min(r.length, r.width), ctx.settings.switching.com_support_margin);
+    stabilizer::SupportPolygon both;
+    const Eigen::Isometry3d L = ctx.kin.framePose(ctx.model, ctx.sole[0]);
+    const Eigen::Isometry3d R = ctx.kin.framePose(ctx.model, ctx.sole[1]);
+    if (!stabilizer::makeSupportPolygon(r, footPose(L), footPose(R), true, true, both) ||
+        !both.contains(ctx.kin.com().head<2>())) {
+      return Refusal::kComNotCentred;
+    }
   }
   return Refusal::kNone;
 }

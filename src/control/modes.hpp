@@ -129,6 +129,7 @@ class LowLevelMode final : public ModeBase {
   [[nodiscard]] Refusal mayLeave(const Context& ctx, Mode to) const noexcept override;
   void stop() noexcept override { stop_requested_ = true; }
   [[nodiscard]] bool finished(const Context& ctx) const noexcept override;
+  void grip(bool close) noexcept { grip_commanded_ = close; }
 
   [[nodiscard]] const retarget::Retargeter& retargeter() const noexcept { return retargeter_; }
   [[nodiscard]] const stabilizer::StabilizerCounters& stabilizerCounters() const noexcept { return stab_.counters(); }
@@ -149,6 +150,8 @@ class LowLevelMode final : public ModeBase {
   stabilizer::SupportPolygon polygon_, foot_polygon_;
   model::FrameId waist_ = -1;
   int task_head_ = -1, task_hand_[2] = {-1, -1};
+  int task_hands_ = -1;  // "hands": the right hand relative to the left (world axes), driven while gripping
+  double hands_weight_ = 1.0;
   struct OtherTask {
     int task = -1;
     bool height = false;
@@ -183,7 +186,9 @@ class LowLevelMode final : public ModeBase {
   double prev_com_z_ = 0.0;
   Eigen::VectorXd posture_target_;
   bool holding_ = false;
+  bool grip_commanded_ = false;
   double grip_ = 0.0;
+  double hold_width_ = 0.0;  // m: the smallest retargeted hand distance since the hold began
   LowLevelStatus status_;
 };
 

@@ -228,6 +228,9 @@ const RuntimeOutput& Runtime::step(const MeasuredState& measured, const Operator
       case EventType::kStop:
         d.modes[static_cast<int>(d.mode)]->stop();
         break;
+      case EventType::kGrip:
+        if (d.low_level) d.low_level->grip(e.grip);
+        break;
     }
   }
   if (!input.device_ok) d.modes[static_cast<int>(d.mode)]->stop();

@@ -135,6 +135,7 @@ void PlaybackSettings::validate() const {
 void SwitchSettings::validate() const {
   nonNegative(blend_time, "switching: blend_time (s)");
   positive(com_centred_tolerance, "switching: com_centred_tolerance");
+  nonNegative(com_support_margin, "switching: com_support_margin (m)");
   positive(stopped_com_velocity, "switching: stopped_com_velocity (m/s)");
 }
 

@@ -10,10 +10,11 @@ void TaskReferences::resize(const wbc::WholeBodyController& controller, int nj) 
   kinds.assign(static_cast<std::size_t>(controller.numTasks()), TargetKind::kFrame);
   for (int i = 0; i < controller.numTasks(); ++i) {
     const std::string& type = controller.task(i).type;
-    kinds[static_cast<std::size_t>(i)] = type == "com"       ? TargetKind::kCom
-                                         : type == "height"  ? TargetKind::kHeight
-                                         : type == "posture" ? TargetKind::kPosture
-                                                             : TargetKind::kFrame;
+    kinds[static_cast<std::size_t>(i)] = type == "com"                 ? TargetKind::kCom
+                                         : type == "height"            ? TargetKind::kHeight
+                                         : type == "posture"           ? TargetKind::kPosture
+                                         : type == "relative_position" ? TargetKind::kVector3
+                                                                       : TargetKind::kFrame;
     tasks[static_cast<std::size_t>(i)].enabled = controller.task(i).enabled;
     tasks[static_cast<std::size_t>(i)].weight = controller.task(i).weight;
   }
@@ -31,6 +32,8 @@ void referencesFromState(const wbc::WholeBodyController& controller, const model
     target.angular_velocity.setZero();
     if (t.type == "com") {
       target.position = kin.com();
+    } else if (t.type == "relative_position") {
+      // A vector target: left as it is (a mode sets it when it enables the task).
     } else if (t.type != "posture" && model.hasFrame(t.frame)) {
       const Eigen::Isometry3d T = kin.framePose(model, model.frameId(t.frame));
       target.position = T.translation();
@@ -83,6 +86,8 @@ void apply(const TaskReferences& refs, wbc::WholeBodyController& controller) noe
       controller.setHeightTarget(i, t.position.z(), t.linear_velocity.z());
     } else if (kind == TargetKind::kPosture) {
       controller.setPostureTarget(i, refs.posture);
+    } else if (kind == TargetKind::kVector3) {
+      controller.setTarget(i, t.position, t.linear_velocity);
     } else {
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
       T.linear() = t.rotation;

@@ -24,6 +24,7 @@ void WalkingMode::configure(const Context& ctx, const WalkingSettings& settings)
   stab_.configure(ss);
   for (int i = 0; i < ctx.wbc.numTasks(); ++i) {
     if (i == ctx.task_foot[0] || i == ctx.task_foot[1] || i == ctx.task_com || i == ctx.task_posture) continue;
+    if (ctx.wbc.task(i).type == "relative_position") continue;  // a body-relative target: kept as entered
     frame_tasks_.push_back({i, ctx.wbc.task(i).type == "height", Eigen::Isometry3d::Identity()});
   }
   // The home posture on the ground: the walking CoM height, and the legs' home joints (the joint columns of the
@@ -74,8 +75,11 @@ void WalkingMode::enter(Context& ctx, const TaskReferences& current) noexcept {
     planned_contact_[side] = true;
     touched_down_[side] = false;
   }
-  const TaskTarget& com = current.tasks[static_cast<std::size_t>(ctx.task_com)];
-  gait_.reset(initial_foot_[0], initial_foot_[1], com.position.head<2>(), ctx.t);
+  // The gait starts standing with its CoM at rest over the middle of its ZMP box (between the soles): the CoM the
+  // mode was entered with (the low-level mode's may be a few centimetres off, holding a box) is blended there by the
+  // switch; a LIP started off its box would first throw the CoM back towards it.
+  const Eigen::Vector2d mid = 0.5 * (initial_foot_[0].head<2>() + initial_foot_[1].head<2>());
+  gait_.reset(initial_foot_[0], initial_foot_[1], mid, ctx.t);
   ref_ = gait::GaitSample{};
   ref_.t = ctx.t;
   ref_.com = Eigen::Vector3d(gait_.stateX().com, gait_.stateY().com, s_.gait.com_height);

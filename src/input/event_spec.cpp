@@ -8,7 +8,8 @@ namespace locoman::input {
 
 namespace {
 
-constexpr std::string_view kExpected = "expected 'mode:<standing|walking|low_level>', 'primitive:<name>' or 'stop'";
+constexpr std::string_view kExpected =
+    "expected 'mode:<standing|walking|low_level>', 'primitive:<name>', 'grip:<close|open>' or 'stop'";
 
 std::string joined(const std::vector<std::string>& names) {
   std::string s;
@@ -46,6 +47,15 @@ bool parseEventSpec(std::string_view text, EventSpec& out, std::string& message)
     out.mode = mode;
     return true;
   }
+  if (kind == "grip") {
+    if (name != "close" && name != "open") {
+      message = "'" + std::string(text) + "': expected 'grip:close' or 'grip:open'";
+      return false;
+    }
+    out.type = control::EventType::kGrip;
+    out.grip = name == "close";
+    return true;
+  }
   if (kind == "primitive") {
     const bool valid = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
       return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
@@ -67,6 +77,7 @@ std::string toString(const EventSpec& spec) {
   switch (spec.type) {
     case control::EventType::kSwitchMode: return std::string("mode:") + control::toString(spec.mode);
     case control::EventType::kPlayPrimitive: return "primitive:" + spec.primitive;
+    case control::EventType::kGrip: return spec.grip ? "grip:close" : "grip:open";
     case control::EventType::kStop: return "stop";
   }
   return "unknown";
@@ -77,6 +88,7 @@ bool resolveEvent(const EventSpec& spec, const std::vector<std::string>& primiti
   out = control::Event{};
   out.type = spec.type;
   if (spec.type == control::EventType::kSwitchMode) out.mode = spec.mode;
+  if (spec.type == control::EventType::kGrip) out.grip = spec.grip;
   if (spec.type != control::EventType::kPlayPrimitive) return true;
   const auto it = std::find(primitives.begin(), primitives.end(), spec.primitive);
   if (it == primitives.end()) {
@@ -97,6 +109,7 @@ std::string describe(const control::Event& event, const std::vector<std::string>
         return "primitive:" + primitives[static_cast<size_t>(event.primitive)];
       }
       return "primitive:#" + std::to_string(event.primitive);
+    case control::EventType::kGrip: return event.grip ? "grip:close" : "grip:open";
     case control::EventType::kStop: return "stop";
   }
   return "unknown";

@@ -5,6 +5,7 @@
 #include <dart/collision/fcl/FCLCollisionDetector.hpp>
 #include <dart/constraint/ConstraintSolver.hpp>
 #include <dart/constraint/JointConstraint.hpp>
+#include <dart/constraint/WeldJointConstraint.hpp>
 #include <dart/dynamics/BodyNode.hpp>
 #include <dart/dynamics/BoxShape.hpp>
 #include <dart/dynamics/CapsuleShape.hpp>
@@ -144,6 +145,10 @@ struct Simulator::Impl {
   std::vector<dd::SkeletonPtr> objects;  // settings.objects order
   std::vector<dd::BodyNode*> grasp_body;  // settings.grasp_links order: the merged bodies
   std::vector<bool> grasp_touch;         // a contact with an object in the last step
+  std::vector<int> grasp_object;         // the object touched in the last step (-1: none)
+  std::shared_ptr<dart::constraint::WeldJointConstraint> weld;  // grasp_weld: the object held by the first link
+  int weld_object = -1;
+  double weld_release_time = 0.0;  // s the second grasp link has been off the welded object
   std::vector<double> grasp_untouched;   // s since the last one
   Eigen::VectorXd command, effort, vmax, efforts;
   std::vector<double> urdf_damping;
@@ -346,6 +351,7 @@ void Simulator::Impl::build() {
     }
   }
   grasp_touch.assign(grasp_body.size(), false);
+  grasp_object.assign(grasp_body.size(), -1);
   grasp_untouched.assign(grasp_body.size(), 1.0);
   servo_mode = s.servo == "all"           ? Mode::kAll
                : s.servo == "implicit_pd" ? Mode::kImplicitPd
@@ -502,7 +508,11 @@ void Simulator::reset(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
   d.contacts.grasp_force.assign(d.grasp_body.size(), 0.0);
   d.contacts.grasp_contact.assign(d.grasp_body.size(), false);
   std::fill(d.grasp_touch.begin(), d.grasp_touch.end(), false);
+  std::fill(d.grasp_object.begin(), d.grasp_object.end(), -1);
   std::fill(d.grasp_untouched.begin(), d.grasp_untouched.end(), 1.0);
+  if (d.weld) d.world->getConstraintSolver()->removeConstraint(d.weld);
+  d.weld.reset();
+  d.weld_object = -1;
   d.foot_touch[0] = d.foot_touch[1] = true;
   d.untouched[0] = d.untouched[1] = 0.0;
 }
@@ -626,6 +636,27 @@ void Simulator::step() noexcept {
     }
   }
   d.updateContacts();
+  // The weld of a grasp: made while the first two grasp links touch the same free object, released once the second
+  // one has been off it for 0.1 s.
+  if (d.s.grasp_weld && d.grasp_body.size() >= 2) {
+    if (!d.weld && d.grasp_object[0] >= 0 && d.grasp_object[0] == d.grasp_object[1] &&
+        d.s.objects[static_cast<std::size_t>(d.grasp_object[0])].mass > 0.0) {
+      d.weld_object = d.grasp_object[0];
+      d.weld = std::make_shared<dart::constraint::WeldJointConstraint>(
+          d.objects[static_cast<std::size_t>(d.weld_object)]->getRootBodyNode(), d.grasp_body[0]);
+      d.world->getConstraintSolver()->addConstraint(d.weld);
+      d.weld_release_time = 0.0;
+      ++d.contacts.welds;
+    } else if (d.weld) {
+      d.weld_release_time = d.grasp_object[1] == d.weld_object ? 0.0 : d.weld_release_time + dt;
+      if (d.weld_release_time >= 0.1 - 0.5 * dt) {
+        d.world->getConstraintSolver()->removeConstraint(d.weld);
+        d.weld.reset();
+        d.weld_object = -1;
+      }
+    }
+  }
+  d.contacts.welded_object = d.weld_object;
 }
 
 void Simulator::Impl::updateContacts() noexcept {
@@ -641,6 +672,7 @@ void Simulator::Impl::updateContacts() noexcept {
   c.num_contacts = 0;
   foot_touch[0] = foot_touch[1] = false;
   std::fill(grasp_touch.begin(), grasp_touch.end(), false);
+  std::fill(grasp_object.begin(), grasp_object.end(), -1);
   std::fill(c.grasp_force.begin(), c.grasp_force.end(), 0.0);
   const auto& result = world->getLastCollisionResult();
   for (std::size_t i = 0; i < result.getNumContacts(); ++i) {
@@ -655,6 +687,9 @@ void Simulator::Impl::updateContacts() noexcept {
       for (std::size_t k = 0; k < grasp_body.size(); ++k) {
         if (grasp_body[k] != body) continue;
         grasp_touch[k] = true;
+        for (std::size_t o = 0; o < objects.size(); ++o) {
+          if (other->getSkeleton() == objects[o]) grasp_object[k] = static_cast<int>(o);
+        }
         c.grasp_force[k] += std::abs(contact.force.dot(contact.normal));
       }
       continue;

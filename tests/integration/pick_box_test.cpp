@@ -31,8 +31,20 @@ TEST(PickBox, DISABLED_Prototype) {
     t.weight = weight;
     rs.wbc.tasks.push_back(t);
   };
-  add("left_hand", "position", "l_hand_dh_frame", 5.0, std::getenv("HANDW") ? std::atof(std::getenv("HANDW")) : 1.0);
-  add("right_hand", "position", "r_hand_dh_frame", 5.0, std::getenv("HANDW") ? std::atof(std::getenv("HANDW")) : 1.0);
+  add("left_hand", std::getenv("HANDPOSE") ? "pose" : "position", "l_hand_dh_frame", 5.0, std::getenv("HANDW") ? std::atof(std::getenv("HANDW")) : 1.0);
+  add("right_hand", std::getenv("HANDPOSE") ? "pose" : "position", "r_hand_dh_frame", 5.0, std::getenv("HANDW") ? std::atof(std::getenv("HANDW")) : 1.0);
+  if (std::getenv("HANDSREL")) {
+    wbc::TaskSettings t;
+    t.name = "hands";
+    t.type = "relative_position";
+    t.frame = "r_hand_dh_frame";
+    t.parameters.setString("relative_to", "l_hand_dh_frame");
+    t.parameters.setString("expressed_in", "world");
+    t.gain = 5.0;
+    t.weight = std::atof(std::getenv("HANDSREL"));
+    t.enabled = false;
+    rs.wbc.tasks.push_back(t);
+  }
   rs.robot.frames = walk.settings.frames;
   rs.robot.sole = walk.settings.sole;
   rs.robot.home = walk.settings.home;
@@ -52,12 +64,14 @@ TEST(PickBox, DISABLED_Prototype) {
   l.stabilizer_state = std::getenv("STABCMD") ? control::StabilizerState::kCommand : ret.settings.stabilizer_state;
   l.measured_velocity_filter = ret.settings.measured_velocity_filter;
   l.grip.enabled = true;
+  l.grip.release_distance = std::getenv("RELEASE") ? std::atof(std::getenv("RELEASE")) : 0.5;
   l.grip.squeeze = std::getenv("SQUEEZE") ? std::atof(std::getenv("SQUEEZE")) : 0.03;
   rs.low_level = l;
   LoopSettings ls;
   ls.sim = walk.settings.sim;
   ls.fall = walk.settings.fall;
   ls.sim.grasp_links = {"l_hand", "r_hand"};
+  ls.sim.grasp_weld = std::getenv("WELD") != nullptr;
   ls.sim.grasp_friction = std::getenv("HANDMU") ? std::atof(std::getenv("HANDMU")) : 0.0;
   ls.sim.grasp_effort_scale = std::getenv("GES") ? std::atof(std::getenv("GES")) : 0.2;
   const double bx = std::getenv("BOXX") ? std::atof(std::getenv("BOXX")) : 1.4;
@@ -67,7 +81,7 @@ TEST(PickBox, DISABLED_Prototype) {
     SceneBox stand;
     stand.name = "stand";
     const double bh0 = std::getenv("BOXH") ? std::atof(std::getenv("BOXH")) : 0.12;
-    stand.size = Eigen::Vector3d(0.1, 0.1, bz - 0.5 * bh0);
+    stand.size = Eigen::Vector3d(0.1, std::getenv("STANDW") ? std::atof(std::getenv("STANDW")) : 0.1, bz - 0.5 * bh0);
     const double by = std::getenv("BOXY") ? std::atof(std::getenv("BOXY")) : 0.0;
     stand.world_T_box.translation() = Eigen::Vector3d(bx, by, 0.5 * (bz - 0.5 * bh0));
     SceneBox box;
@@ -113,6 +127,12 @@ TEST(PickBox, DISABLED_Prototype) {
         held.t = tr;
         h = &held;
       }
+      const double gript = (std::getenv("GRIPT") ? std::atof(std::getenv("GRIPT")) : 2.6) * tscale;
+      static bool gripped = false;
+      if (!gripped && tr >= gript) {
+        in.push({control::EventType::kGrip, control::Mode::kStanding, -1, true});
+        gripped = true;
+      }
       while (tr >= 0 && next < samples.size() && samples[next].t <= tr && samples[next].t < cut) h = &samples[next++];
       if (tr > cut + 0.3) {
         in.push({control::EventType::kSwitchMode, control::Mode::kWalking, -1});
@@ -129,6 +149,14 @@ TEST(PickBox, DISABLED_Prototype) {
       std::vector<std::pair<double, int>> r;
       for (int j = 0; j < model.nj(); ++j) r.push_back({std::abs(sim.jointEfforts()[j]) / sim.effortLimit()[j], j});
       std::sort(r.rbegin(), r.rend());
+      {
+        const auto& refs = loop.runtime().references();
+        const auto& c = loop.runtime().controller();
+        const int li = c.taskIndex("left_hand"), ri = c.taskIndex("right_hand");
+        std::printf("   TGT t %.2f L %.3f %.3f %.3f R %.3f %.3f %.3f\n", loop.time(), refs.tasks[li].position.x(),
+                    refs.tasks[li].position.y(), refs.tasks[li].position.z(), refs.tasks[ri].position.x(),
+                    refs.tasks[ri].position.y(), refs.tasks[ri].position.z());
+      }
       std::printf("   EFF t %.2f", loop.time());
       for (int i = 0; i < 4; ++i) std::printf(" %s %.2f", model.jointNames()[r[i].second].c_str(), r[i].first);
       std::printf("\n");
@@ -155,7 +183,8 @@ TEST(PickBox, DISABLED_Prototype) {
                     W.linear()(0, 2), W.linear()(1, 2), W.linear()(2, 2));
       }
     }
-    if (k % 50 == 0) {
+    const int every = std::getenv("EVERY") ? std::atoi(std::getenv("EVERY")) : 50;
+    if (k % every == 0) {
       const auto& s = loop.sample();
       const auto& sim = loop.simulator();
       const Eigen::Vector3d L = sim.framePose("l_hand_dh_frame").translation();

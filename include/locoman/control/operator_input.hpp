@@ -28,12 +28,14 @@ enum class EventType : std::uint8_t {
   kSwitchMode,     ///< go to `mode` (walking, low_level, standing)
   kPlayPrimitive,  ///< play the primitive `primitive` (an index into the runtime's primitive list), from standing
   kStop,           ///< safe stop: the walking gait stops, the low-level mode returns home; the robot ends standing
+  kGrip,           ///< the operator's grip trigger: `grip` true closes the hands on what is between them, false opens
 };
 
 struct Event {
   EventType type = EventType::kStop;
   Mode mode = Mode::kStanding;  ///< kSwitchMode only
   int primitive = -1;           ///< kPlayPrimitive only
+  bool grip = false;            ///< kGrip only: close (true) or open (false)
 };
 
 /// \brief One tick's operator input.

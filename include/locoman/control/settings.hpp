@@ -91,11 +91,17 @@ struct SupportSettings {
 };
 
 /// \brief Holding an object between the hands: the operator's hands closer together than `hold_distance` (back
-/// beyond `release_distance`) hold something between them; the robot's hand targets then move towards each other by
-/// `squeeze` each (blended over `ramp`), so its palms press the object's sides (the squeeze force is bounded by the
-/// arms' servos, as a real arm's is by its torque limits).
+/// beyond `release_distance`) hold something between them. The robot's hand targets then keep the smallest
+/// distance they have had since the hold began (the object's width: the operator's hands drifting apart while they
+/// carry it no longer open the robot's) less `squeeze` on each side (blended over `ramp`), about the retargeted
+/// midpoint, so its palms press the object's sides (the squeeze force is bounded by the arms' servos, as a real
+/// arm's is by its torque limits).
 struct GripSettings {
   bool enabled = false;
+  /// Where the intent to hold comes from: the operator's grip events (Event kGrip, a trigger on the gamepad, a
+  /// timeline's `grip:close`; the default) or, `from_hands`, the operator's hand distance (hold_distance,
+  /// release_distance).
+  bool from_hands = false;
   double hold_distance = 0.40;     ///< m, the operator's hand segments
   double release_distance = 0.45;  ///< m
   double squeeze = 0.03;           ///< m per hand
@@ -106,9 +112,9 @@ struct GripSettings {
 /// \brief The low-level mode (retargeting -> support rule -> CoM stabiliser -> controller). Task names it drives:
 /// "com" (the stabilised CoM and the retargeted height), "left_foot" / "right_foot" (pose tasks on the soles,
 /// enabled while that foot is lifted), "posture" (the retargeted joints); "head", "left_hand", "right_hand" when
-/// present (position tasks: the retargeted Cartesian targets; an orientation task named "head" follows the
-/// operator's head orientation); every other orientation task keeps the target it had at the mode's entry, every
-/// other height task its entry height plus the retargeted waist-height change.
+/// present (position or pose tasks: the retargeted Cartesian targets, a pose task's orientation held as it was at
+/// the mode's entry); every other orientation task keeps the target it had at the mode's entry, every other height
+/// task its entry height plus the retargeted waist-height change.
 struct LowLevelSettings {
   retarget::RetargetSettings retarget;
   stabilizer::StabilizerSettings stabilizer;  ///< its dt must equal the controller's dt
@@ -152,9 +158,11 @@ struct PlaybackSettings {
 /// \brief Mode switches.
 struct SwitchSettings {
   double blend_time = 1.0;  ///< s: every switch blends all task references with min-jerk over this time
-  /// Leaving the low-level mode for walking: the measured CoM's normalised offset between the feet (o: 0 on the
-  /// left sole, 1 on the right) must be within this of 0.5, and its fore-aft offset f within it of 0.
+  /// Leaving the low-level mode for walking: the measured CoM's normalised lateral offset between the feet (o: 0 on
+  /// the left sole, 1 on the right) must be within this of 0.5, and its ground point inside the support polygon of
+  /// both feet shrunk by `com_support_margin`.
   double com_centred_tolerance = 0.15;
+  double com_support_margin = 0.02;  ///< m
   /// The gait counts as stopped for a switch once it stands and the measured CoM moves slower than this (m/s).
   double stopped_com_velocity = 0.05;
   void validate() const;

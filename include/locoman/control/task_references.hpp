@@ -27,7 +27,8 @@ struct TaskTarget {
 };
 
 /// \brief Which setter of the controller a task's target goes through (from the task's type, once at resize()).
-enum class TargetKind : std::uint8_t { kCom, kHeight, kPosture, kFrame };
+/// kVector3: a 3-row vector task (relative_position): `position` is its target, `linear_velocity` its feed-forward.
+enum class TargetKind : std::uint8_t { kCom, kHeight, kPosture, kFrame, kVector3 };
 
 struct TaskReferences {
   std::vector<TaskTarget> tasks;       ///< one per controller task, in the controller's task order

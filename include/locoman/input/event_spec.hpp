@@ -18,9 +18,11 @@ struct EventSpec {
   control::EventType type = control::EventType::kStop;
   control::Mode mode = control::Mode::kStanding;  ///< kSwitchMode: standing, walking or low_level
   std::string primitive;                          ///< kPlayPrimitive: the primitive's name
+  bool grip = false;                              ///< kGrip: close (true) or open
 };
 
-/// \brief Parses `mode:standing|walking|low_level`, `primitive:<name>` or `stop` (no spaces inside).
+/// \brief Parses `mode:standing|walking|low_level`, `primitive:<name>`, `grip:close`, `grip:open` or `stop` (no
+/// spaces inside).
 /// `mode:playback` is refused: a playback is started by naming its primitive. On failure returns false and sets
 /// `message` to what was expected and what was found.
 [[nodiscard]] bool parseEventSpec(std::string_view text, EventSpec& out, std::string& message);

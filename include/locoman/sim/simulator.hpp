@@ -115,6 +115,11 @@ struct SimulatorSettings {
   /// Coulomb coefficient of the grasp links' shapes (DART takes the smaller of two touching shapes' coefficients);
   /// 0: the robot's `friction`.
   double grasp_friction = 0.0;
+  /// With two grasp links or more: while the first two both touch the same free object, the object is welded to the
+  /// first one (a rigid attachment, DART's weld constraint); it is released once the second one has been off it for
+  /// 0.1 s. (The friction of two iCub palms pressing the sides of a box held it only for a second or two: the palms
+  /// sit at the arms' full reach, where the controller cannot keep squeezing as the operator lifts.)
+  bool grasp_weld = false;
   void validate() const;  ///< throws std::invalid_argument naming the bad field
 };
 
@@ -133,6 +138,8 @@ struct ContactState {
   /// whether it touches one.
   std::vector<double> grasp_force;
   std::vector<bool> grasp_contact;
+  int welded_object = -1;  ///< the object welded to the first grasp link (-1: none)
+  int welds = 0;           ///< welds made so far
   bool other_contact = false;             ///< a link other than the feet touches the ground (from its shapes)
   std::string other_link;                 ///< its name (setup-reserved; the first one found)
 };
