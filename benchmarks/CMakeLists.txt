@@ -24,7 +24,7 @@ locoman_set_warnings(gait_bench)
 
 add_executable(wbc_bench wbc_bench.cpp)
 target_include_directories(wbc_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(wbc_bench PRIVATE locoman_bench_reference locoman::wbc locoman::io locoman::gait locoman::sim locoman::mocap benchmark::benchmark)
+target_link_libraries(wbc_bench PRIVATE locoman_bench_reference locoman::wbc locoman::io locoman::experiment locoman::gait locoman::sim locoman::mocap benchmark::benchmark)
 target_compile_definitions(wbc_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(wbc_bench)
 

@@ -61,9 +61,9 @@ locoman_add_module(sim
   PRIVATE_DEPS dart)
 
 locoman_add_module(io
-  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp io/sim_settings_reader.cpp
-          io/controller_config.cpp io/retarget_sim_config.cpp io/gamepad_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim locoman::input
+  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/controller_config.cpp
+          io/gamepad_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::wbc locoman::input
   PRIVATE_DEPS yaml-cpp)
 
 # ---- input: operator input devices (gamepad mapping, SDL2 game controller, scripted timeline). No DART, no sim. ----
@@ -72,5 +72,12 @@ locoman_add_module(input
   SOURCES input/event_spec.cpp input/gamepad_mapping.cpp input/timeline.cpp input/sdl_gamepad.cpp
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS SDL2::SDL2)
+
+# Closed-loop experiment configurations: the simulator's settings, `sim walk`, `sim retarget` and `run` (io reads the
+# online stack's configurations and does not depend on the simulator; this module does).
+locoman_add_module(experiment
+  SOURCES experiment/sim_settings_reader.cpp experiment/walk_config.cpp experiment/retarget_sim_config.cpp
+  PUBLIC_DEPS locoman::io locoman::sim locoman::control
+  PRIVATE_DEPS yaml-cpp)
 
 add_subdirectory(apps)

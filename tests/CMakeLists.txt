@@ -24,7 +24,7 @@ locoman_add_test(model_test unit
   SOURCES unit/model/robot_model_test.cpp unit/model/jacobian_test.cpp unit/model/dynamics_test.cpp
           unit/model/bad_urdf_test.cpp unit/model/home_posture_test.cpp
   LIBS locoman::model locoman::io dart dart-utils-urdf)
-locoman_add_test(io_test unit SOURCES unit/io/robot_config_test.cpp unit/io/walk_config_test.cpp LIBS locoman::io)
+locoman_add_test(io_test unit SOURCES unit/io/robot_config_test.cpp unit/io/walk_config_test.cpp LIBS locoman::io locoman::experiment)
 locoman_add_test(rt_test rt SOURCES rt/kinematics_alloc_test.cpp LIBS locoman::io locoman::model)
 
 # The command line, end to end.
@@ -66,11 +66,11 @@ set_tests_properties(notebooks.execute PROPERTIES LABELS integration TIMEOUT 900
 
 # ---- wbc module ----
 locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp unit/wbc/task_test.cpp
-                 LIBS locoman::wbc locoman::io)
+                 LIBS locoman::wbc locoman::io locoman::experiment)
 
 # ---- sim module ----
-locoman_add_test(sim_test unit SOURCES unit/sim/simulator_test.cpp LIBS locoman::sim locoman::io)
-locoman_add_test(walking_sim_test integration SOURCES integration/walking_sim_test.cpp LIBS locoman::sim locoman::io)
+locoman_add_test(sim_test unit SOURCES unit/sim/simulator_test.cpp LIBS locoman::sim locoman::io locoman::experiment)
+locoman_add_test(walking_sim_test integration SOURCES integration/walking_sim_test.cpp LIBS locoman::sim locoman::io locoman::experiment)
 
 # ---- stabilizer module ----
 locoman_add_test(stabilizer_test unit SOURCES unit/stabilizer/support_polygon_test.cpp
@@ -79,7 +79,7 @@ locoman_add_test(stabilizer_test unit SOURCES unit/stabilizer/support_polygon_te
 # ---- retarget module (and its YAML reader in io) ----
 locoman_add_test(retarget_test unit SOURCES unit/retarget/joint_map_test.cpp unit/retarget/retargeter_test.cpp
                  unit/retarget/recordings_test.cpp unit/retarget/retarget_config_test.cpp
-                 LIBS locoman::retarget locoman::io)
+                 LIBS locoman::retarget locoman::io locoman::experiment)
 
 # ---- mocap module ----
 locoman_add_test(mocap_test unit
@@ -90,20 +90,20 @@ locoman_add_test(mocap_test unit
 # ---- the low-level mode in closed loop (retargeting + stabiliser + controller + DART), and its command line ----
 foreach(part 1 2)
   locoman_add_test(retarget_recordings_${part}_test integration SOURCES integration/retarget_recordings_test.cpp
-                   LIBS locoman::sim locoman::io)
+                   LIBS locoman::sim locoman::io locoman::experiment)
   target_compile_definitions(retarget_recordings_${part}_test PRIVATE LOCOMAN_RECORDINGS_PART=${part})
 endforeach()
-locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io)
+locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io locoman::experiment)
 locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_test.cpp LIBS locoman::mocap)
 target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_cli_test locoman)
-locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)
+locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io locoman::experiment)
 
 # ---- the multi-mode runtime: the paper's experiment ----
-locoman_add_test(pick_box_test integration SOURCES integration/pick_box_test.cpp LIBS locoman::sim locoman::io)
+locoman_add_test(pick_box_test integration SOURCES integration/pick_box_test.cpp LIBS locoman::sim locoman::io locoman::experiment)
 # ---- input module (gamepad mapping, scripted timeline, SDL2 game controller) and its YAML reader in io ----
 locoman_add_test(input_test unit SOURCES unit/input/gamepad_mapping_test.cpp unit/input/timeline_test.cpp
-                 unit/input/gamepad_config_test.cpp LIBS locoman::input locoman::io)
+                 unit/input/gamepad_config_test.cpp LIBS locoman::input locoman::io locoman::experiment)
 find_package(SDL2 REQUIRED CONFIG)  # the test drives SDL's virtual joystick itself
 locoman_add_test(sdl_gamepad_test integration SOURCES integration/sdl_gamepad_test.cpp
                  LIBS locoman::input locoman::io SDL2::SDL2)

@@ -2,7 +2,7 @@ add_executable(locoman main.cpp model_commands.cpp qp_commands.cpp gait_commands
                sim_commands.cpp sim_retarget_commands.cpp)
 target_sources(locoman PRIVATE gamepad_commands.cpp)
 target_include_directories(locoman PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(locoman PRIVATE locoman::io locoman::model locoman::qp locoman::gait locoman::mocap locoman::sim
+target_link_libraries(locoman PRIVATE locoman::io locoman::experiment locoman::model locoman::qp locoman::gait locoman::mocap locoman::sim
                       CLI11::CLI11)
 target_link_libraries(locoman PRIVATE locoman::input)
 locoman_set_warnings(locoman)

@@ -10,7 +10,7 @@
 #include "apps/sim_csv.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/io/gait_config.hpp"
-#include "locoman/io/walk_config.hpp"
+#include "locoman/experiment/walk_config.hpp"
 #include "locoman/sim/walking.hpp"
 
 namespace locoman::apps {

@@ -14,7 +14,7 @@
 #include "apps/commands.hpp"
 #include "apps/sim_csv.hpp"
 #include "locoman/core/error.hpp"
-#include "locoman/io/retarget_sim_config.hpp"
+#include "locoman/experiment/retarget_sim_config.hpp"
 #include "locoman/mocap/bvh_reader.hpp"
 #include "locoman/mocap/mvnx_reader.hpp"
 #include "locoman/mocap/mxtp_network.hpp"

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "locoman/io/retarget_sim_config.hpp"
-#include "locoman/io/walk_config.hpp"
+#include "locoman/experiment/retarget_sim_config.hpp"
+#include "locoman/experiment/walk_config.hpp"
 #include "locoman/mocap/recording.hpp"
 #include "locoman/sim/loop.hpp"
 #include "locoman/sim/retargeting.hpp"

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "locoman/io/retarget_sim_config.hpp"
+#include "locoman/experiment/retarget_sim_config.hpp"
 #include "locoman/mocap/recording.hpp"
 #include "locoman/sim/retargeting.hpp"
 #include "test_paths.hpp"

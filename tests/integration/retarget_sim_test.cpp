@@ -16,7 +16,7 @@
 
 #include "alloc_counter.hpp"
 #include "locoman/core/error.hpp"
-#include "locoman/io/retarget_sim_config.hpp"
+#include "locoman/experiment/retarget_sim_config.hpp"
 #include "locoman/mocap/mxtp_network.hpp"
 #include "locoman/mocap/recording.hpp"
 #include "locoman/sim/retargeting.hpp"

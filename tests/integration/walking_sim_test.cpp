@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "locoman/io/walk_config.hpp"
+#include "locoman/experiment/walk_config.hpp"
 #include "../support/test_paths.hpp"
 
 namespace locoman::sim {

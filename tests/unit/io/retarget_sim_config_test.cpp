@@ -10,7 +10,7 @@
 #include <string>
 
 #include "locoman/core/error.hpp"
-#include "locoman/io/retarget_sim_config.hpp"
+#include "locoman/experiment/retarget_sim_config.hpp"
 #include "test_paths.hpp"
 
 namespace locoman::io {

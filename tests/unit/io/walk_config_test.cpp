@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "locoman/core/error.hpp"
-#include "locoman/io/walk_config.hpp"
+#include "locoman/experiment/walk_config.hpp"
 #include "test_paths.hpp"
 
 namespace locoman::io {

@@ -1,4 +1,4 @@
-#include "locoman/io/walk_config.hpp"
+#include "locoman/experiment/walk_config.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "io/controller_config.hpp"
-#include "io/sim_settings_reader.hpp"
+#include "experiment/sim_settings_reader.hpp"
 #include "io/yaml_reader.hpp"
 #include "locoman/core/error.hpp"
 

@@ -1,4 +1,4 @@
-#include "io/sim_settings_reader.hpp"
+#include "experiment/sim_settings_reader.hpp"
 
 #include <algorithm>
 #include <stdexcept>

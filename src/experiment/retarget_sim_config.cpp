@@ -1,10 +1,10 @@
-#include "locoman/io/retarget_sim_config.hpp"
+#include "locoman/experiment/retarget_sim_config.hpp"
 
 #include <filesystem>
 #include <stdexcept>
 
 #include "io/controller_config.hpp"
-#include "io/sim_settings_reader.hpp"
+#include "experiment/sim_settings_reader.hpp"
 #include "io/yaml_reader.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/io/retarget_config.hpp"
