@@ -43,7 +43,7 @@ locoman_add_module(retarget
   PUBLIC_DEPS locoman::model)
 
 locoman_add_module(mocap
-  SOURCES mocap/recording.cpp mocap/mvnx_reader.cpp mocap/bvh_reader.cpp mocap/mxtp.cpp mocap/mxtp_network.cpp
+  SOURCES mocap/recording.cpp mocap/any_recording.cpp mocap/mvnx_reader.cpp mocap/bvh_reader.cpp mocap/mxtp.cpp mocap/mxtp_network.cpp
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS PkgConfig::TINYXML2)
 
@@ -76,8 +76,9 @@ locoman_add_module(input
 # Closed-loop experiment configurations: the simulator's settings, `sim walk`, `sim retarget` and `run` (io reads the
 # online stack's configurations and does not depend on the simulator; this module does).
 locoman_add_module(experiment
-  SOURCES experiment/sim_settings_reader.cpp experiment/walk_config.cpp experiment/retarget_sim_config.cpp
-  PUBLIC_DEPS locoman::io locoman::sim locoman::control
+  SOURCES experiment/sim_settings_reader.cpp experiment/mode_readers.cpp experiment/walk_config.cpp experiment/retarget_sim_config.cpp
+          experiment/run_config.cpp experiment/run.cpp
+  PUBLIC_DEPS locoman::io locoman::sim locoman::control locoman::input locoman::mocap
   PRIVATE_DEPS yaml-cpp)
 
 add_subdirectory(apps)

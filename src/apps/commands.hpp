@@ -27,5 +27,7 @@ void addTeleopCommands(CLI::App& app, Job& job);
 void addSimRetargetCommands(CLI::App& app, Job& job);
 /// \brief `locoman gamepad` (lists SDL's controllers, prints the mapped operator input live).
 void addGamepadCommands(CLI::App& app, Job& job);
+/// \brief `locoman run SPEC` (the multi-mode runtime in closed loop with a scripted operator and a scene).
+void addRunCommands(CLI::App& app, Job& job);
 
 }  // namespace locoman::apps

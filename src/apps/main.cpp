@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   addSimCommands(app, job);
   addSimRetargetCommands(app, job);  // adds `retarget` to the `sim` parent created above, and `teleop`
   addGamepadCommands(app, job);
+  addRunCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -38,27 +38,7 @@ struct RetargetOptions {
 };
 
 std::vector<mocap::HumanSample> loadSamples(const std::string& recording, int take) {
-  const fs::path path(recording);
-  std::vector<mocap::HumanSample> samples;
-  if (fs::is_directory(path)) {
-    samples = mocap::readRecording(path, take).samples;
-  } else {
-    std::string ext = path.extension().string();
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (ext == ".mvnx") {
-      samples = mocap::readMvnx(path).frames;
-    } else if (ext == ".bvh") {
-      const mocap::BvhMotion m = mocap::readBvh(path);
-      samples = mocap::toHumanSamples(m, mocap::BvhConversion{});
-    } else {
-      throw ParseError(recording, 0,
-                       "unknown recording kind: expected a folder of Xsens YARP logs, a .mvnx or a .bvh file");
-    }
-  }
-  if (samples.empty()) throw ParseError(recording, 0, "the recording has no samples");
-  const double t0 = samples.front().t;
-  for (auto& s : samples) s.t -= t0;
-  return samples;
+  return mocap::readHumanMotion(recording, take);
 }
 
 const char* kExtraHeader = ",com_retarget_x,com_retarget_y,zmp_unstabilised_x,zmp_unstabilised_y\n";

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "io/controller_config.hpp"
+#include "experiment/mode_readers.hpp"
 #include "experiment/sim_settings_reader.hpp"
 #include "io/yaml_reader.hpp"
 #include "locoman/core/error.hpp"
@@ -18,11 +19,6 @@ namespace {
 std::string resolve(const std::string& base_file, const std::string& rel) {
   const fs::path p(rel);
   return (p.is_absolute() ? p : fs::path(base_file).parent_path() / p).lexically_normal().string();
-}
-
-Eigen::Vector2d vector2(MapReader& m, const std::string& key) {
-  const std::vector<double> v = m.numberList(key, 2);
-  return {v[0], v[1]};
 }
 
 }  // namespace
@@ -55,71 +51,20 @@ RetargetSimConfig loadRetargetSimConfig(const std::string& path) {
   }
   double foot_margin = 0.0;
   {
-    MapReader m = root.map("stabilizer");
-    auto& st = s.stabilizer;
-    st.com_height = m.positive("com_height");
-    st.gravity = m.positive("gravity");
-    const std::string variable = m.string("variable");
-    if (!stabilizer::parseVariable(variable, st.variable)) {
-      throw m.error("variable", "expected zmp or zmp_velocity, got '" + variable + "'");
-    }
-    const std::string constraint = m.string("constraint");
-    if (!stabilizer::parseSupportConstraint(constraint, st.constraint)) {
-      throw m.error("constraint", "expected polygon or bounding_box, got '" + constraint + "'");
-    }
-    st.regularisation = vector2(m, "regularisation");
-    st.velocity_regularisation = vector2(m, "velocity_regularisation");
-    st.position_gain = m.number("position_gain");
-    if (st.position_gain < 0.0) throw m.error("position_gain", "expected a number >= 0");
-    st.solver = m.string("solver");
-    st.max_iterations = m.integer("max_iterations");
-    if (st.max_iterations < 1) throw m.error("max_iterations", "expected an integer >= 1");
-    const std::string state = m.string("state");
-    if (!sim::parseStabilizerState(state, s.stabilizer_state)) {
-      throw m.error("state", "expected measured or command, got '" + state + "'");
-    }
-    s.measured_velocity_filter = m.number("measured_velocity_filter");
-    if (s.measured_velocity_filter < 0.0) throw m.error("measured_velocity_filter", "expected a number >= 0");
-    foot_margin = m.number("foot_margin");
-    if (foot_margin < 0.0) throw m.error("foot_margin", "expected a number >= 0");
-    s.acceleration_filter = m.number("acceleration_filter");
-    if (s.acceleration_filter < 0.0) throw m.error("acceleration_filter", "expected a number >= 0");
-    m.finish();
+    control::LowLevelSettings l;
+    foot_margin = detail::readLowLevelStabilizer(root.map("stabilizer"), l);
+    s.stabilizer = l.stabilizer;
+    s.stabilizer_state = l.stabilizer_state;
+    s.measured_velocity_filter = l.measured_velocity_filter;
+    s.acceleration_filter = l.acceleration_filter;
   }
+  detail::readSupport(root.map("support"), s.support);
   {
-    MapReader m = root.map("support");
-    auto& sp = s.support;
-    const std::string source = m.string("source");
-    if (!sim::parseSupportSource(source, sp.source)) {
-      throw m.error("source", "expected auto, contacts or heights, got '" + source + "'");
-    }
-    sp.lift_height = m.positive("lift_height");
-    sp.land_height = m.positive("land_height");
-    if (sp.land_height >= sp.lift_height) {
-      throw m.error("land_height", "expected a height below lift_height (" + std::to_string(sp.lift_height) + " m)");
-    }
-    sp.com_margin = m.number("com_margin");
-    if (sp.com_margin < 0.0) throw m.error("com_margin", "expected a number >= 0");
-    sp.max_lift = m.positive("max_lift");
-    sp.lift_velocity = m.positive("lift_velocity");
-    sp.unload_offset = m.number("unload_offset");
-    sp.reload_offset = m.number("reload_offset");
-    if (!(sp.unload_offset < sp.reload_offset) || !(sp.reload_offset < 0.5)) {
-      throw m.error("reload_offset", "expected unload_offset < reload_offset < 0.5");
-    }
-    sp.min_lift = m.number("min_lift");
-    if (sp.min_lift < 0.0 || sp.min_lift > sp.max_lift) throw m.error("min_lift", "expected a number in [0, max_lift]");
-    m.finish();
-  }
-  {
-    MapReader m = root.map("com");
-    s.com_height_from_waist = m.number("height_from_waist");
-    s.com_height_offset = m.number("height_offset");
-    s.com_offset_limit = m.number("offset_limit");
-    if (s.com_offset_limit < 0.0 || s.com_offset_limit >= 0.5) {
-      throw m.error("offset_limit", "expected a number in [0, 0.5)");
-    }
-    m.finish();
+    control::LowLevelSettings l;
+    detail::readLowLevelCom(root.map("com"), l);
+    s.com_height_from_waist = l.com_height_from_waist;
+    s.com_height_offset = l.com_height_offset;
+    s.com_offset_limit = l.com_offset_limit;
   }
   s.wbc = detail::readControllerSettings(root.map("controller"), *c.robot.model);
   {

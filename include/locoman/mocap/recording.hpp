@@ -99,3 +99,11 @@ struct RawStream {
 [[nodiscard]] RawStream readStreamLog(const std::filesystem::path& file, int values_per_line);
 
 }  // namespace locoman::mocap
+
+namespace locoman::mocap {
+
+/// \brief The samples of any supported recording, t from 0: an Xsens YARP-log folder (its take), an `.mvnx` or a
+/// `.bvh` file (by extension). Throws ParseError (unknown kind, no samples, or the reader's own errors).
+[[nodiscard]] std::vector<HumanSample> readHumanMotion(const std::string& path, int take = 0);
+
+}  // namespace locoman::mocap
