@@ -16,6 +16,7 @@ find_path(LOCOMAN_SUITESPARSE_INCLUDE_DIR ldl.h PATH_SUFFIXES suitesparse REQUIR
 locoman_add_module(qp
   SOURCES qp/problem.cpp qp/builder.cpp qp/ipm_solver.cpp qp/qps_reader.cpp qp/ipopt_solver.cpp qp/nlopt_solver.cpp
           qp/active_set_solver.cpp qp/solver_registry.cpp
+          qp/nlp.cpp qp/nlp_ipopt.cpp qp/nlp_nlopt.cpp
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS ${LOCOMAN_LDL_LIBRARY} ${LOCOMAN_AMD_LIBRARY} ${LOCOMAN_SUITESPARSECONFIG_LIBRARY}
                PkgConfig::IPOPT NLopt::nlopt)
@@ -60,10 +61,28 @@ locoman_add_module(sim
               locoman::control
   PRIVATE_DEPS dart)
 
+# Pre-optimised trajectories: the file format, its splines and the online player (no DART, Ipopt or NLopt).
+locoman_add_module(trajectory
+  SOURCES trajectory/trajectory.cpp trajectory/spline.cpp trajectory/player.cpp
+  PUBLIC_DEPS locoman::core Eigen3::Eigen)
+
+# Offline whole-body trajectory optimisation (collocation NLP, Ipopt through the qp module's NLP layer).
+find_package(OpenSSL REQUIRED)
+locoman_add_module(offline
+  SOURCES offline/motion.cpp offline/plan.cpp offline/collocation.cpp offline/optimiser.cpp
+  PUBLIC_DEPS locoman::model locoman::qp locoman::trajectory
+  PRIVATE_DEPS locoman::wbc dart OpenSSL::Crypto)
+
+# The independent checker of trajectory files: no optimiser code (DART dynamics and FCL, the qp module's solver).
+locoman_add_module(verify
+  SOURCES verify/trajectory_checker.cpp
+  PUBLIC_DEPS locoman::model locoman::trajectory
+  PRIVATE_DEPS locoman::qp dart PkgConfig::TINYXML2 OpenSSL::Crypto)
+
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/controller_config.cpp
-          io/gamepad_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::wbc locoman::input
+          io/gamepad_config.cpp io/motion_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::wbc locoman::input locoman::offline
   PRIVATE_DEPS yaml-cpp)
 
 # ---- input: operator input devices (gamepad mapping, SDL2 game controller, scripted timeline). No DART, no sim. ----

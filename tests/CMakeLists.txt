@@ -110,3 +110,17 @@ locoman_add_test(sdl_gamepad_test integration SOURCES integration/sdl_gamepad_te
 add_test(NAME cli.gamepad COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/gamepad_cli_work -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/gamepad_cli_test.cmake)
 set_tests_properties(cli.gamepad PROPERTIES LABELS integration)
+
+# ---- NLP description layer (qp module) and the offline trajectory optimisation ----
+locoman_add_test(qp_nlp_test unit SOURCES unit/qp/nlp_test.cpp LIBS locoman::qp)
+locoman_add_test(offline_test unit SOURCES unit/offline/collocation_test.cpp unit/offline/motion_spec_test.cpp
+                 LIBS locoman::offline locoman::io)
+# The trajectory library (file format, splines, player): linked alone, it needs neither DART nor Ipopt nor NLopt.
+locoman_add_test(trajectory_test unit SOURCES unit/trajectory/trajectory_test.cpp LIBS locoman::trajectory)
+locoman_add_test(trajectory_rt_test rt SOURCES rt/player_alloc_test.cpp LIBS locoman::trajectory)
+# The committed trajectories: not stale, converged, passing the independent checker (and its control cases).
+locoman_add_test(trajectories_test integration SOURCES integration/trajectories_test.cpp
+                 LIBS locoman::verify locoman::offline locoman::io)
+locoman_add_test(offline_cli_test integration SOURCES integration/offline_cli_test.cpp LIBS)
+target_compile_definitions(offline_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
+add_dependencies(offline_cli_test locoman)

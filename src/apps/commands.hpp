@@ -29,5 +29,7 @@ void addSimRetargetCommands(CLI::App& app, Job& job);
 void addGamepadCommands(CLI::App& app, Job& job);
 /// \brief `locoman run SPEC` (the multi-mode runtime in closed loop with a scripted operator and a scene).
 void addRunCommands(CLI::App& app, Job& job);
+/// \brief `locoman optimise` (offline trajectory optimisation) and `locoman check` (the independent checker).
+void addOfflineCommands(CLI::App& app, Job& job);
 
 }  // namespace locoman::apps

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   addSimRetargetCommands(app, job);  // adds `retarget` to the `sim` parent created above, and `teleop`
   addGamepadCommands(app, job);
   addRunCommands(app, job);
+  addOfflineCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
