@@ -52,8 +52,8 @@ locoman_add_module(mocap
 # no YAML).
 locoman_add_module(control
   SOURCES control/settings.cpp control/task_references.cpp control/standing_mode.cpp control/walking_mode.cpp
-          control/low_level_mode.cpp control/runtime.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer)
+          control/low_level_mode.cpp control/playback_mode.cpp control/runtime.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::trajectory)
 
 locoman_add_module(sim
   SOURCES sim/simulator.cpp sim/closed_loop.cpp sim/loop.cpp sim/walking.cpp sim/retargeting.cpp

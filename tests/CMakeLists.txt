@@ -124,3 +124,5 @@ locoman_add_test(trajectories_test integration SOURCES integration/trajectories_
 locoman_add_test(offline_cli_test integration SOURCES integration/offline_cli_test.cpp LIBS)
 target_compile_definitions(offline_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(offline_cli_test locoman)
+locoman_add_test(pick_box_debug integration SOURCES integration/pick_box_debug.cpp LIBS locoman::experiment)
+locoman_add_test(runtime_test integration SOURCES integration/runtime_test.cpp LIBS locoman::experiment)

@@ -5,12 +5,12 @@
 # to this file.
 schema_version: 1
 robot: robot.yaml
-duration: 32.0                     # s simulated
+duration: 39.0                     # s simulated
 timeline: commands/pick_box.csv    # the scripted operator: t, vx, vy, omega, event (mode:..., grip:..., stop)
 mocap:                             # the operator's stream: a recording played on the run's clock
   recording: ../../data/xsens_recordings/N-box
   take: 0
-  start: 14.0                      # s: the recording's first sample; the operator stands still for lead_in before
+  start: 21.0                      # s: the recording's first sample; the operator stands still for lead_in before
   lead_in: 3.0                     # s: the retargeter's 3 s approach ends before the operator moves
   rate: 0.5                        # the operator at half speed: at full speed the squat pitches the ZMP out of
                                    # iCub's feet (docs/multi_mode.md)
@@ -58,6 +58,12 @@ runtime:                           # include/locoman/control/runtime.hpp and set
     gait: ismpc.yaml
     anchor_to_feet: true
     early_touchdown: true
+  playback:                        # pre-optimised task trajectories (`locoman optimise`), by name for buttons
+    ramp_in: 0.5                   # s: min-jerk from the references in force to the trajectory's first sample
+    primitives:
+      foot_spread_left: ../../trajectories/icub/foot_spread_left
+      foot_spread_right: ../../trajectories/icub/foot_spread_right
+      return_home_left: ../../trajectories/icub/return_home_left
   low_level:
     retargeting: retargeting.yaml
     stabilizer:
@@ -112,8 +118,8 @@ simulation:
   servo_saturation: true
   joint_damping: 0.0
   objects:                         # boxes in the world (optional); mass 0: fixed
-    - {name: stand, size: [0.1, 0.3, 0.44], mass: 0.0, position: [1.09, 0.0, 0.22]}
-    - {name: box, size: [0.08, 0.16, 0.12], mass: 0.3, position: [1.09, 0.0, 0.50]}
+    - {name: stand, size: [0.1, 0.3, 0.44], mass: 0.0, position: [1.09, 0.03, 0.22]}
+    - {name: box, size: [0.08, 0.16, 0.12], mass: 0.3, position: [1.09, 0.03, 0.50]}
   grasp_links: [l_hand, r_hand]    # the palms collide with the objects (the other links pass through them)
   grasp_effort_scale: 0.2          # the grasping arms' servos are bounded by 20 % of their effort limits
   grasp_friction: 0.6              # palm friction (DART takes the smaller coefficient of two shapes)

@@ -13,6 +13,7 @@
 #include "locoman/retarget/retargeter.hpp"
 #include "locoman/stabilizer/com_stabilizer.hpp"
 #include "locoman/stabilizer/support_polygon.hpp"
+#include "locoman/trajectory/player.hpp"
 #include "locoman/wbc/whole_body_controller.hpp"
 
 namespace locoman::control::detail {
@@ -190,6 +191,44 @@ class LowLevelMode final : public ModeBase {
   double grip_ = 0.0;
   double hold_width_ = 0.0;  // m: the smallest retargeted hand distance since the hold began
   LowLevelStatus status_;
+};
+
+/// \brief A pre-optimised trajectory replayed: its CoM, feet (stance soles as contacts, a swinging sole as a pose
+/// target), posture and, for every other frame task, the frame's pose in the trajectory's configuration; aligned in the
+/// ground plane onto the feet it starts from, after a min-jerk ramp-in from the references in force.
+class PlaybackMode final : public ModeBase {
+ public:
+  void configure(const Context& ctx, const PlaybackSettings& settings);
+  /// \brief The primitive the next enter() plays (index into the settings' primitives).
+  [[nodiscard]] bool select(int primitive) noexcept;
+  void enter(Context& ctx, const TaskReferences& current) noexcept override;
+  void step(Context& ctx, const OperatorInput& input, const mocap::HumanSample* mocap,
+            TaskReferences& out) noexcept override;
+  [[nodiscard]] Refusal mayLeave(const Context& ctx, Mode to) const noexcept override;
+  void stop() noexcept override { stop_requested_ = true; }
+  [[nodiscard]] bool finished(const Context& ctx) const noexcept override;
+  [[nodiscard]] int numPrimitives() const noexcept { return static_cast<int>(players_.size()); }
+  [[nodiscard]] const std::string& name(int i) const noexcept { return names_[static_cast<std::size_t>(i)]; }
+  [[nodiscard]] int active() const noexcept { return active_; }
+  [[nodiscard]] const trajectory::Reference* reference() const noexcept { return ref_; }
+
+ private:
+  PlaybackSettings s_;
+  std::vector<std::unique_ptr<trajectory::TrajectoryPlayer>> players_;
+  std::vector<std::string> names_;
+  int selected_ = -1, active_ = -1;
+  trajectory::RampIn ramp_;
+  const trajectory::Reference* ref_ = nullptr;
+  model::KinematicsData kin_ref_;
+  struct FrameTask {
+    int task = -1;
+    model::FrameId frame = -1;
+    bool height = false;
+  };
+  std::vector<FrameTask> frame_tasks_;
+  bool stop_requested_ = false;
+  bool in_contact_[2] = {true, true};
+  Eigen::Isometry3d contact_pose_[2];
 };
 
 }  // namespace locoman::control::detail

@@ -60,6 +60,7 @@ struct Runtime::Impl {
   detail::StandingMode standing;
   std::unique_ptr<detail::WalkingMode> walking;
   std::unique_ptr<detail::LowLevelMode> low_level;
+  std::unique_ptr<detail::PlaybackMode> playback;
   detail::ModeBase* modes[kNumModes] = {nullptr, nullptr, nullptr, nullptr};
   Mode mode = Mode::kStanding;
   TaskReferences mode_refs[kNumModes];  // each mode's own buffer
@@ -110,19 +111,21 @@ struct Runtime::Impl {
 
   Refusal check(Mode to, int primitive) const noexcept {
     if (modes[static_cast<int>(to)] == nullptr) return Refusal::kModeNotConfigured;
-    if (to == Mode::kPlayback) {
-      (void)primitive;
-      return Refusal::kModeNotConfigured;  // no primitives in this build of the runtime yet
+    if (to == Mode::kPlayback && (primitive < 0 || primitive >= playback->numPrimitives())) {
+      return Refusal::kModeNotConfigured;
     }
-    if (to == mode) return Refusal::kAlreadyInMode;
     if (blending) return Refusal::kSwitchInProgress;
+    if (to == mode) return Refusal::kAlreadyInMode;
+    if (to == Mode::kPlayback && mode != Mode::kStanding) return Refusal::kNotFromThisMode;
     return modes[static_cast<int>(mode)]->mayLeave(ctx, to);
   }
 
   void request(Mode to, int primitive) noexcept {
     const Refusal why = check(to, primitive);
     record(to, primitive, why == Refusal::kNone, why);
-    if (why == Refusal::kNone) enter(to, true);
+    if (why != Refusal::kNone) return;
+    if (to == Mode::kPlayback) (void)playback->select(primitive);
+    enter(to, true);
   }
 };
 
@@ -166,6 +169,11 @@ Runtime::Runtime(const model::RobotModel& model, const RuntimeSettings& settings
     d.low_level = std::make_unique<detail::LowLevelMode>();
     d.low_level->configure(ctx, *settings.low_level);
     d.modes[static_cast<int>(Mode::kLowLevel)] = d.low_level.get();
+  }
+  if (settings.playback) {
+    d.playback = std::make_unique<detail::PlaybackMode>();
+    d.playback->configure(ctx, *settings.playback);
+    d.modes[static_cast<int>(Mode::kPlayback)] = d.playback.get();
   }
   d.out.q_ref = Eigen::VectorXd::Zero(model.nj());
   d.out.qdot_ref = Eigen::VectorXd::Zero(model.nj());
@@ -297,7 +305,13 @@ const stabilizer::StabilizerCounters* Runtime::walkingStabilizerCounters() const
 const stabilizer::StabilizerCounters* Runtime::lowLevelStabilizerCounters() const noexcept {
   return impl_->low_level ? &impl_->low_level->stabilizerCounters() : nullptr;
 }
-int Runtime::primitiveIndex(std::string_view /*name*/) const noexcept { return -1; }
+int Runtime::primitiveIndex(std::string_view name) const noexcept {
+  if (!impl_->playback) return -1;
+  for (int i = 0; i < impl_->playback->numPrimitives(); ++i) {
+    if (impl_->playback->name(i) == name) return i;
+  }
+  return -1;
+}
 int Runtime::switchCount() const noexcept { return impl_->switches; }
 int Runtime::refusedCount() const noexcept { return impl_->refused; }
 const SwitchRecord& Runtime::switchRecord(int k) const noexcept {

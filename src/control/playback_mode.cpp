@@ -1,0 +1,110 @@
+// Playback: a pre-optimised trajectory (trajectory::TrajectoryPlayer) replayed through the shared controller.
+#include <algorithm>
+
+#include "control/modes.hpp"
+
+namespace locoman::control::detail {
+
+void PlaybackMode::configure(const Context& ctx, const PlaybackSettings& settings) {
+  s_ = settings;
+  trajectory::PlayerSettings ps;
+  ps.dt = ctx.dt;
+  for (const PrimitiveSettings& p : settings.primitives) {
+    auto player = std::make_unique<trajectory::TrajectoryPlayer>();
+    player->load(p.folder, ps);
+    try {
+      player->requireJoints(ctx.model.jointNames());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("playback: primitive '" + p.name + "' (" + p.folder + "): " + e.what());
+    }
+    players_.push_back(std::move(player));
+    names_.push_back(p.name);
+  }
+  ramp_.q = Eigen::VectorXd::Zero(ctx.model.nq());
+  ramp_.duration = settings.ramp_in;
+  ramp_.align = true;
+  kin_ref_ = ctx.model.createData();
+  for (int i = 0; i < ctx.wbc.numTasks(); ++i) {
+    if (i == ctx.task_foot[0] || i == ctx.task_foot[1] || i == ctx.task_com || i == ctx.task_posture) continue;
+    const wbc::TaskSettings& t = ctx.wbc.task(i);
+    if (t.frame.empty() || t.type == "relative_position" || !ctx.model.hasFrame(t.frame)) continue;
+    frame_tasks_.push_back({i, ctx.model.frameId(t.frame), t.type == "height"});
+  }
+}
+
+bool PlaybackMode::select(int primitive) noexcept {
+  if (primitive < 0 || primitive >= numPrimitives()) return false;
+  selected_ = primitive;
+  return true;
+}
+
+void PlaybackMode::enter(Context& ctx, const TaskReferences& current) noexcept {
+  active_ = selected_;
+  stop_requested_ = false;
+  ref_ = nullptr;
+  if (active_ < 0) return;
+  // The ramp starts from the references in force: the reference configuration, the CoM target, the stance soles.
+  ramp_.q = ctx.q_des;
+  ramp_.com = current.tasks[static_cast<std::size_t>(ctx.task_com)].position;
+  ramp_.world_T_left = flatten(current.contact_pose[0], ctx.z0);
+  ramp_.world_T_right = flatten(current.contact_pose[1], ctx.z0);
+  if (!players_[static_cast<std::size_t>(active_)]->start(ramp_)) active_ = -1;
+  for (int side = 0; side < 2; ++side) {
+    in_contact_[side] = true;
+    contact_pose_[side] = flatten(current.contact_pose[side], ctx.z0);
+  }
+}
+
+void PlaybackMode::step(Context& ctx, const OperatorInput& /*input*/, const mocap::HumanSample* /*mocap*/,
+                        TaskReferences& out) noexcept {
+  if (active_ < 0) return;  // nothing to play: the references stay as entered
+  const trajectory::Reference& r = players_[static_cast<std::size_t>(active_)]->step();
+  ref_ = &r;
+  TaskTarget& com = out.tasks[static_cast<std::size_t>(ctx.task_com)];
+  com.position = r.com;
+  com.linear_velocity = r.com_velocity;
+  out.zmp = r.zmp;
+  for (int side = 0; side < 2; ++side) {
+    TaskTarget& ft = out.tasks[static_cast<std::size_t>(ctx.task_foot[side])];
+    if (r.contact[side] && !in_contact_[side]) {
+      // Touch-down: the foot keeps the pose where it landed (the trajectory's sole, flat on the ground).
+      contact_pose_[side] = flatten(ctx.kin.framePose(ctx.model, ctx.sole[side]), ctx.z0);
+    }
+    if (r.contact[side]) {
+      if (in_contact_[side] && r.ramping) contact_pose_[side] = flatten(r.world_T_sole[side], ctx.z0);
+    }
+    in_contact_[side] = r.contact[side];
+    ft.enabled = !r.contact[side];
+    out.contact[side] = r.contact[side];
+    out.contact_pose[side] = contact_pose_[side];
+    if (!r.contact[side]) {
+      ft.position = r.world_T_sole[side].translation();
+      ft.rotation = r.world_T_sole[side].linear();
+      ft.linear_velocity = r.sole_linear_velocity[side];
+      ft.angular_velocity = r.sole_angular_velocity[side];
+    }
+  }
+  out.posture = r.q.tail(ctx.model.nj());
+  kin_ref_.update(ctx.model, r.q, r.v);
+  for (const FrameTask& f : frame_tasks_) {
+    TaskTarget& t = out.tasks[static_cast<std::size_t>(f.task)];
+    const Eigen::Isometry3d T = kin_ref_.framePose(ctx.model, f.frame);
+    t.position = T.translation();
+    t.rotation = T.linear();
+    t.linear_velocity.setZero();
+    t.angular_velocity.setZero();
+  }
+}
+
+Refusal PlaybackMode::mayLeave(const Context& /*ctx*/, Mode /*to*/) const noexcept {
+  return in_contact_[0] && in_contact_[1] ? Refusal::kNone : Refusal::kNotInDoubleSupport;
+}
+
+bool PlaybackMode::finished(const Context& /*ctx*/) const noexcept {
+  if (active_ < 0) return true;
+  if (ref_ == nullptr) return false;
+  const bool down = in_contact_[0] && in_contact_[1];
+  return down && (ref_->finished || stop_requested_);
+}
+
+}  // namespace locoman::control::detail
