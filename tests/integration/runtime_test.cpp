@@ -187,5 +187,74 @@ TEST(Runtime, WithoutTheBlendTheReferencesJump) {
               j.hand, j.foot, j.posture);
 }
 
+// Runs the plant until `until` holds or `ticks` pass; events are pushed by `events(k)`.
+template <class Events, class Until>
+void runUntil(KinematicPlant& plant, int ticks, Events events, Until until, const mocap::HumanSample* (*mocap)(double) =
+                                                                                nullptr) {
+  OperatorInput in;
+  for (int k = 0; k < ticks && !until(); ++k) {
+    in.clearEvents();
+    in.velocity.setZero();
+    events(k, in);
+    (void)plant.tick(in, mocap != nullptr ? mocap(plant.t()) : nullptr);
+  }
+}
+
+TEST(Runtime, UnsafeSwitchesAreRefusedWithTheirReason) {
+  KinematicPlant plant(config().runtime);
+  Runtime& rt = plant.runtime();
+  auto push = [&](Event e) {
+    OperatorInput in;
+    in.push(e);
+    (void)plant.tick(in, nullptr);
+    return rt.lastSwitch();
+  };
+  // A primitive that does not exist; a mode switch to the mode it is in.
+  EXPECT_EQ(push({EventType::kPlayPrimitive, Mode::kPlayback, 99, false}).refusal, Refusal::kModeNotConfigured);
+  EXPECT_EQ(push({EventType::kSwitchMode, Mode::kStanding, -1, false}).refusal, Refusal::kAlreadyInMode);
+  // To walking; a second switch while the first one blends.
+  EXPECT_TRUE(push({EventType::kSwitchMode, Mode::kWalking, -1, false}).accepted);
+  EXPECT_EQ(push({EventType::kSwitchMode, Mode::kLowLevel, -1, false}).refusal, Refusal::kSwitchInProgress);
+  // Walking: out of it only once the gait has stopped; a primitive only from standing.
+  OperatorInput walk;
+  walk.velocity.x() = 0.1;
+  for (int k = 0; k < 250; ++k) (void)plant.tick(walk, nullptr);
+  EXPECT_EQ(push({EventType::kSwitchMode, Mode::kLowLevel, -1, false}).refusal, Refusal::kStillWalking);
+  EXPECT_EQ(push({EventType::kPlayPrimitive, Mode::kPlayback, 0, false}).refusal, Refusal::kNotFromThisMode);
+  EXPECT_EQ(rt.mode(), Mode::kWalking);
+  // Stopped: the switch to the low-level mode is accepted.
+  runUntil(plant, 1500, [](int, OperatorInput&) {}, [&] {
+    OperatorInput none;
+    return rt.gait()->standing() && std::abs(rt.output().com_ref.x() - rt.gait()->stateX().com) < 1e-3;
+  });
+  for (int k = 0; k < 100; ++k) (void)plant.tick(OperatorInput{}, nullptr);
+  EXPECT_TRUE(push({EventType::kSwitchMode, Mode::kLowLevel, -1, false}).accepted);
+  // The low-level mode with the operator's weight on the right foot (N-shift): walking is refused while the CoM is
+  // off the middle, and accepted once it is back.
+  const double t0 = plant.t();
+  std::size_t next = 0;
+  bool refused_off_centre = false;
+  OperatorInput in;
+  const model::RobotModel& model = *config().robot.model;
+  model::KinematicsData kin = model.createData();
+  for (int k = 0; k < 1500; ++k) {
+    in.clearEvents();
+    const mocap::HumanSample* h = nullptr;
+    while (next < nshift().size() && nshift()[next].t <= plant.t() - t0) h = &nshift()[next++];
+    kin.update(model, rt.referenceConfiguration(), Eigen::VectorXd::Zero(model.nv()));
+    const double y = kin.com().y();  // the feet at y = +-0.07: below -0.035 the offset o is beyond 0.75
+    if (k > 400 && y < -0.035 && !refused_off_centre) {
+      in.push({EventType::kSwitchMode, Mode::kWalking, -1, false});
+      (void)plant.tick(in, h);
+      refused_off_centre = !rt.lastSwitch().accepted && rt.lastSwitch().refusal == Refusal::kComNotCentred;
+      continue;
+    }
+    (void)plant.tick(in, h);
+  }
+  EXPECT_TRUE(refused_off_centre);
+  EXPECT_EQ(rt.mode(), Mode::kLowLevel);
+  EXPECT_EQ(rt.refusedCount(), 6);
+}
+
 }  // namespace
 }  // namespace locoman::control
