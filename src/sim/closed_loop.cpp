@@ -47,6 +47,7 @@ void LoopMonitor::configure(const model::RobotModel& model, const model::SoleGeo
 void LoopMonitor::physics(Simulator& sim, int steps) noexcept {
   moment_.setZero();
   force_ = 0.0;
+  steps_ = std::max(1, steps);
   effort_ratio_ = 0.0;
   all_inside_ = true;
   other_link_ = false;
@@ -83,13 +84,16 @@ bool LoopMonitor::observe(const Simulator& sim, const Eigen::VectorXd& q, const 
   s.base_rpy = Eigen::Vector3d(std::atan2(Rb(2, 1), Rb(2, 2)), std::asin(std::clamp(-Rb(2, 0), -1.0, 1.0)),
                                std::atan2(Rb(1, 0), Rb(0, 0)));
   s.com = com;
-  s.zmp = force_ > 0.0 ? Eigen::Vector2d(moment_ / force_) : Eigen::Vector2d(com.head<2>());
+  // The period's centre of pressure, when the feet carry a load (above 2 % of the robot's weight on average over the
+  // period): the moment over a near-zero force at a touch-down or a lift-off is a number, not a CoP.
+  const bool loaded = force_ / steps_ > 0.02 * model_->totalMass() * 9.81;
+  s.zmp = loaded ? Eigen::Vector2d(moment_ / force_) : Eigen::Vector2d(com.head<2>());
   s.contact[0] = sim.contacts().foot_contact[0];
   s.contact[1] = sim.contacts().foot_contact[1];
   s.zmp_in_support = all_inside_;
   // The tick's CoP against the support polygon of the feet in contact at its end.
   const ContactState& c = sim.contacts();
-  s.cop_margin = (force_ > 0.0 && (c.foot_contact[0] || c.foot_contact[1]))
+  s.cop_margin = (loaded && (c.foot_contact[0] || c.foot_contact[1]))
                      ? supportMargin(s.zmp, sole_, c.foot_contact[0], sim.framePose(frames_.left_sole),
                                      c.foot_contact[1], sim.framePose(frames_.right_sole))
                      : std::numeric_limits<double>::quiet_NaN();

@@ -118,6 +118,7 @@ class LoopMonitor {
   // The period being measured.
   Eigen::Vector2d moment_ = Eigen::Vector2d::Zero();
   double force_ = 0.0, effort_ratio_ = 0.0;
+  int steps_ = 1;  // physics steps of the last control period
   bool all_inside_ = true, other_link_ = false;
   // Fall.
   bool fallen_ = false;

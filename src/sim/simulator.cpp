@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <iostream>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
@@ -89,6 +90,13 @@ void SimulatorSettings::validate() const {
   if (grasp_links.size() > 30) throw std::invalid_argument("sim: at most 30 grasp_links");
   if (!(grasp_friction >= 0.0) || !std::isfinite(grasp_friction)) {
     throw std::invalid_argument("sim: grasp_friction must be >= 0, got " + std::to_string(grasp_friction));
+  }
+  if (!(mismatch.link_mass_spread >= 0.0 && mismatch.link_mass_spread <= 0.5)) {
+    throw std::invalid_argument("sim: mismatch.link_mass_spread must be in [0, 0.5], got " +
+                                std::to_string(mismatch.link_mass_spread));
+  }
+  if (!mismatch.com_offset.allFinite() || mismatch.com_offset.cwiseAbs().maxCoeff() > 0.05) {
+    throw std::invalid_argument("sim: mismatch.com_offset must be finite with components in [-0.05, 0.05] m");
   }
   if (!(grasp_effort_scale > 0.0 && grasp_effort_scale <= 1.0)) {
     throw std::invalid_argument("sim: grasp_effort_scale must be in (0, 1], got " + std::to_string(grasp_effort_scale));
@@ -274,9 +282,21 @@ void Simulator::Impl::build() {
       it->second += I;
     }
   }
-  for (auto& [body, a] : acc) {
-    const Eigen::Matrix3d& I = inertia[body];
-    body->setInertia(dd::Inertia(a.m, a.mc / a.m, I));
+  // The model mismatch (none by default), over the segments in the URDF's order.
+  std::mt19937 rng(s.mismatch.seed);
+  std::uniform_real_distribution<double> spread(-s.mismatch.link_mass_spread, s.mismatch.link_mass_spread);
+  std::vector<dd::BodyNode*> segments;
+  for (std::size_t i = 0; i < nb; ++i) {
+    if (std::find(segments.begin(), segments.end(), seg[i]) == segments.end()) segments.push_back(seg[i]);
+  }
+  for (dd::BodyNode* body : segments) {
+    const Acc& a = acc[body];
+    double scale = 1.0;
+    if (s.mismatch.link_mass_spread > 0.0) scale += spread(rng);
+    // At the zero configuration the base is at the world's origin, unrotated: the base-frame offset seen from the
+    // segment's frame.
+    const Eigen::Vector3d shift = body->getWorldTransform().linear().transpose() * s.mismatch.com_offset;
+    body->setInertia(dd::Inertia(scale * a.m, a.mc / a.m + shift, scale * inertia[body]));
   }
   // Collision shapes, and the link table.
   for (std::size_t i = 0; i < nb; ++i) {

@@ -45,6 +45,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -61,6 +62,21 @@ struct SceneBox {
   double mass = 0.0;                                              ///< kg; 0: fixed
   Eigen::Isometry3d world_T_box = Eigen::Isometry3d::Identity();  ///< the initial pose of its centre
   double friction = 1.0;                                          ///< Coulomb coefficient of its faces
+};
+
+/// \brief The plant's departure from the controller's model (robustness studies): the simulated robot is the URDF's
+/// with these changes, the controller keeps the URDF's.
+struct ModelMismatch {
+  /// Each rigid segment's (a moving link with the links fixed to it) mass and rotational inertia scaled by 1 + u,
+  /// u drawn uniformly in [-link_mass_spread, link_mass_spread] (std::mt19937 of `seed`, segments in the URDF's
+  /// order); in [0, 0.5].
+  double link_mass_spread = 0.0;
+  std::uint32_t seed = 1;
+  /// m, in the base frame: every segment's centre of mass moved by this vector as seen from the base at the zero
+  /// configuration, so the whole-body CoM moves by it there (within a few percent at a bent-knee posture); each
+  /// component in [-0.05, 0.05].
+  Eigen::Vector3d com_offset = Eigen::Vector3d::Zero();
+  [[nodiscard]] bool none() const noexcept { return link_mass_spread == 0.0 && com_offset.isZero(0.0); }
 };
 
 struct SimulatorSettings {
@@ -120,6 +136,7 @@ struct SimulatorSettings {
   /// 0.1 s. (The friction of two iCub palms pressing the sides of a box held it only for a second or two: the palms
   /// sit at the arms' full reach, where the controller cannot keep squeezing as the operator lifts.)
   bool grasp_weld = false;
+  ModelMismatch mismatch;  ///< none by default
   void validate() const;  ///< throws std::invalid_argument naming the bad field
 };
 

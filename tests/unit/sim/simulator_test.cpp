@@ -82,6 +82,46 @@ TEST_F(SimTest, MergedSkeletonHasTheFullModelsMassCentreAndInertia) {
   }
 }
 
+// The model mismatch: the scaled masses stay within the spread and depend on the seed alone; the CoM offset moves
+// the whole-body CoM by the base-frame vector at the zero configuration exactly, and at the bent-knee home posture
+// within 5 %.
+TEST_F(SimTest, ModelMismatchScalesTheMassesAndMovesTheCom) {
+  const auto& m = model();
+  SimulatorSettings s = settings();
+  s.mismatch.link_mass_spread = 0.05;
+  s.mismatch.seed = 3;
+  Simulator a(m, s), b(m, s);
+  s.mismatch.seed = 4;
+  Simulator c(m, s);
+  EXPECT_EQ(a.totalMass(), b.totalMass());
+  EXPECT_NE(a.totalMass(), c.totalMass());
+  EXPECT_NE(a.totalMass(), m.totalMass());
+  EXPECT_LE(std::abs(a.totalMass() - m.totalMass()), 0.05 * m.totalMass());
+  EXPECT_LE(std::abs(c.totalMass() - m.totalMass()), 0.05 * m.totalMass());
+
+  s = settings();
+  s.mismatch.com_offset = Eigen::Vector3d(0.01, -0.005, 0.0);
+  Simulator shifted(m, s);
+  EXPECT_NEAR(shifted.totalMass(), m.totalMass(), 1e-6);
+  auto kin = m.createData();
+  Eigen::VectorXd q = m.neutralConfiguration();
+  shifted.reset(q, Eigen::VectorXd::Zero(m.nv()));
+  kin.update(m, q, Eigen::VectorXd::Zero(m.nv()));
+  EXPECT_LT((shifted.com() - kin.com() - s.mismatch.com_offset).norm(), 1e-8);  // the base unrotated there
+  q = homeOnGround();
+  shifted.reset(q, Eigen::VectorXd::Zero(m.nv()));
+  kin.update(m, q, Eigen::VectorXd::Zero(m.nv()));
+  const Eigen::Matrix3d Rb = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();
+  const Eigen::Vector3d moved = shifted.com() - kin.com();
+  EXPECT_LT((moved - Rb * s.mismatch.com_offset).norm(), 0.05 * s.mismatch.com_offset.norm()) << moved.transpose();
+
+  s.mismatch.link_mass_spread = 0.6;
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+  s.mismatch.link_mass_spread = 0.0;
+  s.mismatch.com_offset.x() = std::nan("");
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+}
+
 // In the air the robot falls freely: the CoM follows z0 - g t^2 / 2 and nothing touches the ground.
 TEST_F(SimTest, FreeFallFollowsTheClosedForm) {
   const auto& m = model();
