@@ -12,8 +12,9 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "apps/sim_csv.hpp"
 #include "locoman/core/error.hpp"
-#include "locoman/io/retarget_sim_config.hpp"
+#include "locoman/experiment/retarget_sim_config.hpp"
 #include "locoman/mocap/bvh_reader.hpp"
 #include "locoman/mocap/mvnx_reader.hpp"
 #include "locoman/mocap/mxtp_network.hpp"
@@ -37,44 +38,14 @@ struct RetargetOptions {
 };
 
 std::vector<mocap::HumanSample> loadSamples(const std::string& recording, int take) {
-  const fs::path path(recording);
-  std::vector<mocap::HumanSample> samples;
-  if (fs::is_directory(path)) {
-    samples = mocap::readRecording(path, take).samples;
-  } else {
-    std::string ext = path.extension().string();
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (ext == ".mvnx") {
-      samples = mocap::readMvnx(path).frames;
-    } else if (ext == ".bvh") {
-      const mocap::BvhMotion m = mocap::readBvh(path);
-      samples = mocap::toHumanSamples(m, mocap::BvhConversion{});
-    } else {
-      throw ParseError(recording, 0,
-                       "unknown recording kind: expected a folder of Xsens YARP logs, a .mvnx or a .bvh file");
-    }
-  }
-  if (samples.empty()) throw ParseError(recording, 0, "the recording has no samples");
-  const double t0 = samples.front().t;
-  for (auto& s : samples) s.t -= t0;
-  return samples;
+  return mocap::readHumanMotion(recording, take);
 }
 
-const char* kHeader =
-    "t,base_x,base_y,base_z,base_roll,base_pitch,base_yaw,com_ref_x,com_ref_y,com_ref_z,com_x,com_y,com_z,"
-    "zmp_ref_x,zmp_ref_y,zmp_x,zmp_y,left_contact,right_contact,fallen,com_retarget_x,com_retarget_y,"
-    "zmp_unstabilised_x,zmp_unstabilised_y\n";
+const char* kExtraHeader = ",com_retarget_x,com_retarget_y,zmp_unstabilised_x,zmp_unstabilised_y\n";
 
 void writeRow(std::FILE* f, const sim::RetargetSample& r) {
-  const sim::WalkSample& s = r.walk;
-  std::fprintf(f,
-               "%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
-               "%d,%d,%d,%.6f,%.6f,"
-               "%.6f,%.6f\n",
-               s.t, s.base_position.x(), s.base_position.y(), s.base_position.z(), s.base_rpy.x(), s.base_rpy.y(),
-               s.base_rpy.z(), s.com_ref.x(), s.com_ref.y(), s.com_ref.z(), s.com.x(), s.com.y(), s.com.z(),
-               s.zmp_ref.x(), s.zmp_ref.y(), s.zmp.x(), s.zmp.y(), s.contact[0] ? 1 : 0, s.contact[1] ? 1 : 0,
-               s.fallen ? 1 : 0, r.com_retarget.x(), r.com_retarget.y(), r.zmp_unstabilised.x(),
+  writeSimCsvCommon(f, r.walk);
+  std::fprintf(f, ",%.6f,%.6f,%.6f,%.6f\n", r.com_retarget.x(), r.com_retarget.y(), r.zmp_unstabilised.x(),
                r.zmp_unstabilised.y());
 }
 
@@ -99,7 +70,8 @@ struct CsvFile {
       if (support != nullptr) std::fclose(support);
       throw Error("cannot write '" + dir + "/sim.csv' and '" + dir + "/support.csv'");
     }
-    std::fputs(kHeader, f);
+    std::fputs(kSimCsvCommonHeader, f);
+    std::fputs(kExtraHeader, f);
     std::fputs(kSupportHeader, support);
   }
   void write(const sim::RetargetSample& r) const {
@@ -187,16 +159,24 @@ int runTeleop(const RetargetOptions& o) {
   const auto& st = receiver.statistics();
   char extra[512];
   std::snprintf(extra, sizeof extra,
-                "teleop_ticks: %ld\nteleop_samples: %ld\nstream_stopped: %s\nstopped_by_signal: %s\n"
-                "receiver_datagrams: %llu\nreceiver_samples: %llu\n",
-                r.ticks, r.samples, r.stream_stopped ? "yes" : "no", r.stopped ? "yes" : "no",
-                static_cast<unsigned long long>(st.datagrams), static_cast<unsigned long long>(st.samples));
+                "teleop_ticks: %ld\nteleop_samples: %ld\nteleop_samples_stale: %ld\nteleop_overruns: %ld\n"
+                "teleop_max_lag_s: %.4f\nstream_stopped: %s\nstopped_by_signal: %s\n"
+                "receiver_datagrams: %llu\nreceiver_samples: %llu\nreceiver_lost_samples: %llu\n",
+                r.ticks, r.samples, r.samples_stale, r.overruns, r.max_lag, r.stream_stopped ? "yes" : "no",
+                r.stopped ? "yes" : "no", static_cast<unsigned long long>(st.datagrams),
+                static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(st.lost_samples));
   if (!o.out.empty()) {
     writeSummary(o.out, "# locoman teleop --config " + o.config + " --listen " + o.listen + "\n",
                  sum);
     std::ofstream(o.out + "/summary.txt", std::ios::app) << extra;
   }
   std::printf("%s%s", sum.text().c_str(), extra);
+  if (r.overruns > 0) {
+    std::fprintf(stderr,
+                 "warning: %ld of %ld ticks ended after their %.0f ms period (at most %.3f s late): this host did "
+                 "not keep real time; %ld received samples were skipped as stale\n",
+                 r.overruns, r.ticks, 1e3 * config.settings.wbc.dt, r.max_lag, r.samples_stale);
+  }
   return sum.fell ? kExitFailed : kExitOk;
 }
 

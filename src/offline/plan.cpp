@@ -37,16 +37,16 @@ class Runner {
     s.contact_gain = 0.5 / dt;
     s.joint_limit_margin = 0.07;  // inside the collocation's 3 degree margin
     const double gain = 0.4 / dt;
-    s.tasks.push_back({"com", wbc::TaskType::kCom, "", gain, 10.0, 0, true});
-    s.tasks.push_back({"left_foot", wbc::TaskType::kPose, d.frames.left_sole, gain, 10.0, 0, false});
-    s.tasks.push_back({"right_foot", wbc::TaskType::kPose, d.frames.right_sole, gain, 10.0, 0, false});
-    s.tasks.push_back({"chest", wbc::TaskType::kOrientation, d.frames.torso, gain, 1.0, 0, true});
-    s.tasks.push_back({"waist", wbc::TaskType::kOrientation, d.frames.waist, gain, 1.0, 0, false});
+    s.tasks.push_back({"com", "com", "", gain, 10.0, 0, true, {}});
+    s.tasks.push_back({"left_foot", "pose", d.frames.left_sole, gain, 10.0, 0, false, {}});
+    s.tasks.push_back({"right_foot", "pose", d.frames.right_sole, gain, 10.0, 0, false, {}});
+    s.tasks.push_back({"chest", "orientation", d.frames.torso, gain, 1.0, 0, true, {}});
+    s.tasks.push_back({"waist", "orientation", d.frames.waist, gain, 1.0, 0, false, {}});
     for (const auto& f : seat_frames) {
-      s.tasks.push_back({"seat_R_" + f, wbc::TaskType::kOrientation, f, gain, 10.0, 0, false});
-      s.tasks.push_back({"seat_z_" + f, wbc::TaskType::kHeight, f, gain, 10.0, 0, false});
+      s.tasks.push_back({"seat_R_" + f, "orientation", f, gain, 10.0, 0, false, {}});
+      s.tasks.push_back({"seat_z_" + f, "height", f, gain, 10.0, 0, false, {}});
     }
-    s.tasks.push_back({"posture", wbc::TaskType::kPosture, "", gain, 0.05, 0, true});
+    s.tasks.push_back({"posture", "posture", "", gain, 0.05, 0, true, {}});
     wbc_ = std::make_unique<wbc::WholeBodyController>(m, s);
     com = wbc_->taskIndex("com");
     foot[0] = wbc_->taskIndex("left_foot");
