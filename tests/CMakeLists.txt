@@ -100,7 +100,6 @@ add_dependencies(retarget_cli_test locoman)
 locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io locoman::experiment)
 
 # ---- the multi-mode runtime: the paper's experiment ----
-locoman_add_test(pick_box_test integration SOURCES integration/pick_box_test.cpp LIBS locoman::sim locoman::io locoman::experiment)
 # ---- input module (gamepad mapping, scripted timeline, SDL2 game controller) and its YAML reader in io ----
 locoman_add_test(input_test unit SOURCES unit/input/gamepad_mapping_test.cpp unit/input/timeline_test.cpp
                  unit/input/gamepad_config_test.cpp LIBS locoman::input locoman::io locoman::experiment)
@@ -124,5 +123,6 @@ locoman_add_test(trajectories_test integration SOURCES integration/trajectories_
 locoman_add_test(offline_cli_test integration SOURCES integration/offline_cli_test.cpp LIBS)
 target_compile_definitions(offline_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(offline_cli_test locoman)
-locoman_add_test(pick_box_debug integration SOURCES integration/pick_box_debug.cpp LIBS locoman::experiment)
 locoman_add_test(runtime_test integration SOURCES integration/runtime_test.cpp LIBS locoman::experiment)
+locoman_add_test(multi_mode_sim_test integration SOURCES integration/multi_mode_sim_test.cpp
+                 LIBS locoman::experiment locoman::input locoman::io SDL2::SDL2)

@@ -32,4 +32,4 @@ buttons:
   b: "stop"
   leftshoulder: "primitive:foot_spread_left"
   rightshoulder: "primitive:foot_spread_right"
-  start: "primitive:stand_up"
+  start: "primitive:return_home_left"

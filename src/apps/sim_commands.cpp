@@ -1,16 +1,19 @@
 // `locoman sim walk`: the high-level mode in closed loop in DART (gait generator, whole-body controller, simulated
-// robot); writes sim.csv, footsteps.csv, config.yaml and summary.txt.
+// robot); writes sim.csv, footsteps.csv, config.yaml and summary.txt. `locoman sim play`: a pre-optimised trajectory
+// replayed in closed loop under the same controller (sim.csv with the mode, summary.txt).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "apps/commands.hpp"
 #include "apps/sim_csv.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/io/gait_config.hpp"
 #include "locoman/experiment/walk_config.hpp"
+#include "locoman/sim/replay.hpp"
 #include "locoman/sim/walking.hpp"
 
 namespace locoman::apps {
@@ -64,6 +67,57 @@ int runWalk(const WalkOptions& o) {
   return kExitOk;
 }
 
+struct PlayOptions {
+  std::string trajectory;
+  std::string config = "problems/icub/walk.yaml";
+  std::string out = "out/play";
+  sim::ReplaySettings replay;
+  double friction = 0.0;  // 0: the configuration's
+  double mass_spread = 0.0;
+  unsigned seed = 1;
+  std::vector<double> com_offset;
+};
+
+int runPlay(const PlayOptions& o) {
+  io::WalkConfig config = io::loadWalkConfig(o.config);
+  sim::ReplaySettings r = o.replay;
+  r.trajectory = o.trajectory;
+  auto& sim = config.settings.sim;
+  if (o.friction > 0.0) sim.friction = o.friction;
+  sim.mismatch.link_mass_spread = o.mass_spread;
+  sim.mismatch.seed = o.seed;
+  if (!o.com_offset.empty()) {
+    if (o.com_offset.size() != 3) {
+      throw ConfigError("--com-offset", 0, "", "expected three numbers x,y,z (m, base frame), got " +
+                                                   std::to_string(o.com_offset.size()));
+    }
+    sim.mismatch.com_offset = Eigen::Vector3d(o.com_offset[0], o.com_offset[1], o.com_offset[2]);
+  }
+  namespace fs = std::filesystem;
+  sim::ReplaySimulation play(*config.robot.model, config.settings, r);
+  fs::create_directories(o.out);
+  std::FILE* csv = std::fopen((o.out + "/sim.csv").c_str(), "w");
+  if (csv == nullptr) throw locoman::Error("cannot write '" + o.out + "/sim.csv'");
+  std::fprintf(csv, "%s,mode,switching\n", kSimCsvCommonHeader);
+  play.run([&](const sim::LoopSample& s) {
+    writeSimCsvCommon(csv, s.walk);
+    std::fprintf(csv, ",%s,%d\n", control::toString(s.mode), s.switching ? 1 : 0);
+  });
+  std::fclose(csv);
+  const sim::ReplaySummary summary = play.summary();
+  const std::string text = summary.text();
+  std::ofstream(o.out + "/summary.txt") << "# locoman sim play " << o.trajectory << " --config " << o.config << "\n"
+                                        << text;
+  std::printf("%s", text.c_str());
+  std::printf("wrote %s/{sim.csv,summary.txt}\n", o.out.c_str());
+  if (summary.fell) {
+    std::fprintf(stderr, "locoman sim play: the robot fell at t = %.3f s: %s\n", summary.fall_time,
+                 summary.fall_reason.c_str());
+    return kExitFailed;
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void addSimCommands(CLI::App& app, Job& job) {
@@ -79,6 +133,42 @@ void addSimCommands(CLI::App& app, Job& job) {
   w->add_option("--duration", opt->duration, "Simulated time, s")->capture_default_str()->check(CLI::PositiveNumber);
   w->add_option("--out", opt->out, "Output folder")->capture_default_str();
   w->callback([&job, opt] { job = [opt] { return runWalk(*opt); }; });
+
+  auto po = std::make_shared<PlayOptions>();
+  CLI::App* p = simc->add_subcommand(
+      "play", "Replay a pre-optimised trajectory in closed loop under the shared whole-body controller (the playback "
+              "mode of the runtime); writes sim.csv and summary.txt (exit 1 on a fall)");
+  p->add_option("trajectory", po->trajectory, "Trajectory folder (with trajectory.csv), e.g. "
+                                              "trajectories/icub/foot_spread_left")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  p->add_option("--config", po->config, "Walking configuration (YAML): robot, controller, simulation")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  p->add_option("--out", po->out, "Output folder")->capture_default_str();
+  p->add_option("--start", po->replay.start, "Standing time before the primitive is triggered, s")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  p->add_option("--ramp-in", po->replay.ramp_in, "Min-jerk ramp from the current references, s")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  p->add_option("--hold", po->replay.hold, "Standing time after the playback, s")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  p->add_option("--rate", po->replay.rate, "Trajectory clock against the controller's (timing error studies)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 2.0));
+  p->add_option("--friction", po->friction, "Coulomb coefficient of the ground and the robot (0: the configuration's)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  p->add_option("--mass-spread", po->mass_spread, "Plant mismatch: each link's mass scaled by 1 + U(-s, s)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.5));
+  p->add_option("--seed", po->seed, "Seed of the mass spread")->capture_default_str();
+  p->add_option("--com-offset", po->com_offset, "Plant mismatch: the CoM moved by x,y,z (m, base frame)")
+      ->delimiter(',')
+      ->expected(3);
+  p->callback([&job, po] { job = [po] { return runPlay(*po); }; });
 }
 
 }  // namespace locoman::apps

@@ -229,6 +229,8 @@ class PlaybackMode final : public ModeBase {
   bool stop_requested_ = false;
   bool in_contact_[2] = {true, true};
   Eigen::Isometry3d contact_pose_[2];
+  trajectory::Reference sampled_;  // the reference of the tick (sized at configure)
+  long tick_ = 0;                  // ticks since enter()
 };
 
 }  // namespace locoman::control::detail

@@ -17,6 +17,7 @@ void PlaybackMode::configure(const Context& ctx, const PlaybackSettings& setting
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("playback: primitive '" + p.name + "' (" + p.folder + "): " + e.what());
     }
+    if (players_.empty()) sampled_ = player->makeReference();
     players_.push_back(std::move(player));
     names_.push_back(p.name);
   }
@@ -42,6 +43,7 @@ void PlaybackMode::enter(Context& ctx, const TaskReferences& current) noexcept {
   active_ = selected_;
   stop_requested_ = false;
   ref_ = nullptr;
+  tick_ = 0;
   if (active_ < 0) return;
   // The ramp starts from the references in force: the reference configuration, the CoM target, the stance soles.
   ramp_.q = ctx.q_des;
@@ -58,7 +60,21 @@ void PlaybackMode::enter(Context& ctx, const TaskReferences& current) noexcept {
 void PlaybackMode::step(Context& ctx, const OperatorInput& /*input*/, const mocap::HumanSample* /*mocap*/,
                         TaskReferences& out) noexcept {
   if (active_ < 0) return;  // nothing to play: the references stay as entered
-  const trajectory::Reference& r = players_[static_cast<std::size_t>(active_)]->step();
+  // The reference at this tick: the ramp-in on the controller's clock, then the trajectory on its own (`rate`).
+  const trajectory::TrajectoryPlayer& player = *players_[static_cast<std::size_t>(active_)];
+  const double t_mode = static_cast<double>(tick_++) * ctx.dt;
+  const double ramp = s_.ramp_in;
+  const bool scaled = t_mode > ramp && s_.rate != 1.0;
+  player.sample(scaled ? ramp + (t_mode - ramp) * s_.rate : t_mode, sampled_);
+  if (scaled && !sampled_.finished) {
+    sampled_.v *= s_.rate;
+    sampled_.com_velocity *= s_.rate;
+    for (int side = 0; side < 2; ++side) {
+      sampled_.sole_linear_velocity[side] *= s_.rate;
+      sampled_.sole_angular_velocity[side] *= s_.rate;
+    }
+  }
+  const trajectory::Reference& r = sampled_;
   ref_ = &r;
   TaskTarget& com = out.tasks[static_cast<std::size_t>(ctx.task_com)];
   com.position = r.com;

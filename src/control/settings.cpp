@@ -122,6 +122,9 @@ void LowLevelSettings::validate(double controller_dt) const {
 
 void PlaybackSettings::validate() const {
   positive(ramp_in, "playback: ramp_in (s)");
+  if (!(rate >= 0.5 && rate <= 2.0)) {
+    throw std::invalid_argument("playback: rate must be in [0.5, 2], got " + std::to_string(rate));
+  }
   for (std::size_t i = 0; i < primitives.size(); ++i) {
     if (primitives[i].name.empty()) throw std::invalid_argument("playback: primitive " + std::to_string(i) + " has no name");
     for (std::size_t j = 0; j < i; ++j) {

@@ -153,6 +153,8 @@ RunConfig loadRunConfig(const std::string& path) {
     if (auto p = m.optionalMap("playback")) {
       control::PlaybackSettings pb;
       pb.ramp_in = p->positive("ramp_in");
+      pb.rate = p->number("rate", 1.0);
+      if (!(pb.rate >= 0.5 && pb.rate <= 2.0)) throw p->error("rate", "expected a number in [0.5, 2]");
       MapReader prims = p->map("primitives");
       for (const std::string& name : prims.keys()) pb.primitives.push_back({name, resolve(path, prims.string(name))});
       prims.finish();

@@ -23,6 +23,8 @@ namespace locoman::sim::detail {
 [[nodiscard]] SimulatorSettings soleFramesOf(SimulatorSettings sim, const model::RobotFrames& frames);
 /// \brief A flat pose on the ground: the yaw of `pose`, z = height.
 [[nodiscard]] Eigen::Isometry3d flatten(const Eigen::Isometry3d& pose, double height) noexcept;
+/// \brief The runtime of `sim walk`: the walking mode (started) with the walk settings' gait and controller.
+[[nodiscard]] control::RuntimeSettings runtimeSettingsOf(const WalkSettings& s);
 /// \brief Linear interpolation between order statistics, p in [0, 1]; 0 for no values.
 [[nodiscard]] double percentile(std::vector<double> values, double p);
 

@@ -123,7 +123,7 @@ std::string WalkSummary::text() const {
   return o.str();
 }
 
-namespace {
+namespace detail {
 
 control::RuntimeSettings runtimeSettingsOf(const WalkSettings& s) {
   control::RuntimeSettings r;
@@ -146,7 +146,9 @@ control::RuntimeSettings runtimeSettingsOf(const WalkSettings& s) {
   return r;
 }
 
-}  // namespace
+}  // namespace detail
+
+using detail::runtimeSettingsOf;
 
 struct WalkingSimulation::Impl {
   WalkSettings s;

@@ -25,7 +25,7 @@ expect_contains("a              -> mode:walking")
 expect_contains("leftshoulder   -> primitive:foot_spread_left")
 
 # No controller here: the live loop reports device_ok 0 and ends after --duration.
-run(0 gamepad --config problems/icub/gamepad.yaml --primitives foot_spread_left,foot_spread_right,stand_up
+run(0 gamepad --config problems/icub/gamepad.yaml --primitives foot_spread_left,foot_spread_right,return_home_left
     --duration 0.3 --rate 20)
 expect_contains("device_ok 0  vx +0.000 m/s")
 expect_contains("summary: connects 0, losses 0")

@@ -152,6 +152,9 @@ struct PrimitiveSettings {
 struct PlaybackSettings {
   std::vector<PrimitiveSettings> primitives;
   double ramp_in = 0.5;  ///< s, min-jerk from the current references to the trajectory's first sample
+  /// The trajectory's clock against the controller's (after the ramp-in): 1 plays it as optimised; 1.004 ends a 5 s
+  /// motion 20 ms early (a timing error, for robustness studies); in [0.5, 2].
+  double rate = 1.0;
   void validate() const;
 };
 

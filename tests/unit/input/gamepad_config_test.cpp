@@ -73,7 +73,7 @@ TEST(GamepadConfig, ShippedDefaultLayout) {
   EXPECT_EQ(c.mapping.axes[2].limit, 0.2);
   EXPECT_EQ(c.mapping.enable_button, -1);
   ASSERT_EQ(c.mapping.buttons.size(), 7u);
-  const std::vector<std::string> primitives = {"stand_up", "foot_spread_left", "foot_spread_right"};
+  const std::vector<std::string> primitives = {"return_home_left", "foot_spread_left", "foot_spread_right"};
   const input::GamepadMapping m(c.mapping, primitives);
   auto eventOf = [&](const char* button) {
     const control::Event* e = m.eventOf(input::gamepadButtonIndex(button));
@@ -95,12 +95,12 @@ TEST(GamepadConfig, UnknownPrimitiveIsReportedAtItsLineWhenResolved) {
   const std::string text = readFile(shippedPath());
   try {
     input::GamepadMapping m(c.mapping, {"foot_spread_left", "foot_spread_right"});
-    FAIL() << "stand_up is not in the list";
+    FAIL() << "return_home_left is not in the list";
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.file(), shippedPath());
-    EXPECT_EQ(e.line(), lineOf(text, "start: \"primitive:stand_up\""));
+    EXPECT_EQ(e.line(), lineOf(text, "start: \"primitive:return_home_left\""));
     EXPECT_EQ(e.keyPath(), "buttons.start");
-    EXPECT_NE(e.message().find("unknown primitive 'stand_up'"), std::string::npos) << e.what();
+    EXPECT_NE(e.message().find("unknown primitive 'return_home_left'"), std::string::npos) << e.what();
   }
 }
 

@@ -34,12 +34,15 @@ std::string writeFile(const std::string& name, const std::string& text) {
 
 TEST(Timeline, ReadsTheVelocityFilesLikeTheGaitsReader) {
   int files = 0;
+  int velocity_files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(testing::sourcePath("problems/icub/commands"))) {
     if (entry.path().extension() != ".csv") continue;
     ++files;
     const std::string path = entry.path().string();
     const TimelineScript script = readTimeline(path);
-    EXPECT_FALSE(script.has_event_column) << path;
+    // Operator scripts with events (pick_box.csv) are not velocity files; the gaits' reader refuses them.
+    if (script.has_event_column) continue;
+    ++velocity_files;
     const ScriptedTimeline timeline(script, kPrimitives);
     EXPECT_EQ(timeline.numEvents(), 0);
     // The reference: io::readCommands, the reader `locoman gait` and `sim walk` use.
@@ -58,7 +61,8 @@ TEST(Timeline, ReadsTheVelocityFilesLikeTheGaitsReader) {
       ASSERT_EQ(v.z(), c.omega) << path << " t = " << t;
     }
   }
-  EXPECT_GE(files, 6);
+  EXPECT_GE(files, 7);
+  EXPECT_GE(velocity_files, 6);
 }
 
 TEST(Timeline, EventsFireExactlyOnceInTheTickThatReachesThem) {
@@ -199,7 +203,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "times must not go backwards: 1.5 s after 2.000000 s (line 3)"},
         BadFile{"negative_time", "t,vx,vy,omega\n-1,0,0,0\n", 2, "expected t >= 0 s"},
         BadFile{"unknown_event", "t,vx,vy,omega,event\n0,0,0,0,\n1,0,0,0,jump\n", 3,
-                "column event: expected 'mode:<standing|walking|low_level>', 'primitive:<name>' or 'stop', got 'jump'"},
+                "column event: expected 'mode:<standing|walking|low_level>', 'primitive:<name>', 'grip:<close|open>' or 'stop', got 'jump'"},
         BadFile{"unknown_mode", "t,vx,vy,omega,event\n0,0,0,0,mode:running\n", 2, "unknown mode 'running'"},
         BadFile{"playback_mode", "t,vx,vy,omega,event\n0,0,0,0,mode:playback\n", 2, "started by its primitive"},
         BadFile{"unknown_primitive", "t,vx,vy,omega,event\n0,0,0,0,\n\n5,0,0,0,primitive:foot_spread\n", 4,

@@ -1,0 +1,74 @@
+#pragma once
+/// \file
+/// \brief `locoman sim play`: a pre-optimised trajectory replayed in closed loop in DART under the shared whole-body
+/// controller (the runtime's playback mode, the same code as a button of the high-level mode): the robot stands at
+/// the home posture, the primitive is triggered at `start`, ramps in by min-jerk from the references in force, plays,
+/// and the robot stands for `hold` seconds after the runtime has handed back to standing. What it measures against
+/// the trajectory: the final foot spacing, the slip of the feet while they are in contact, the CoM error.
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "locoman/sim/loop.hpp"
+#include "locoman/sim/walking.hpp"
+
+namespace locoman::sim {
+
+struct ReplaySettings {
+  std::string trajectory;  ///< folder with trajectory.csv (e.g. trajectories/icub/foot_spread_left)
+  double start = 0.5;      ///< s standing before the primitive is triggered
+  double ramp_in = 1.0;    ///< s, min-jerk ramp from the references in force to the trajectory's first sample
+  double hold = 1.5;       ///< s standing after the playback has ended
+  double rate = 1.0;       ///< the trajectory's clock against the controller's (PlaybackSettings::rate)
+  void validate() const;   ///< throws std::invalid_argument
+};
+
+struct ReplaySummary {
+  // The statistics of every closed loop (WalkSummary's meaning).
+  double duration = 0.0;
+  bool fell = false;
+  double fall_time = -1.0;
+  std::string fall_reason;
+  double com_rms_error = 0.0, com_max_error = 0.0;  ///< m, measured CoM against the runtime's (the trajectory's)
+  double zmp_in_support_share = 0.0, cop_margin_min = 0.0, cop_margin_p05 = 0.0, zmp_error_rms = 0.0;
+  double worst_position_margin = 0.0, worst_torque_margin = 0.0, worst_servo_effort_ratio = 0.0;
+  double controller_median = 0.0, controller_p99 = 0.0, controller_max = 0.0;
+  double real_time_factor = 0.0;
+  int controller_failures = 0;
+  // The replay's own.
+  bool played = false;          ///< the primitive was accepted and the runtime returned to standing after it
+  double playback_end = -1.0;   ///< s, when the runtime returned to standing
+  double trajectory_duration = 0.0;  ///< s, without the ramp
+  double target_spacing = 0.0;  ///< m, the distance between the sole frames in the ground plane at the trajectory's end
+  double final_spacing = 0.0;   ///< m, the same measured at the end of the run
+  double spacing_error = 0.0;   ///< m, |final - target|
+  /// m: the largest ground-plane displacement of a sole during one of its contact phases (from the tick its contact
+  /// began; a foot is in contact above the simulator's force threshold).
+  double max_slip = 0.0;
+  double playback_com_max_error = 0.0;  ///< m, CoM error while the playback mode was active
+  [[nodiscard]] std::string text() const;  ///< the summary.txt format (key: value lines)
+};
+
+class ReplaySimulation {
+ public:
+  /// \brief The walk settings give the robot, the controller and the plant (with its mismatch, friction, ...).
+  /// Throws std::invalid_argument for bad settings, locoman::ParseError for a bad trajectory.
+  ReplaySimulation(const model::RobotModel& model, const WalkSettings& settings, const ReplaySettings& replay);
+  ~ReplaySimulation();
+  ReplaySimulation(const ReplaySimulation&) = delete;
+  ReplaySimulation& operator=(const ReplaySimulation&) = delete;
+
+  /// \brief The run's length: start + ramp + trajectory / rate + hold (s).
+  [[nodiscard]] double duration() const noexcept;
+  /// \brief Ticks until the end or a fall; calls `on_sample` after each tick when given.
+  void run(const std::function<void(const LoopSample&)>& on_sample = {});
+  [[nodiscard]] ReplaySummary summary() const;
+  [[nodiscard]] const ClosedLoop& loop() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace locoman::sim
