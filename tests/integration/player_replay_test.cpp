@@ -4,7 +4,7 @@
 // closed loop: the feet end where the motion puts them, the stance feet do not move, the CoM follows.
 #include <gtest/gtest.h>
 
-#include "locoman/io/walk_config.hpp"
+#include "locoman/experiment/walk_config.hpp"
 #include "locoman/trajectory/player.hpp"
 #include "locoman/wbc/whole_body_controller.hpp"
 
