@@ -1,11 +1,13 @@
 # The paper's experiment in one run (`locoman run problems/icub/pick_box.yaml --out out/pick_box`): iCub walks to a
-# box from a scripted joystick, stops, switches to the low-level mode, squats with the operator of the authors' own
-# box recording (N-box), closes its hands on the box, lifts it, stands up, switches back and walks back with it.
+# box from a scripted joystick, stops, spreads its feet by the pre-optimised foot_spread_left motion, switches to the
+# low-level mode, squats with the operator of the authors' own box recording (N-box), closes its hands on the box,
+# lifts it and stands holding it. (Walking on from the spread stance is refused: the gait plans its steps at its
+# lateral distance; docs/multi_mode.md.)
 # Units: m, s, rad, kg, N. Every key is required unless marked optional; unknown keys are errors; paths are relative
 # to this file.
 schema_version: 1
 robot: robot.yaml
-duration: 39.0                     # s simulated
+duration: 32.0                     # s simulated
 timeline: commands/pick_box.csv    # the scripted operator: t, vx, vy, omega, event (mode:..., grip:..., stop)
 mocap:                             # the operator's stream: a recording played on the run's clock
   recording: ../../data/xsens_recordings/N-box
@@ -19,6 +21,8 @@ mocap:                             # the operator's stream: a recording played o
 report:
   object: box                      # the scene object judged: lifted, held, hand-to-box distance
   lift_height: 0.05                # m above its start counts as lifted
+  hold_height: 0.03                # optional (m): still this high at the end counts as held (after the operator's
+                                   # stream ends the arms return home, the box squeezed between the hands)
 
 runtime:                           # include/locoman/control/runtime.hpp and settings.hpp
   start: standing
@@ -28,6 +32,7 @@ runtime:                           # include/locoman/control/runtime.hpp and set
     com_centred_tolerance: 0.15    # low_level -> walking: the CoM's lateral offset o within 0.5 +- this ...
     com_support_margin: 0.02       # ... and inside the double support polygon shrunk by this (m)
     stopped_com_velocity: 0.05     # m/s: the gait counts as stopped once it stands and the CoM is slower than this
+    walk_stance_tolerance: 0.03    # optional (m): into walking only with the feet this close to the gait's lateral distance
   controller:                      # the one whole-body controller of every mode (schema of walk.yaml)
     dt: 0.01
     contact_gain: 10.0

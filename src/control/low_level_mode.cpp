@@ -254,12 +254,13 @@ void LowLevelMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
     const double lim = s_.com_offset_limit;
     if (contact_[0] && contact_[1] && lim > 0.0 && (r.com_offset.x() < lim || r.com_offset.x() > 1.0 - lim)) {
       const Eigen::Vector2d o(std::clamp(r.com_offset.x(), lim, 1.0 - lim), r.com_offset.y());
-      ref = retarget::comFromGroundOffset(o, rin_.left_sole, rin_.right_sole);
+      ref = retarget::comFromGroundOffset(o, rin_.left_sole, rin_.right_sole, retargeter_.homeSoleDistance());
       const Eigen::Vector2d u = (rin_.right_sole - rin_.left_sole).normalized();
       ref_velocity -= ref_velocity.dot(u) * u;  // held at the limit along the line between the feet
     }
   } else {
-    ref = retarget::comFromGroundOffset(retargeter_.homeComOffset(), rin_.left_sole, rin_.right_sole);
+    ref = retarget::comFromGroundOffset(retargeter_.homeComOffset(), rin_.left_sole, rin_.right_sole,
+                                         retargeter_.homeSoleDistance());
   }
   if (has_prev_ref_) {
     const Eigen::Vector2d a = (ref_velocity - prev_ref_velocity_) / ctx.dt;
@@ -337,7 +338,10 @@ void LowLevelMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
     }
   }
   if (s_.grip.enabled) {
-    const bool squeeze = holding_ && r.state == retarget::RetargetState::kTracking && !stop_requested_;
+    // A held object stays held when the operator's stream stops (the retargeter then returns the arms home with
+    // the hands' squeeze kept): released by the operator (grip:open, their hands apart) or a stop, never by a
+    // lost stream. (Released on kReturning, iCub dropped the N-box box 1 s after the recording ended.)
+    const bool squeeze = holding_ && !stop_requested_;
     grip_ = std::clamp(grip_ + (squeeze ? 1.0 : -1.0) * ctx.dt / s_.grip.ramp, 0.0, 1.0);
   }
   Eigen::Vector3d hand[2] = {waist + heading_ * r.left_hand, waist + heading_ * r.right_hand};

@@ -1,5 +1,6 @@
 // Playback: a pre-optimised trajectory (trajectory::TrajectoryPlayer) replayed through the shared controller.
 #include <algorithm>
+#include <cmath>
 
 #include "control/modes.hpp"
 
@@ -50,6 +51,15 @@ void PlaybackMode::enter(Context& ctx, const TaskReferences& current) noexcept {
   ramp_.com = current.tasks[static_cast<std::size_t>(ctx.task_com)].position;
   ramp_.world_T_left = flatten(current.contact_pose[0], ctx.z0);
   ramp_.world_T_right = flatten(current.contact_pose[1], ctx.z0);
+  {
+    const Eigen::MatrixXd& q_traj = players_[static_cast<std::size_t>(active_)]->trajectory().q;
+    const Eigen::Index nj = ctx.q_des.size() - 7;
+    double dq = 0.0;
+    if (q_traj.rows() == ctx.q_des.size() && q_traj.cols() > 0) {
+      dq = (ctx.q_des.tail(nj) - q_traj.col(0).tail(nj)).cwiseAbs().maxCoeff();
+    }
+    ramp_.duration = std::isfinite(dq) ? std::max(s_.ramp_in, 1.875 * dq / s_.ramp_joint_rate) : s_.ramp_in;
+  }
   if (!players_[static_cast<std::size_t>(active_)]->start(ramp_)) active_ = -1;
   for (int side = 0; side < 2; ++side) {
     in_contact_[side] = true;
@@ -63,7 +73,7 @@ void PlaybackMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
   // The reference at this tick: the ramp-in on the controller's clock, then the trajectory on its own (`rate`).
   const trajectory::TrajectoryPlayer& player = *players_[static_cast<std::size_t>(active_)];
   const double t_mode = static_cast<double>(tick_++) * ctx.dt;
-  const double ramp = s_.ramp_in;
+  const double ramp = ramp_.duration;
   const bool scaled = t_mode > ramp && s_.rate != 1.0;
   player.sample(scaled ? ramp + (t_mode - ramp) * s_.rate : t_mode, sampled_);
   if (scaled && !sampled_.finished) {

@@ -18,6 +18,8 @@ const char* toString(Refusal r) noexcept {
     case Refusal::kComNotCentred: return "the CoM is not back between the feet";
     case Refusal::kNotInDoubleSupport: return "a foot is lifted: both feet must be down";
     case Refusal::kNotFromThisMode: return "not from this mode (primitives start from standing)";
+    case Refusal::kStanceNotNominal:
+      return "the feet are not at the gait's lateral distance (spread feet: bring them back, e.g. return_home, first)";
   }
   return "unknown";
 }
@@ -66,6 +68,7 @@ struct Runtime::Impl {
   TaskReferences mode_refs[kNumModes];  // each mode's own buffer
   TaskReferences from, applied;
   bool blending = false;
+  bool blend_first_tick = false;
   double blend_t0 = 0.0, blend_time = 0.0;
   RuntimeOutput out;
   std::array<SwitchRecord, Runtime::switchLogCapacity()> log{};
@@ -107,6 +110,7 @@ struct Runtime::Impl {
     blending = blend && s.switching.blend_time > 0.0;
     blend_t0 = ctx.t;
     blend_time = s.switching.blend_time;
+    blend_first_tick = blending;
   }
 
   Refusal check(Mode to, int primitive) const noexcept {
@@ -117,6 +121,17 @@ struct Runtime::Impl {
     if (blending) return Refusal::kSwitchInProgress;
     if (to == mode) return Refusal::kAlreadyInMode;
     if (to == Mode::kPlayback && mode != Mode::kStanding) return Refusal::kNotFromThisMode;
+    if (to == Mode::kWalking && s.walking) {
+      // The gait starts from the feet where they are and plans every step at its lateral distance; from a stance
+      // 6 cm wider (iCub's foot spread) its first single support began with the CoM 6 cm from the stance foot and
+      // the robot fell sideways. The distance is measured across the feet, in the left sole's frame.
+      const Eigen::Isometry3d L = ctx.kin.framePose(ctx.model, ctx.sole[0]);
+      const Eigen::Isometry3d R = ctx.kin.framePose(ctx.model, ctx.sole[1]);
+      const double lateral = -(L.linear().transpose() * (R.translation() - L.translation())).y();
+      if (std::abs(lateral - s.walking->gait.footsteps.lateral_distance) > s.switching.walk_stance_tolerance) {
+        return Refusal::kStanceNotNominal;
+      }
+    }
     return modes[static_cast<int>(mode)]->mayLeave(ctx, to);
   }
 
@@ -252,6 +267,27 @@ const RuntimeOutput& Runtime::step(const MeasuredState& measured, const Operator
   TaskReferences& refs = d.mode_refs[static_cast<int>(d.mode)];
   d.modes[static_cast<int>(d.mode)]->step(d.ctx, input, mocap, refs);
   double s = 1.0;
+  if (d.blending && d.blend_first_tick) {
+    // The blend lasts long enough that its min-jerk peak (1.875 gap / T) keeps every posture target below
+    // max_posture_rate and every task position below max_position_rate: leaving the low-level mode, the
+    // operator's wrists can be a radian from where the next mode puts them.
+    d.blend_first_tick = false;
+    double posture_gap = 0.0, position_gap = 0.0;
+    if (refs.posture.size() == d.from.posture.size() && refs.posture.size() > 0) {
+      posture_gap = (refs.posture - d.from.posture).cwiseAbs().maxCoeff();
+    }
+    for (std::size_t i = 0; i < refs.tasks.size() && i < d.from.tasks.size(); ++i) {
+      if (refs.tasks[i].enabled && d.from.tasks[i].enabled) {
+        position_gap = std::max(position_gap, (refs.tasks[i].position - d.from.tasks[i].position).norm());
+      }
+    }
+    const double need = std::max(1.875 * posture_gap / d.s.switching.max_posture_rate,
+                                 1.875 * position_gap / d.s.switching.max_position_rate);
+    if (std::isfinite(need) && need > d.blend_time) {
+      d.blend_time = need;
+      d.log[static_cast<std::size_t>((d.switches - 1) % Runtime::switchLogCapacity())].blend_time = need;
+    }
+  }
   if (d.blending) {
     s = minimumJerk((d.ctx.t - d.blend_t0) / d.blend_time);
     blend(d.from, refs, s, d.applied);

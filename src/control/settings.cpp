@@ -122,6 +122,7 @@ void LowLevelSettings::validate(double controller_dt) const {
 
 void PlaybackSettings::validate() const {
   positive(ramp_in, "playback: ramp_in (s)");
+  positive(ramp_joint_rate, "playback: ramp_joint_rate (rad/s)");
   if (!(rate >= 0.5 && rate <= 2.0)) {
     throw std::invalid_argument("playback: rate must be in [0.5, 2], got " + std::to_string(rate));
   }
@@ -138,6 +139,9 @@ void PlaybackSettings::validate() const {
 void SwitchSettings::validate() const {
   nonNegative(blend_time, "switching: blend_time (s)");
   positive(com_centred_tolerance, "switching: com_centred_tolerance");
+  positive(walk_stance_tolerance, "switching: walk_stance_tolerance");
+  positive(max_posture_rate, "switching: max_posture_rate (rad/s)");
+  positive(max_position_rate, "switching: max_position_rate (m/s)");
   nonNegative(com_support_margin, "switching: com_support_margin (m)");
   positive(stopped_com_velocity, "switching: stopped_com_velocity (m/s)");
 }

@@ -121,6 +121,11 @@ RunConfig loadRunConfig(const std::string& path) {
   if (auto rep = root.optionalMap("report")) {
     c.tracked_object = rep->string("object");
     c.lift_height = rep->number("lift_height", 0.05);
+    c.hold_height = rep->number("hold_height", c.lift_height);
+    if (!(c.hold_height > 0.0) || c.hold_height > c.lift_height) {
+      throw rep->error("hold_height", "expected a height in (0, lift_height = " + std::to_string(c.lift_height) +
+                                          "] m, got " + std::to_string(c.hold_height));
+    }
     rep->finish();
   }
 
@@ -140,6 +145,9 @@ RunConfig loadRunConfig(const std::string& path) {
       r.switching.blend_time = s.number("blend_time");
       if (r.switching.blend_time < 0.0) throw s.error("blend_time", "expected a time >= 0 s");
       r.switching.com_centred_tolerance = s.positive("com_centred_tolerance");
+      if (s.has("walk_stance_tolerance")) r.switching.walk_stance_tolerance = s.positive("walk_stance_tolerance");
+      if (s.has("max_posture_rate")) r.switching.max_posture_rate = s.positive("max_posture_rate");
+      if (s.has("max_position_rate")) r.switching.max_position_rate = s.positive("max_position_rate");
       r.switching.com_support_margin = s.number("com_support_margin");
       if (r.switching.com_support_margin < 0.0) throw s.error("com_support_margin", "expected a distance >= 0 m");
       r.switching.stopped_com_velocity = s.positive("stopped_com_velocity");
@@ -153,6 +161,7 @@ RunConfig loadRunConfig(const std::string& path) {
     if (auto p = m.optionalMap("playback")) {
       control::PlaybackSettings pb;
       pb.ramp_in = p->positive("ramp_in");
+      if (p->has("ramp_joint_rate")) pb.ramp_joint_rate = p->positive("ramp_joint_rate");
       pb.rate = p->number("rate", 1.0);
       if (!(pb.rate >= 0.5 && pb.rate <= 2.0)) throw p->error("rate", "expected a number in [0.5, 2]");
       MapReader prims = p->map("primitives");

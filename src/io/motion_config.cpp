@@ -95,6 +95,11 @@ MotionConfig loadMotionConfig(const std::string& path) {
     sw.finish();
     s.com_tolerance = root.number("com_tolerance", s.com_tolerance);
     if (!(s.com_tolerance > 0.0)) throw root.error("com_tolerance", "expected a positive tolerance (m)");
+    const std::string end_com = root.string("end_com", "home_offset");
+    if (end_com != "home_offset" && end_com != "sole_centres") {
+      throw root.error("end_com", "expected home_offset or sole_centres, got '" + end_com + "'");
+    }
+    s.end_com_home_offset = end_com == "home_offset";
   }
   if (s.kind == offline::MotionKind::kStandUp) {
     s.crouch_depth = root.number("crouch_depth");

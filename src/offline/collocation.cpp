@@ -1162,10 +1162,7 @@ Collocation::Collocation(const model::RobotModel& model, const model::RobotDescr
     nlp.addConstraintSet(std::make_shared<ComRows>(d, "start_com", std::vector<ComRows::Row>{{0, 2, -kInf, p.start_com_max_height}}));
   }
   if (p.end_com_centred) {
-    const auto& tgt = p.sole_target.back();
-    const Eigen::Vector3d mid =
-        0.5 * (tgt[0] * Eigen::Vector3d(description.sole.centreFor(true).x(), description.sole.centreFor(true).y(), 0.0) +
-               tgt[1] * Eigen::Vector3d(description.sole.centreFor(false).x(), description.sole.centreFor(false).y(), 0.0));
+    const Eigen::Vector2d mid = p.end_com;
     const double tol = spec.com_tolerance;
     nlp.addConstraintSet(std::make_shared<ComRows>(
         d, "end_com", std::vector<ComRows::Row>{{d.K - 1, 0, mid.x() - tol, mid.x() + tol}, {d.K - 1, 1, mid.y() - tol, mid.y() + tol}}));

@@ -391,6 +391,24 @@ MotionPlan makePlan(const MotionSpec& spec, const model::RobotModel& model, cons
     p.q_end = p.q_home;
   } else {
     p.end_com_centred = true;
+    const Eigen::Isometry3d* end_sole = p.sole_target.back().data();
+    if (spec.end_com_home_offset) {
+      // The home CoM's offset from the sole-frame midpoint, in the frame of the feet's mean yaw, carried over.
+      const Eigen::Vector3d home_mid = 0.5 * (home_sole[0].translation() + home_sole[1].translation());
+      const Eigen::Vector3d end_mid = 0.5 * (end_sole[0].translation() + end_sole[1].translation());
+      const auto yawOf = [](const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+        const Eigen::Vector3d x = a.linear().col(0) + b.linear().col(0);
+        return std::atan2(x.y(), x.x());
+      };
+      const Eigen::Rotation2Dd turn(yawOf(end_sole[0], end_sole[1]) - yawOf(home_sole[0], home_sole[1]));
+      p.end_com = end_mid.head<2>() + turn * (home_com - home_mid).head<2>();
+    } else {
+      const auto centreOf = [&](int side) {
+        const Eigen::Vector2d c = d.sole.centreFor(side == 0);
+        return Eigen::Vector3d(end_sole[side] * Eigen::Vector3d(c.x(), c.y(), 0.0));
+      };
+      p.end_com = (0.5 * (centreOf(0) + centreOf(1))).head<2>();
+    }
   }
   if (spec.kind == MotionKind::kStandUp || spec.kind == MotionKind::kSitToStand) {
     kin.update(model, p.q_start, zero_v);
@@ -448,6 +466,8 @@ Eigen::MatrixXd initialGuess(const MotionSpec& spec, const MotionPlan& p, const 
         if (j <= 1) {
           const Eigen::Vector3d s = centre(e, 1 - mover);
           c.head<2>() = s.head<2>();
+        } else if (p.end_com_centred) {
+          c.head<2>() = p.end_com;
         } else {
           c.head<2>() = (0.5 * (centre(e, 0) + centre(e, 1))).head<2>();
         }

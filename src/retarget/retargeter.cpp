@@ -133,10 +133,13 @@ bool comGroundOffset(const Eigen::Vector2d& com, const Eigen::Vector2d& left, co
 }
 
 Eigen::Vector2d comFromGroundOffset(const Eigen::Vector2d& offset, const Eigen::Vector2d& left,
-                                    const Eigen::Vector2d& right) noexcept {
+                                    const Eigen::Vector2d& right, double fore_aft_length) noexcept {
   const Eigen::Vector2d d = right - left;
   // n |d| = (-d_y, d_x)
-  return left + offset.x() * d + offset.y() * Eigen::Vector2d(-d.y(), d.x());
+  const Eigen::Vector2d n_len(-d.y(), d.x());
+  const double len = d.norm();
+  const double scale = fore_aft_length > 0.0 && len > 1e-12 ? fore_aft_length / len : 1.0;
+  return left + offset.x() * d + offset.y() * scale * n_len;
 }
 
 double minimumJerk(double s) noexcept {
@@ -195,6 +198,7 @@ void Retargeter::configure(const RetargetSettings& settings, const model::RobotM
   if (!comGroundOffset(data.com().head<2>(), lsole.head<2>(), rsole.head<2>(), home_com_offset_)) {
     throw std::invalid_argument("retargeter: the home posture's soles coincide");
   }
+  home_sole_distance_ = (rsole - lsole).head<2>().norm();
   ratio_ = {settings.ratios.head, settings.ratios.hands, settings.ratios.hands, settings.ratios.feet,
             settings.ratios.feet};
 
@@ -403,7 +407,7 @@ void Retargeter::step(const RetargetInput& in, RetargetOutput& out) noexcept {
                 (in.right_sole - in.left_sole).squaredNorm() > 1e-12;
   if (out.has_com) {
     out.com_offset = home_com_offset_ + blend_ * (com_offset_ - home_com_offset_);
-    const Eigen::Vector2d com = comFromGroundOffset(out.com_offset, in.left_sole, in.right_sole);
+    const Eigen::Vector2d com = comFromGroundOffset(out.com_offset, in.left_sole, in.right_sole, home_sole_distance_);
     if (has_last_com_ && has_last_tick_ && t > last_tick_t_) {
       const double dt = t - last_tick_t_;
       const Eigen::Vector2d v = (com - last_com_) / dt;

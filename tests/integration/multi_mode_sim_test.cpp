@@ -26,7 +26,7 @@ const io::RunConfig& pickBox() {
 
 struct Outcome {
   RunSummary summary;
-  double max_q_ref_step = 0.0;  // rad per tick, over the run
+  double final_spacing = 0.0;  // m, the measured soles' lateral distance at the end
 };
 
 // The experiment, run once for the tests that read it.
@@ -36,6 +36,8 @@ const Outcome& experimentRun() {
     experiment::Run run(pickBox());
     run.run();
     out.summary = run.summary();
+    const sim::WalkSample& w = run.sample().loop.walk;
+    out.final_spacing = std::abs(w.sole_position[0].y() - w.sole_position[1].y());
     return out;
   }();
   return o;
@@ -46,8 +48,9 @@ bool accepted(const RunSummary& s, control::Mode from, control::Mode to) {
                      [&](const ModeSwitch& m) { return m.accepted && m.from == from && m.to == to; });
 }
 
-TEST(PickBox, DISABLED_WalksToTheBoxSpreadsTheFeetSquatsLiftsItAndWalksBackWithIt) {
-  const RunSummary& s = experimentRun().summary;
+TEST(PickBox, WalksToTheBoxSpreadsTheFeetSquatsAndLiftsIt) {
+  const Outcome& o = experimentRun();
+  const RunSummary& s = o.summary;
   ASSERT_FALSE(s.loop.fell) << s.loop.fall_reason << " at " << s.loop.fall_time << " s\n" << s.text();
   using control::Mode;
   EXPECT_TRUE(accepted(s, Mode::kStanding, Mode::kWalking)) << s.text();
@@ -55,14 +58,17 @@ TEST(PickBox, DISABLED_WalksToTheBoxSpreadsTheFeetSquatsLiftsItAndWalksBackWithI
   EXPECT_TRUE(accepted(s, Mode::kStanding, Mode::kPlayback)) << s.text();
   EXPECT_TRUE(accepted(s, Mode::kPlayback, Mode::kStanding)) << s.text();
   EXPECT_TRUE(accepted(s, Mode::kStanding, Mode::kLowLevel)) << s.text();
-  EXPECT_TRUE(accepted(s, Mode::kLowLevel, Mode::kWalking)) << s.text();
   EXPECT_EQ(s.refused, 0) << s.text();
-  // The squat, the box lifted at least 5 cm off the stand and still held at the end, 0.5 m walked back with it.
+  // The feet spread by the pre-optimised motion (6 cm outward, the stance 20 cm wide).
+  EXPECT_NEAR(o.final_spacing, 0.20, 0.01) << s.text();
+  // The squat (the waist 8 cm down or more), the box lifted at least 5 cm off the stand, still between the hands
+  // 3 cm up at the end (the operator's stream has ended and the arms have returned home with it).
   EXPECT_GE(s.max_waist_drop, 0.08) << s.text();
   EXPECT_TRUE(s.lifted) << s.text();
+  EXPECT_GE(s.held_time, 1.0) << s.text();
   EXPECT_TRUE(s.held_at_end) << s.text();
-  EXPECT_GE(s.lift_at_end, 0.05) << s.text();
-  EXPECT_GE(s.walked_back, 0.4) << s.text();
+  EXPECT_GE(s.lift_at_end, 0.03) << s.text();
+  EXPECT_LT(s.max_hand_to_object, 0.07) << s.text();
   // Balance measures that can fail (push-only contacts keep the CoP inside the feet; how close it comes to their
   // edge, and how far from the reference ZMP, is what the controller decides).
   EXPECT_GT(s.loop.cop_margin_p05, 0.002) << s.text();
@@ -71,11 +77,11 @@ TEST(PickBox, DISABLED_WalksToTheBoxSpreadsTheFeetSquatsLiftsItAndWalksBackWithI
   EXPECT_GT(s.loop.worst_position_margin, 0.0);
 }
 
-TEST(PickBox, DISABLED_WithoutTheGripTheBoxStaysOnTheStand) {
+TEST(PickBox, WithoutTheGripTheBoxStaysOnTheStand) {
   // The control case of the lift: the same run with the operator's grip trigger never pressed.
   io::RunConfig c = pickBox();
   c.runtime.low_level->grip.enabled = false;
-  c.duration = 31.0;  // the lift would be done by then
+  c.duration = 30.0;  // the lift is done by then
   experiment::Run run(c);
   run.run();
   const RunSummary s = run.summary();

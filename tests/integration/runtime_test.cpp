@@ -70,6 +70,7 @@ struct Jumps {
   std::vector<std::string> visited;  // "from->to" of every accepted switch
   std::string posture_where, hand_where;
   int allocations = 0;
+  bool refused_spread_walk = false;  // low_level -> walking on the spread feet: refused, kStanceNotNominal
 };
 
 Jumps runScript(double blend_time) {
@@ -89,7 +90,8 @@ Jumps runScript(double blend_time) {
   int seen = 0;
   int measure_until = -1;
   double low_level_t0 = -1.0;
-  for (int k = 0; k < 3000; ++k) {
+  bool returned = false;
+  for (int k = 0; k < 3600; ++k) {
     const double t = plant.t();
     in.clearEvents();
     in.velocity.setZero();
@@ -107,8 +109,18 @@ Jumps runScript(double blend_time) {
     if (m == Mode::kLowLevel) {
       if (low_level_t0 < 0.0) low_level_t0 = t;
       while (sample < nshift().size() && nshift()[sample].t <= t - low_level_t0) h = &nshift()[sample++];
-      if (t - low_level_t0 > 6.0 && k % 10 == 0) in.push({EventType::kSwitchMode, Mode::kWalking, -1, false});
+      // Walking from the spread stance is refused (kStanceNotNominal); standing, then return_home_left, then walking.
+      if (t - low_level_t0 > 6.0 && k % 10 == 0 && !j.refused_spread_walk) {
+        in.push({EventType::kSwitchMode, Mode::kWalking, -1, false});
+      } else if (t - low_level_t0 > 6.0 && k % 10 == 0) {
+        in.push({EventType::kSwitchMode, Mode::kStanding, -1, false});
+      }
     }
+    if (m == Mode::kStanding && rt.ticksIn(Mode::kLowLevel) > 0 && !returned && k % 10 == 0) {
+      in.push({EventType::kPlayPrimitive, Mode::kPlayback, rt.primitiveIndex("return_home_left"), false});
+    }
+    if (m == Mode::kPlayback && rt.ticksIn(Mode::kLowLevel) > 0) returned = true;
+    if (m == Mode::kStanding && returned && k % 10 == 0) in.push({EventType::kSwitchMode, Mode::kWalking, -1, false});
     std::size_t allocations = 0;
     const RuntimeOutput* out = nullptr;
     {
@@ -117,6 +129,10 @@ Jumps runScript(double blend_time) {
       allocations = count.count();
     }
     if (k > 0) j.allocations += static_cast<int>(allocations);
+    if (!rt.lastSwitch().accepted && rt.lastSwitch().refusal == Refusal::kStanceNotNominal &&
+        rt.lastSwitch().from == Mode::kLowLevel) {
+      j.refused_spread_walk = true;
+    }
     const TaskReferences& r = rt.references();
     // An accepted switch in this tick: from its tick to the end of its blend the references are measured (between
     // switches they move with the modes' own motion: the gait's steps, the operator's retargeted joints).
@@ -124,7 +140,7 @@ Jumps runScript(double blend_time) {
       const SwitchRecord& sr = rt.switchRecord(seen);
       if (!sr.accepted) continue;
       j.visited.push_back(std::string(toString(sr.from)) + "->" + toString(sr.to));
-      measure_until = k + 2 + static_cast<int>(std::lround(blend_time / s.wbc.dt));
+      measure_until = k + 2 + static_cast<int>(std::lround(sr.blend_time / s.wbc.dt));
     }
     if (k > 0 && k <= measure_until) {
       j.com = std::max(j.com, (r.tasks[com].position - prev.tasks[com].position).norm());
@@ -160,9 +176,14 @@ TEST(Runtime, EverySwitchBlendsTheReferences) {
   const Jumps j = runScript(config().runtime.switching.blend_time);
   // Every kind of switch happened.
   for (const char* s : {"standing->walking", "walking->standing", "standing->playback", "playback->standing",
-                        "standing->low_level", "low_level->walking"}) {
+                        "standing->low_level", "low_level->standing"}) {
     EXPECT_NE(std::find(j.visited.begin(), j.visited.end(), s), j.visited.end()) << s;
   }
+  // After the foot spread: walking refused from the spread stance, accepted after return_home_left (the last switch).
+  EXPECT_TRUE(j.refused_spread_walk);
+  ASSERT_GE(j.visited.size(), 2u);
+  EXPECT_EQ(j.visited[j.visited.size() - 2], "playback->standing");
+  EXPECT_EQ(j.visited.back(), "standing->walking");
   // Through a switch's blend, per 10 ms tick: the CoM moves at most 0.25 m/s, a hand 0.3 m/s, a foot target
   // 0.2 m/s, a posture target 1 rad/s, a servo reference 1 rad/s (the fastest: a primitive's 0.5 s ramp-in onto its
   // first sample, within the switch's 1 s blend).

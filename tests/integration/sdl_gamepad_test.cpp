@@ -23,7 +23,7 @@ using control::Mode;
 using control::OperatorInput;
 using testing::VirtualPad;
 
-const std::vector<std::string> kPrimitives = {"foot_spread_left", "foot_spread_right", "stand_up"};
+const std::vector<std::string> kPrimitives = {"foot_spread_left", "foot_spread_right", "return_home_left", "stand_up"};
 constexpr double kDt = 0.01;
 
 class SdlGamepadTest : public ::testing::Test {

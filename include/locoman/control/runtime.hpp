@@ -54,6 +54,7 @@ enum class Refusal : std::uint8_t {
   kComNotCentred,       ///< low_level -> walking: the CoM is not back between the feet
   kNotInDoubleSupport,  ///< a foot is lifted
   kNotFromThisMode,     ///< e.g. a primitive outside standing
+  kStanceNotNominal,    ///< to walking: the feet are not at the gait's lateral distance (a foot spread: return first)
 };
 [[nodiscard]] const char* toString(Refusal r) noexcept;
 

@@ -152,6 +152,9 @@ struct PrimitiveSettings {
 struct PlaybackSettings {
   std::vector<PrimitiveSettings> primitives;
   double ramp_in = 0.5;  ///< s, min-jerk from the current references to the trajectory's first sample
+  /// rad/s: the ramp-in lasts longer than ramp_in when a joint would move faster than this at the min-jerk's peak
+  /// (1.875 |dq| / T): a primitive started after the low-level mode has its arms far from the trajectory's.
+  double ramp_joint_rate = 0.4;
   /// The trajectory's clock against the controller's (after the ramp-in): 1 plays it as optimised; 1.004 ends a 5 s
   /// motion 20 ms early (a timing error, for robustness studies); in [0.5, 2].
   double rate = 1.0;
@@ -168,6 +171,12 @@ struct SwitchSettings {
   double com_support_margin = 0.02;  ///< m
   /// The gait counts as stopped for a switch once it stands and the measured CoM moves slower than this (m/s).
   double stopped_com_velocity = 0.05;
+  /// Into walking: the feet's lateral distance within this of the gait's `lateral_distance` (m).
+  double walk_stance_tolerance = 0.03;
+  /// A switch's blend is lengthened beyond blend_time when a posture target (rad/s) or a task position (m/s) would
+  /// move faster than this at the min-jerk's peak.
+  double max_posture_rate = 0.4;
+  double max_position_rate = 0.15;
   void validate() const;
 };
 

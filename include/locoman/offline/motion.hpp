@@ -78,6 +78,12 @@ struct MotionSpec {
   double velocity_fraction = 0.5;    ///< of the URDF velocity limits
   double torque_fraction = 0.8;      ///< of the URDF effort limits (quasi-static torques)
   double com_tolerance = 0.005;      ///< m, final CoM over the middle of the feet (foot_spread)
+  /// foot_spread: where the final CoM goes. `home_offset` (default): the home posture's CoM offset from the
+  /// midpoint of the sole frames carried to the final feet, the convention of the home stance, the walking
+  /// gait's standing reference and the low-level mode's CoM rebuilt from the feet, so the spread ends in a stance
+  /// the next mode starts from without a CoM jump. `sole_centres`: over the midpoint of the sole rectangles'
+  /// centres (3 cm ahead of the sole frames on iCub), the widest ZMP margin in the stance itself.
+  bool end_com_home_offset = true;
   std::vector<std::string> frozen_joints;  ///< held at the home posture (not optimised)
   MotionWeights weights;
   qp::IpoptOptions solver;
@@ -112,7 +118,8 @@ struct MotionPlan {
   double start_com_max_height = 0.0;               ///< stand_up: CoM z at knot 0 <= this
   Eigen::VectorXd q_end;                           ///< nq: the end configuration when end_fixed
   bool end_fixed = false;                          ///< q_N = q_end (return_home, stand_up, sit_to_stand)
-  bool end_com_centred = false;                    ///< foot_spread: CoM xy over the middle of the sole centres
+  bool end_com_centred = false;                    ///< foot_spread: the final CoM xy within com_tolerance of end_com
+  Eigen::Vector2d end_com = Eigen::Vector2d::Zero(); ///< world xy of the final CoM (MotionSpec::end_com_home_offset)
   Eigen::VectorXd q_home;                          ///< nq, the home posture on the ground (posture cost)
   std::vector<Eigen::Vector3d> seat_targets;       ///< world positions of the seat points while seated
   int seat_off_knot = -1;                          ///< first knot without seat contact

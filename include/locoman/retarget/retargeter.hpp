@@ -26,7 +26,10 @@
 /// With the human feet pL, pR and CoM c projected on the ground, d = pR - pL and n = (-d_y, d_x) / |d| (forward):
 ///     o = (c - pL)'d / |d|^2     (0 on the left foot, 1 on the right)
 ///     f = (c - pL)'n / |d|       (fore-aft, normalised by the same distance)
-/// mapped between the robot's soles: c_R = pL_R + o d_R + f |d_R| n_R. Its velocity is the finite difference
+/// mapped between the robot's soles: c_R = pL_R + o d_R + f L_R n_R, with L_R the robot's sole distance at
+/// its home posture (not the current |d_R|: once the robot spreads its feet, a fore-aft offset scaled by the
+/// wider stance would put the CoM 1.4x further ahead of the ankles for the same human lean, which on iCub's
+/// 20 cm foot-spread stance stopped a squat at the ankles' dorsiflexion limit). Its velocity is the finite difference
 /// between samples (sample clock, seconds), low-passed with time constant `com_velocity_filter`.
 ///
 /// ## Phases
@@ -131,9 +134,10 @@ struct RetargetCounters {
 /// unchanged) when the feet coincide or the data are not finite.
 [[nodiscard]] bool comGroundOffset(const Eigen::Vector2d& com, const Eigen::Vector2d& left,
                                    const Eigen::Vector2d& right, Eigen::Vector2d& offset) noexcept;
-/// \brief The ground point of offset (o, f) between the feet: the inverse of comGroundOffset().
+/// \brief The ground point of offset (o, f) between the feet: the inverse of comGroundOffset(). The fore-aft
+/// offset f is scaled by `fore_aft_length` (m) when it is positive, by the feet's distance |pR - pL| otherwise.
 [[nodiscard]] Eigen::Vector2d comFromGroundOffset(const Eigen::Vector2d& offset, const Eigen::Vector2d& left,
-                                                  const Eigen::Vector2d& right) noexcept;
+                                                  const Eigen::Vector2d& right, double fore_aft_length = 0.0) noexcept;
 /// \brief Min-jerk profile 10 s^3 - 15 s^4 + 6 s^5 of s clamped to [0, 1].
 [[nodiscard]] double minimumJerk(double s) noexcept;
 
@@ -161,6 +165,8 @@ class Retargeter {
   [[nodiscard]] const std::vector<long>& spikeCounts() const noexcept { return spike_counts_; }
   /// \brief The home CoM offset (o, f) of the robot.
   [[nodiscard]] const Eigen::Vector2d& homeComOffset() const noexcept { return home_com_offset_; }
+  /// \brief The distance between the robot's soles at the home posture (m): the fore-aft length of the CoM map.
+  [[nodiscard]] double homeSoleDistance() const noexcept { return home_sole_distance_; }
   /// \brief The home waist height above the soles (m): RetargetOutput::base_height without a retargeted change.
   [[nodiscard]] double homeBaseHeight() const noexcept { return home_base_height_; }
 
@@ -186,6 +192,7 @@ class Retargeter {
   std::array<double, kNumVec> ratio_{};
   double home_base_height_ = 0.0;
   Eigen::Vector2d home_com_offset_ = Eigen::Vector2d::Zero();
+  double home_sole_distance_ = 0.0;
 
   // State.
   RetargetState state_ = RetargetState::kWaiting;

@@ -14,7 +14,9 @@ phases:                           # durations (whole numbers of knot intervals)
   swing: 1.2                      # single support: lift, move, place
   recentre: 1.2                   # double support: the CoM back between the feet
   hold: 0.4
-com_tolerance: 0.005              # optional: the final CoM over the middle of the sole centres within this
+com_tolerance: 0.005              # optional: the final CoM within this of its end_com target
+end_com: home_offset              # optional: home_offset (the home CoM's offset from the sole-frame midpoint,
+                                  # the stance the walking and low-level modes expect) or sole_centres
 swing:
   height: 0.03                    # apex of the clearance profile 64 h s^3 (1 - s)^3
   clearance_tolerance: 0.005      # the swing sole may be this far below the profile

@@ -104,6 +104,13 @@ TEST(ComGroundOffset, ClosedFormOnSyntheticFeet) {
     Eigen::Vector2d off3;
     ASSERT_TRUE(comGroundOffset(comFromGroundOffset(off, ql, qr), ql, qr, off3));
     EXPECT_NEAR((off - off3).norm(), 0.0, 1e-12);
+    // With a fore-aft length L the lateral offset is the same and the point lies f L ahead of the feet's line
+    // (closed form: the feet here are parallel to y, so "ahead" is +x): a spread stance does not stretch it.
+    const Eigen::Vector2d sl(0.3, 0.13), sr(0.3, -0.07);
+    const Eigen::Vector2d p = comFromGroundOffset(off, sl, sr, 0.14);
+    EXPECT_NEAR(p.y(), sl.y() + off.x() * (sr.y() - sl.y()), 1e-12);
+    EXPECT_NEAR(p.x(), 0.3 + off.y() * 0.14, 1e-12);
+    EXPECT_NEAR((comFromGroundOffset(off, sl, sr, 0.20) - comFromGroundOffset(off, sl, sr)).norm(), 0.0, 1e-12);
   }
   EXPECT_DOUBLE_EQ(minimumJerk(0.5), 0.5);
   EXPECT_DOUBLE_EQ(minimumJerk(-1.0), 0.0);
