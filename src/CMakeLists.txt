@@ -15,7 +15,7 @@ find_path(LOCOMAN_SUITESPARSE_INCLUDE_DIR ldl.h PATH_SUFFIXES suitesparse REQUIR
 
 locoman_add_module(qp
   SOURCES qp/problem.cpp qp/builder.cpp qp/ipm_solver.cpp qp/qps_reader.cpp qp/ipopt_solver.cpp qp/nlopt_solver.cpp
-          qp/active_set_solver.cpp qp/solver_registry.cpp
+          qp/active_set_solver.cpp qp/solver_registry.cpp qp/sparse_ldl.cpp
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS ${LOCOMAN_LDL_LIBRARY} ${LOCOMAN_AMD_LIBRARY} ${LOCOMAN_SUITESPARSECONFIG_LIBRARY}
                PkgConfig::IPOPT NLopt::nlopt)

@@ -49,6 +49,7 @@ target_include_directories(qp_agreement_test PRIVATE ${PROJECT_SOURCE_DIR}/bench
 locoman_add_test(qp_reference_test unit SOURCES unit/qp/reference_solvers_test.cpp LIBS locoman::qp)
 locoman_add_test(qp_qps_test unit SOURCES unit/qp/qps_reader_test.cpp LIBS locoman::qp)
 locoman_add_test(qp_active_set_test unit SOURCES unit/qp/active_set_test.cpp LIBS locoman::qp)
+locoman_add_test(qp_sparse_ldl_test unit SOURCES unit/qp/sparse_ldl_test.cpp LIBS locoman::qp)
 
 # ---- gait module ----
 locoman_add_test(gait_test unit SOURCES unit/gait/stability_test.cpp unit/gait/footstep_planner_test.cpp

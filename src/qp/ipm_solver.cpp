@@ -59,17 +59,13 @@
 // sum |x_j rd_j| + sum |z_i r_i| + s'z, against half the gap tolerance. Primal and dual
 // infeasibility are detected from certificates built from the dual iterates and the primal
 // directions. After setup, solve() allocates nothing.
-#include <suitesparse/amd.h>
-extern "C" {  // ldl.h has no C++ guards
-#include <suitesparse/ldl.h>
-}
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 
 #include "qp/solvers.hpp"
+#include "qp/sparse_ldl.hpp"
 
 namespace locoman::qp {
 
@@ -181,12 +177,11 @@ class IpmSolver final : public Solver {
   double objective_constant_ = 0.0;
   Eigen::VectorXd Adx_;
 
-  // KKT in permuted upper-triangular CSC form.
-  std::vector<int> Kp_, Ki_, perm_, iperm_;
+  // KKT upper triangle in CSC form (original ordering; the factorisation permutes), and its factorisation.
+  std::vector<int> Kp_, Ki_;
   std::vector<double> Kx_, Kx_base_;
   std::vector<int> slot_p_, slot_a_, slot_diag_;
-  std::vector<int> Lp_, parent_, lnz_, flag_, Li_, pattern_;
-  std::vector<double> Lx_, Dl_, Yl_;
+  SparseLdl ldl_;
   double rho_ = 1e-8, delta_ = 1e-8;
   double reg_limit_ = kRegLimit;
   // factorise(): scalings from the iterates (else the fixed scalings of the start).
@@ -279,38 +274,15 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   }
   for (int d = 0; d < nk_; ++d) entries.push_back({d, d, kDiag + d});
 
-  // AMD ordering on the pattern (upper triangle given; AMD uses A + A').
+  // Upper triangle in CSC, duplicates merged, and the slot of every source entry.
   {
-    std::vector<int> cp(nk_ + 1, 0), ci;
-    std::vector<std::vector<int>> cols(nk_);
-    for (const auto& e : entries) cols[e.j].push_back(e.i);
-    for (int j = 0; j < nk_; ++j) {
-      std::sort(cols[j].begin(), cols[j].end());
-      cols[j].erase(std::unique(cols[j].begin(), cols[j].end()), cols[j].end());
-      cp[j + 1] = cp[j] + static_cast<int>(cols[j].size());
-    }
-    ci.reserve(cp[nk_]);
-    for (const auto& c : cols) ci.insert(ci.end(), c.begin(), c.end());
-    perm_.assign(nk_, 0);
-    double control[AMD_CONTROL], amd_info[AMD_INFO];
-    amd_defaults(control);
-    const int rc =
-        nk_ > 0 ? amd_order(nk_, cp.data(), ci.data(), perm_.data(), control, amd_info) : AMD_OK;
-    if (rc != AMD_OK && rc != AMD_OK_BUT_JUMBLED) {
-      info_.status = Status::kNumericalError;
-      return info_.status;
-    }
-    iperm_.assign(nk_, 0);
-    for (int k = 0; k < nk_; ++k) iperm_[perm_[k]] = k;
-  }
-
-  // Permuted upper triangle, merged duplicates, and the slot of every source entry.
-  {
-    std::vector<std::vector<std::pair<int, int>>> cols(nk_);  // (row, entry index)
-    for (int e = 0; e < static_cast<int>(entries.size()); ++e) {
-      const int pi = iperm_[entries[e].i];
-      const int pj = iperm_[entries[e].j];
-      cols[std::max(pi, pj)].emplace_back(std::min(pi, pj), e);
+    std::vector<int> count(nk_ + 1, 0);
+    for (const auto& e : entries) ++count[e.j + 1];
+    for (int j = 0; j < nk_; ++j) count[j + 1] += count[j];
+    std::vector<std::pair<int, int>> by_col(entries.size());  // (row, entry index), grouped by column
+    {
+      std::vector<int> next(count.begin(), count.end() - 1);
+      for (int e = 0; e < static_cast<int>(entries.size()); ++e) by_col[next[entries[e].j]++] = {entries[e].i, e};
     }
     Kp_.assign(nk_ + 1, 0);
     Ki_.clear();
@@ -318,12 +290,11 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
     slot_a_.assign(A_.nonZeros(), -1);
     slot_diag_.assign(nk_, -1);
     for (int j = 0; j < nk_; ++j) {
-      auto& c = cols[j];
-      std::sort(c.begin(), c.end());
-      for (size_t t = 0; t < c.size(); ++t) {
-        if (t == 0 || c[t].first != c[t - 1].first) Ki_.push_back(c[t].first);
+      std::sort(by_col.begin() + count[j], by_col.begin() + count[j + 1]);
+      for (int t = count[j]; t < count[j + 1]; ++t) {
+        if (t == count[j] || by_col[t].first != by_col[t - 1].first) Ki_.push_back(by_col[t].first);
         const int slot = static_cast<int>(Ki_.size()) - 1;
-        const int src = entries[c[t].second].source;
+        const int src = entries[by_col[t].second].source;
         if (src >= kDiag) {
           slot_diag_[src - kDiag] = slot;
         } else if (src >= 0) {
@@ -338,24 +309,17 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
     Kx_base_.assign(Ki_.size(), 0.0);
   }
 
-  // Symbolic factorisation.
-  Lp_.assign(nk_ + 1, 0);
-  parent_.assign(nk_, 0);
-  lnz_.assign(nk_, 0);
-  flag_.assign(nk_, 0);
-  pattern_.assign(nk_, 0);
-  Dl_.assign(nk_, 0.0);
-  Yl_.assign(nk_, 0.0);
-  if (nk_ > 0)
-    ldl_symbolic(nk_, Kp_.data(), Ki_.data(), Lp_.data(), parent_.data(), lnz_.data(), flag_.data(),
-                 nullptr, nullptr);
+  // Ordering, symbolic analysis and the choice of the numeric kernel, once.
   {
-    double flops = 0.0;
-    for (int k = 0; k < nk_; ++k) flops += static_cast<double>(lnz_[k]) * lnz_[k];
-    factor_cost_ratio_ = flops / (2.0 * Lp_[nk_] + Kp_[nk_] + 1.0);
+    std::vector<signed char> sign(nk_, 1);
+    for (int i = 0; i < m_; ++i) sign[n_ + i] = -1;
+    if (!ldl_.analyse(nk_, Kp_.data(), Ki_.data(), sign.data())) {
+      info_.status = Status::kNumericalError;
+      return info_.status;
+    }
+    factor_cost_ratio_ =
+        ldl_.flops() / (2.0 * static_cast<double>(ldl_.factorNonZeros()) + Kp_[nk_] + 1.0);
   }
-  Li_.assign(std::max(1, Lp_[nk_]), 0);
-  Lx_.assign(std::max(1, Lp_[nk_]), 0.0);
 
   auto vec = [](Eigen::VectorXd& v, int size) { v = Eigen::VectorXd::Zero(size); };
   for (auto* v : {&x_, &dx_, &rd_, &Px_, &Aty_, &Wbox_, &x_out_, &cor_bsl_, &cor_bsu_, &sav_dx_,
@@ -549,21 +513,7 @@ bool IpmSolver::factorise() noexcept {
     std::copy(Kx_base_.begin(), Kx_base_.end(), Kx_.begin());
     for (int j = 0; j < n_; ++j) Kx_[slot_diag_[j]] += rho_ + Wbox_[j];
     for (int i = 0; i < m_; ++i) Kx_[slot_diag_[n_ + i]] -= Drow_[i];
-    const int rank =
-        nk_ > 0 ? ldl_numeric(nk_, Kp_.data(), Ki_.data(), Kx_.data(), Lp_.data(), parent_.data(),
-                              lnz_.data(), Li_.data(), Lx_.data(), Dl_.data(), Yl_.data(),
-                              pattern_.data(), flag_.data(), nullptr, nullptr)
-                : 0;
-    bool ok = rank == nk_;
-    if (ok) {
-      for (int k = 0; k < nk_; ++k) {
-        const bool primal = perm_[k] < n_;
-        if (!std::isfinite(Dl_[k]) || (primal ? Dl_[k] <= 0.0 : Dl_[k] >= 0.0)) {
-          ok = false;
-          break;
-        }
-      }
-    }
+    const bool ok = nk_ == 0 || ldl_.factor(Kx_.data());
     if (ok) {
       if (attempt > 0) ++retried_factorisations_;
       return true;
@@ -609,33 +559,27 @@ void IpmSolver::scalings() noexcept {
 }
 
 void IpmSolver::kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noexcept {
-  // v and out in permuted order; K stored as permuted upper triangle (the factorised, regularised
-  // matrix).
+  // K (the factorised, regularised matrix) stored as its upper triangle.
   out.setZero();
   for (int j = 0; j < nk_; ++j) {
-    for (int k = Kp_[j]; k < Kp_[j + 1]; ++k) {
+    const double vj = v[j];
+    double s = 0.0;
+    const int last = Kp_[j + 1] - 1;  // the diagonal
+    for (int k = Kp_[j]; k < last; ++k) {
       const int i = Ki_[k];
-      out[i] += Kx_[k] * v[j];
-      if (i != j) out[j] += Kx_[k] * v[i];
+      out[i] += Kx_[k] * vj;
+      s += Kx_[k] * v[i];
     }
+    out[j] += s + Kx_[last] * vj;
   }
 }
 
 double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
-  // Permute the right-hand side, solve, refine against the factorised (regularised) matrix, permute
-  // back. Returns the residual of the returned solution relative to the right-hand side (infinity
-  // norms); 0 for an unchecked corrector solve.
-  for (int k = 0; k < nk_; ++k) tmp_nk_[k] = b[perm_[k]];  // permuted rhs
-  sol_ = tmp_nk_;
-  if (nk_ > 0) {
-    ldl_lsolve(nk_, sol_.data(), Lp_.data(), Li_.data(), Lx_.data());
-    ldl_dsolve(nk_, sol_.data(), Dl_.data());
-    ldl_ltsolve(nk_, sol_.data(), Lp_.data(), Li_.data(), Lx_.data());
-  }
-  if (!predictor && solve_trusted_) {
-    for (int k = 0; k < nk_; ++k) b[perm_[k]] = sol_[k];
-    return 0.0;
-  }
+  // Solve, refine against the factorised (regularised) matrix. Returns the residual of the returned solution
+  // relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
+  tmp_nk_ = b;  // the right-hand side
+  ldl_.solve(b.data());
+  if (!predictor && solve_trusted_) return 0.0;
   if (predictor) solve_trusted_ = !regularised_;
   const double tol =
       regularised_ || !iterating_
@@ -643,9 +587,9 @@ double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
           : std::max(kRefineTolTight, std::min(kRefineTolExact, kRefineTolMu * mu_));
   const double bnorm = tmp_nk_.lpNorm<Eigen::Infinity>();
   double last = kInf;
-  bool refined = false;  // sol_ changed since the last residual
+  bool refined = false;  // b changed since the last residual
   for (int r = 0; r < kRefinementSteps; ++r) {
-    kktMultiply(sol_, res_);
+    kktMultiply(b, res_);
     res_ = tmp_nk_ - res_;
     const double rn = res_.lpNorm<Eigen::Infinity>();
     refined = false;
@@ -655,18 +599,15 @@ double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
     }
     last = rn;
     solve_trusted_ = false;
-    ldl_lsolve(nk_, res_.data(), Lp_.data(), Li_.data(), Lx_.data());
-    ldl_dsolve(nk_, res_.data(), Dl_.data());
-    ldl_ltsolve(nk_, res_.data(), Lp_.data(), Li_.data(), Lx_.data());
-    sol_ += res_;
+    ldl_.solve(res_.data());
+    b += res_;
     refined = true;
   }
   if (refined || kRefinementSteps == 0) {
-    kktMultiply(sol_, res_);
+    kktMultiply(b, res_);
     res_ = tmp_nk_ - res_;
     last = res_.lpNorm<Eigen::Infinity>();
   }
-  for (int k = 0; k < nk_; ++k) b[perm_[k]] = sol_[k];
   return bnorm > 0.0 ? last / bnorm : last;
 }
 
