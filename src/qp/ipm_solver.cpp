@@ -33,7 +33,7 @@
 // problems the exact mode stalls often (dependent active rows) and the restart doubled their
 // iterations.
 //
-// In both modes a factorisation counts as failed, and rho and delta are raised by 100 before
+// In both modes a factorisation counts as failed, and rho and delta are raised by 10 before
 // refactorising, when a pivot has the wrong sign or when the KKT solve leaves a relative residual
 // above 1e-5. Mehrotra's corrector is followed by up to three centrality correctors (Colombo &
 // Gondzio 2008), each kept only if it lengthens the step. A corrector costs one KKT solve, so the
@@ -90,6 +90,10 @@ constexpr double kRhoInit = 1e-6;
 constexpr double kDeltaInit = 1e-4;
 constexpr double kRegLimit = 1e-13;
 constexpr double kRegMax = 1e-2;
+// A failed factorisation raises rho and delta by this factor (not the floor kRegLimit: a raised floor kept the
+// regularisation, and with it a floor of the dual residual of about rho |dx|, high for the rest of the solve:
+// QBEACONF failed, QSHARE1B took 68 iterations with 100 and a raised floor; 13 and 19 with 10).
+constexpr double kRaiseFactor = 10.0;
 // A KKT solve whose relative residual exceeds kMaxSolveError fails its factorisation; at most
 // kSolveAttempts factorisations per iteration.
 constexpr double kMaxSolveError = 1e-5;
@@ -183,7 +187,6 @@ class IpmSolver final : public Solver {
   std::vector<int> slot_p_, slot_a_, slot_diag_;
   SparseLdl ldl_;
   double rho_ = 1e-8, delta_ = 1e-8;
-  double reg_limit_ = kRegLimit;
   // factorise(): scalings from the iterates (else the fixed scalings of the start).
   bool iterating_ = false;
   bool regularised_ = false;  // regularised mode (else: exact mode), see the header comment
@@ -525,9 +528,9 @@ bool IpmSolver::factorise() noexcept {
 }
 
 void IpmSolver::raiseRegularisation() noexcept {
-  rho_ = std::min(kRegMax, std::max(rho_ * 100.0, 1e-8));
-  delta_ = std::min(kRegMax, std::max(delta_ * 100.0, 1e-8));
-  reg_limit_ = std::min(10.0 * reg_limit_, 1e-8);
+  if (settings_.verbose) std::printf("ipm: raising the regularisation (rho %.1e, delta %.1e)\n", rho_, delta_);
+  rho_ = std::min(kRegMax, rho_ * kRaiseFactor);
+  delta_ = std::min(kRegMax, delta_ * kRaiseFactor);
 }
 
 // KKT scalings of the current iterate: box sides condensed into the (1,1) block, the sides of a row
@@ -1086,7 +1089,7 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
 }
 
 // Regularisation after a step. Exact mode: rho and delta relax by 10 per iteration to kExactReg.
-// Regularised mode: both shrink with the relative decrease of mu (PIQP's rule), to reg_limit_.
+// Regularised mode: both shrink with the relative decrease of mu (PIQP's rule), to kRegLimit.
 void IpmSolver::updateRegularisation(double mu_prev) noexcept {
   if (!regularised_) {
     rho_ = std::max(kExactReg, rho_ * 0.1);
@@ -1095,8 +1098,8 @@ void IpmSolver::updateRegularisation(double mu_prev) noexcept {
   }
   double rate = 0.9;  // no inequality: no mu to follow
   if (num_sides_ > 0) rate = mu_prev > 0.0 ? std::max(0.0, (mu_prev - mu_) / mu_prev) : 0.0;
-  rho_ = std::max(reg_limit_, (1.0 - rate) * rho_);
-  delta_ = std::max(reg_limit_, (1.0 - rate) * delta_);
+  rho_ = std::max(kRegLimit, (1.0 - rate) * rho_);
+  delta_ = std::max(kRegLimit, (1.0 - rate) * delta_);
 }
 
 // Longest steps in (0, 1] that keep the slacks (primal) and the side multipliers (dual)
@@ -1331,7 +1334,6 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
       rho_ = kRhoInit;
       delta_ = kDeltaInit;
     }
-    reg_limit_ = kRegLimit;
     if (settings_.verbose) std::printf("ipm: %s mode\n", regularised_ ? "regularised" : "exact");
     status = iterate(t0, it, stalled);
     if (!stalled || it >= settings_.max_iterations) break;
