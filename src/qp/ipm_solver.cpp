@@ -39,18 +39,24 @@
 // Gondzio 2008), each kept only if it lengthens the step. A corrector costs one KKT solve, so the
 // exact mode uses them only where the factorisation costs at least 20 solves (flops of the
 // numeric factorisation over 2 nnz(L) + nnz(K)): where it is cheap (LISWET, STADAT, YAO), the
-// solves of the correctors cost more than the iterations they save. The regularised mode always
-// uses them (without them QSHARE1B takes three times the iterations). A QP takes one step length
-// for the primal and dual variables (an LP two).
+// solves of the correctors cost more than the iterations they save. The regularised mode uses them
+// where the factorisation costs at least 10 solves: they save more iterations there (QCAPRI takes
+// twice the iterations without them), but on the cheap factorisations of most LP-derived problems
+// (QSTANDAT, QSEBA, QSCAGR25) the solves still cost more than the iterations saved (8 % less time
+// on the regularised-mode problems of the set than with correctors everywhere). A QP takes one
+// step length for the primal and dual variables (an LP two).
 //
 // KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
 // the right-hand side in the regularised mode and for the start; in the exact mode below 1e-9,
 // tightened to 1e-4 mu near the end (down to 1e-14): the looser tolerance changes almost no
 // iteration count on the set but skips most refinement steps (LISWET fails from 1e-7 on), the
 // tighter one near the end keeps the last steps accurate (QPILOTNO stalls without it). The
-// regularised mode needs the tight tolerance (QBEACONF and QSHARE1B fail at 1e-12). In the exact
-// mode, when the predictor's solve met the tolerance without refinement, the corrector solves on
-// the same factorisation skip the residual check.
+// regularised mode refines to 1e-10, and to 1e-14 for the rest of the solve from the first step
+// that raises mu: most problems need no more (half the solves of 1e-14 throughout), QBEACONF
+// fails below 1e-13 without that switch. In the exact mode, when the predictor's solve met the
+// tolerance without refinement, the corrector solves on the same factorisation skip the residual
+// check. The last residual of a solve gives A dx and P dx + A'dy to the recovery of the steps
+// (the off-diagonal part of K times the solution), so that a checked solve costs no products.
 //
 // The start is a regularised least-squares point shifted into the interior (Mehrotra). The data are
 // equilibrated (modified Ruiz on [P A'; A 0], then a cost scaling); every tolerance is checked on
@@ -80,6 +86,7 @@ constexpr int kRefinementSteps = 3;
 constexpr double kRefineTolTight = 1e-14;
 constexpr double kRefineTolExact = 1e-9;
 constexpr double kRefineTolMu = 1e-4;
+constexpr double kRefineTolReg = 1e-10;
 // LP-derived problems: at least this fraction of the columns have no P entry.
 constexpr double kLinearColumnFraction = 0.75;
 // Regularisation (scaled problem). Exact mode: rho and delta start at 1e-8 and relax to kExactReg.
@@ -108,6 +115,8 @@ constexpr int kMaxExactRetries = 2;
 constexpr int kMaxCorrectors = 3;
 // Exact mode: centrality correctors only when the factorisation costs at least this many solves.
 constexpr double kMinCorrectorCostRatio = 20.0;
+// Regularised mode: where the factorisation costs at least this many solves.
+constexpr double kMinCorrectorCostRatioReg = 10.0;
 constexpr double kMccStep = 0.1;
 constexpr double kMccGain = 0.1;
 constexpr double kMccLow = 0.1;
@@ -138,6 +147,18 @@ class IpmSolver final : public Solver {
   void stepLengths(double& ap, double& ad) const noexcept;
   double muAfter(double ap, double ad) const noexcept;
   void centralityCorrectors(double sigma_mu, double& ap, double& ad) noexcept;
+  void swapSaved() noexcept {
+    dx_.swap(sav_dx_);
+    dy_.swap(sav_dy_);
+    dsl_.swap(sav_dsl_);
+    dzl_.swap(sav_dzl_);
+    dsu_.swap(sav_dsu_);
+    dzu_.swap(sav_dzu_);
+    dbsl_.swap(sav_dbsl_);
+    dbzl_.swap(sav_dbzl_);
+    dbsu_.swap(sav_dbsu_);
+    dbzu_.swap(sav_dbzu_);
+  }
   Status iterate(Clock::time_point t0, int& it, bool& stalled) noexcept;
   // Dual regularisation of the sides of inequalities: delta in the regularised mode, none in the
   // exact mode.
@@ -148,8 +169,6 @@ class IpmSolver final : public Solver {
   void kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noexcept;
   void residuals() noexcept;
   void direction(bool corrector, double sigma_mu) noexcept;
-  double maxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv, const unsigned char* mask,
-                 unsigned char bit, int size) const noexcept;
   bool converged() noexcept;
   bool primalInfeasible() noexcept;
   bool dualInfeasible() noexcept;
@@ -180,6 +199,12 @@ class IpmSolver final : public Solver {
   bool linear_columns_ = false;  // LP-derived: at least kLinearColumnFraction of the columns P-free
   double objective_constant_ = 0.0;
   Eigen::VectorXd Adx_;
+  // Off-diagonal part of the last K v of kktMultiply(), [P_off v_x + A' v_y; A v_x], valid for the solution the last
+  // solveKkt() returned when kv_valid_ (recover() takes A dx and P dx + A' dy from it); the diagonal of K and of P.
+  Eigen::VectorXd kv_, kdiag_, pdiag_;
+  bool kv_valid_ = false;
+  // Regularised mode: the solves refine to kRefineTolTight (else kRefineTolReg), see the header comment.
+  bool tight_refinement_ = false;
 
   // KKT upper triangle in CSC form (original ordering; the factorisation permutes), and its factorisation.
   std::vector<int> Kp_, Ki_;
@@ -339,7 +364,8 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
                   &cor_sl_, &cor_su_, &sav_dy_, &sav_dsl_, &sav_dzl_, &sav_dsu_, &sav_dzu_}) {
     vec(*v, m_);
   }
-  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_}) vec(*v, nk_);
+  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_, &kv_, &kdiag_}) vec(*v, nk_);
+  vec(pdiag_, n_);
   w_out_ = has_box_ ? Eigen::VectorXd::Zero(n_) : Eigen::VectorXd();
   setup_done_ = true;
   info_.setup_time = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -497,6 +523,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
   for (int k = 0; k < A_.nonZeros(); ++k) {
     if (row_type_[A_.innerIndexPtr()[k]] != 0) Kx_base_[slot_a_[k]] += Av[k];
   }
+  for (int j = 0; j < n_; ++j) pdiag_[j] = Kx_base_[slot_diag_[j]];
   return true;
 }
 
@@ -516,6 +543,7 @@ bool IpmSolver::factorise() noexcept {
     std::copy(Kx_base_.begin(), Kx_base_.end(), Kx_.begin());
     for (int j = 0; j < n_; ++j) Kx_[slot_diag_[j]] += rho_ + Wbox_[j];
     for (int i = 0; i < m_; ++i) Kx_[slot_diag_[n_ + i]] -= Drow_[i];
+    for (int d = 0; d < nk_; ++d) kdiag_[d] = Kx_[slot_diag_[d]];
     const bool ok = nk_ == 0 || ldl_.factor(Kx_.data());
     if (ok) {
       if (attempt > 0) ++retried_factorisations_;
@@ -562,19 +590,21 @@ void IpmSolver::scalings() noexcept {
 }
 
 void IpmSolver::kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noexcept {
-  // K (the factorised, regularised matrix) stored as its upper triangle.
-  out.setZero();
+  // K (the factorised, regularised matrix) stored as its upper triangle, the diagonal last in each column. The
+  // off-diagonal part goes to kv_ (see recover()).
+  kv_.setZero();
   for (int j = 0; j < nk_; ++j) {
     const double vj = v[j];
     double s = 0.0;
-    const int last = Kp_[j + 1] - 1;  // the diagonal
+    const int last = Kp_[j + 1] - 1;
     for (int k = Kp_[j]; k < last; ++k) {
       const int i = Ki_[k];
-      out[i] += Kx_[k] * vj;
+      kv_[i] += Kx_[k] * vj;
       s += Kx_[k] * v[i];
     }
-    out[j] += s + Kx_[last] * vj;
+    kv_[j] += s;
   }
+  out = kv_ + kdiag_.cwiseProduct(v);
 }
 
 double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
@@ -582,11 +612,13 @@ double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
   // relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
   tmp_nk_ = b;  // the right-hand side
   ldl_.solve(b.data());
+  kv_valid_ = false;
   if (!predictor && solve_trusted_) return 0.0;
+  kv_valid_ = true;  // the last kktMultiply() below is of the returned solution
   if (predictor) solve_trusted_ = !regularised_;
   const double tol =
       regularised_ || !iterating_
-          ? kRefineTolTight
+          ? (regularised_ && iterating_ && !tight_refinement_ ? kRefineTolReg : kRefineTolTight)
           : std::max(kRefineTolTight, std::min(kRefineTolExact, kRefineTolMu * mu_));
   const double bnorm = tmp_nk_.lpNorm<Eigen::Infinity>();
   double last = kInf;
@@ -961,15 +993,6 @@ void IpmSolver::direction(bool corrector, double sigma_mu) noexcept {
   }
 }
 
-double IpmSolver::maxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv,
-                          const unsigned char* mask, unsigned char bit, int size) const noexcept {
-  double a = 1.0;
-  for (int k = 0; k < size; ++k) {
-    if ((mask[k] & bit) && dv[k] < 0.0) a = std::min(a, -v[k] / dv[k]);
-  }
-  return a;
-}
-
 void IpmSolver::writeOutput(Status status, int iterations) noexcept {
   for (int j = 0; j < n_; ++j) x_out_[j] = D_[j] * x_[j];
   for (int i = 0; i < m_; ++i) {
@@ -994,29 +1017,12 @@ void IpmSolver::writeOutput(Status status, int iterations) noexcept {
 // Newton equations exactly (up to the KKT solve's accuracy).
 void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
   dx_ = rhs_.head(n_);
-  const double* Av = A_.valuePtr();
-  const double* Pv = P_.valuePtr();
-  Adx_.setZero();
-  // (P + rho I) dx + A' dy in the regularised mode; the exact mode takes the steps of the
-  // unregularised system.
-  if (regularised_) {
-    work_n_ = rho_ * dx_;
-  } else {
-    work_n_.setZero();
-  }
-  for (int i = 0; i < m_; ++i) work_m_[i] = row_type_[i] != 0 ? rhs_[n_ + i] : 0.0;
-  for (int j = 0; j < n_; ++j) {
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
-      const int i = A_.innerIndexPtr()[k];
-      Adx_[i] += Av[k] * dx_[j];
-      work_n_[j] += Av[k] * work_m_[i];
-    }
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-      const int i = P_.innerIndexPtr()[k];
-      work_n_[i] += Pv[k] * dx_[j];
-      if (i != j) work_n_[j] += Pv[k] * dx_[i];
-    }
-  }
+  if (!kv_valid_) kktMultiply(rhs_, res_);
+  // A dx, and (P + rho I) dx + A' dy in the regularised mode; the exact mode takes the steps of the unregularised
+  // system. Both from the off-diagonal part of K times the solution (free rows have no entries in K, their dy = 0).
+  const double rho = regularised_ ? rho_ : 0.0;
+  for (int j = 0; j < n_; ++j) work_n_[j] = kv_[j] + (pdiag_[j] + rho) * dx_[j];
+  Adx_ = kv_.tail(m_);
   const double delta = sideDelta();
   // dz of one side from c'dx (used only for the better-conditioned side of a two-sided constraint).
   auto dzOf = [&](double cdx, double s, double z, double r_s, double rc) {
@@ -1105,12 +1111,23 @@ void IpmSolver::updateRegularisation(double mu_prev) noexcept {
 // Longest steps in (0, 1] that keep the slacks (primal) and the side multipliers (dual)
 // nonnegative.
 void IpmSolver::stepLengths(double& ap, double& ad) const noexcept {
-  const unsigned char* rt = row_type_.data();
-  const unsigned char* bt = box_type_.data();
-  ap = std::min({maxStep(sl_, dsl_, rt, kLower, m_), maxStep(su_, dsu_, rt, kUpper, m_),
-                 maxStep(bsl_, dbsl_, bt, kLower, n_), maxStep(bsu_, dbsu_, bt, kUpper, n_)});
-  ad = std::min({maxStep(zl_, dzl_, rt, kLower, m_), maxStep(zu_, dzu_, rt, kUpper, m_),
-                 maxStep(bzl_, dbzl_, bt, kLower, n_), maxStep(bzu_, dbzu_, bt, kUpper, n_)});
+  double a = 1.0, b = 1.0;
+  auto side = [&](double sv, double dsv, double zv, double dzv) {
+    if (dsv < 0.0) a = std::min(a, -sv / dsv);
+    if (dzv < 0.0) b = std::min(b, -zv / dzv);
+  };
+  for (int i = 0; i < m_; ++i) {
+    const unsigned char t = row_type_[i];
+    if (t & kLower) side(sl_[i], dsl_[i], zl_[i], dzl_[i]);
+    if (t & kUpper) side(su_[i], dsu_[i], zu_[i], dzu_[i]);
+  }
+  for (int j = 0; j < n_; ++j) {
+    const unsigned char t = box_type_[j];
+    if (t & kLower) side(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
+    if (t & kUpper) side(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
+  }
+  ap = a;
+  ad = b;
 }
 
 // Mean complementarity s'z / (number of sides) after steps ap (slacks) and ad (multipliers).
@@ -1132,7 +1149,9 @@ double IpmSolver::muAfter(double ap, double ad) const noexcept {
 // sigma_mu; a corrector is kept only if it lengthens the step by at least kMccGain * kMccStep.
 void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) noexcept {
   const int max_correctors =
-      regularised_ || factor_cost_ratio_ >= kMinCorrectorCostRatio ? kMaxCorrectors : 0;
+      factor_cost_ratio_ >= (regularised_ ? kMinCorrectorCostRatioReg : kMinCorrectorCostRatio)
+          ? kMaxCorrectors
+          : 0;
   for (int k = 0; k < max_correctors; ++k) {
     const double a_now = std::min(ap, ad);
     if (kFractionToBoundary * a_now >= 1.0) return;
@@ -1153,16 +1172,7 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
       if (box_type_[j] & kLower) cor_bsl_[j] += target(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
       if (box_type_[j] & kUpper) cor_bsu_[j] += target(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
     }
-    sav_dx_ = dx_;
-    sav_dy_ = dy_;
-    sav_dsl_ = dsl_;
-    sav_dzl_ = dzl_;
-    sav_dsu_ = dsu_;
-    sav_dzu_ = dzu_;
-    sav_dbsl_ = dbsl_;
-    sav_dbzl_ = dbzl_;
-    sav_dbsu_ = dbsu_;
-    sav_dbzu_ = dbzu_;
+    swapSaved();  // the accepted direction into sav_*
     direction(true, sigma_mu);
     solveKkt(rhs_);
     recover(true, sigma_mu);
@@ -1174,16 +1184,7 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
       ad = nd;
       continue;
     }
-    dx_ = sav_dx_;
-    dy_ = sav_dy_;
-    dsl_ = sav_dsl_;
-    dzl_ = sav_dzl_;
-    dsu_ = sav_dsu_;
-    dzu_ = sav_dzu_;
-    dbsl_ = sav_dbsl_;
-    dbzl_ = sav_dbzl_;
-    dbsu_ = sav_dbsu_;
-    dbzu_ = sav_dbzu_;
+    swapSaved();  // back to the accepted direction
     return;
   }
 }
@@ -1224,13 +1225,18 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       status = Status::kTimeLimit;
       break;
     }
+    if (regularised_ && it > first && mu_ > mu_prev && !tight_refinement_) {
+      // A step that raised the complementarity: the solves refine to kRefineTolTight from here.
+      if (settings_.verbose) std::printf("ipm: mu increased, tight refinement from here\n");
+      tight_refinement_ = true;
+    }
     if (it > first) updateRegularisation(mu_prev);
     // Predictor. A factorisation that does not solve its own system accurately counts as failed:
     // the regularisation is raised and the matrix refactorised.
     bool factorised = false;
     for (int attempt = 0; attempt < kSolveAttempts && !factorised; ++attempt) {
       if (!factorise()) break;
-      direction(false, 0.0);
+        direction(false, 0.0);
       const double solve_error = solveKkt(rhs_, true);
       factorised = solve_error <= kMaxSolveError;
       if (!factorised) {
@@ -1260,14 +1266,15 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       const double sigma = std::pow(std::min(1.0, muAfter(ap, ad) / mu_), 3);
       sigma_mu = sigma * mu_;
       // Mehrotra's corrector with the same factorisation, then the centrality correctors.
-      aff_dsl_ = dsl_;
-      aff_dzl_ = dzl_;
-      aff_dsu_ = dsu_;
-      aff_dzu_ = dzu_;
-      aff_dbsl_ = dbsl_;
-      aff_dbzl_ = dbzl_;
-      aff_dbsu_ = dbsu_;
-      aff_dbzu_ = dbzu_;
+      // The affine steps move to aff_* (the swapped-in vectors are overwritten by recover()).
+      aff_dsl_.swap(dsl_);
+      aff_dzl_.swap(dzl_);
+      aff_dsu_.swap(dsu_);
+      aff_dzu_.swap(dzu_);
+      aff_dbsl_.swap(dbsl_);
+      aff_dbzl_.swap(dbzl_);
+      aff_dbsu_.swap(dbsu_);
+      aff_dbzu_.swap(dbzu_);
       cor_sl_.setZero();
       cor_su_.setZero();
       cor_bsl_.setZero();
@@ -1330,6 +1337,7 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
     regularised_ = (mode == 1) != linear_columns_;
     initialPoint();
     iterating_ = true;
+    tight_refinement_ = false;
     if (regularised_) {
       rho_ = kRhoInit;
       delta_ = kDeltaInit;
