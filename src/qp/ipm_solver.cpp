@@ -59,8 +59,8 @@
 // (the off-diagonal part of K times the solution), so that a checked solve costs no products.
 //
 // The start is a regularised least-squares point shifted into the interior (Mehrotra). The data are
-// equilibrated (modified Ruiz on [P A'; A 0], then a cost scaling); every tolerance is checked on
-// the original, unscaled problem: primal and dual residuals, the gap |f - g| and, so that the
+// equilibrated (modified Ruiz on [P A'; A 0], then a cost scaling that only scales down); every
+// tolerance is checked on the original, unscaled problem: primal and dual residuals, the gap |f - g| and, so that the
 // objective and not only the residuals is accurate, the sum of the parts of the gap,
 // sum |x_j rd_j| + sum |z_i r_i| + s'z, against half the gap tolerance. Primal and dual
 // infeasibility are detected from certificates built from the dual iterates and the primal
@@ -490,7 +490,8 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     E_.array() *= work_m_.array();
     if (change < 1e-3) break;
   }
-  // Cost scaling: make the largest of the mean column norm of P and ||q||_inf about 1.
+  // Cost scaling: make the largest of the mean column norm of P and ||q||_inf about 1 where it is larger; a
+  // small cost is not scaled up (STADAT2 and STADAT3, scaled up by 360 and 740, took 55 and 66 iterations, now 15).
   {
     double pnorm = 0.0;
     work_n_.setZero();
@@ -505,7 +506,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     const double qnorm = n_ > 0 ? (D_.array() * q_.array()).abs().maxCoeff() : 0.0;
     double s = std::max(pnorm, qnorm);
     if (s < 1e-4) s = 1.0;
-    c_ = 1.0 / std::min(s, 1e4);
+    c_ = std::min(1.0, 1.0 / std::min(s, 1e4));
   }
   for (int k = 0; k < P_.nonZeros(); ++k) Pv[k] *= c_;
   q_.array() = c_ * D_.array() * q_.array();
