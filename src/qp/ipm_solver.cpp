@@ -283,55 +283,61 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   row_type_.assign(m_, 0);
   box_type_.assign(n_, 0);
 
-  // KKT upper triangle (unpermuted) as triplets tagged with their source.
-  struct K {
-    int i, j;
-    int source;  // >= 0: P nonzero k; -1 - k: A nonzero k; kDiag: diagonal
-  };
-  constexpr int kDiag = 1 << 30;
-  std::vector<K> entries;
-  entries.reserve(P_.nonZeros() + A_.nonZeros() + nk_);
-  for (int j = 0; j < n_; ++j) {
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k)
-      entries.push_back({P_.innerIndexPtr()[k], j, k});
-  }
-  for (int j = 0; j < n_; ++j) {
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
-      entries.push_back({j, n_ + A_.innerIndexPtr()[k], -1 - k});
-    }
-  }
-  for (int d = 0; d < nk_; ++d) entries.push_back({d, d, kDiag + d});
-
-  // Upper triangle in CSC, duplicates merged, and the slot of every source entry.
+  // KKT upper triangle in CSC, rows ascending, duplicates merged, and the slot of every source entry: column j < n
+  // holds P's column j and the diagonal, column n + i row i of A (its columns ascending) and the diagonal.
   {
-    std::vector<int> count(nk_ + 1, 0);
-    for (const auto& e : entries) ++count[e.j + 1];
-    for (int j = 0; j < nk_; ++j) count[j + 1] += count[j];
-    std::vector<std::pair<int, int>> by_col(entries.size());  // (row, entry index), grouped by column
+    const int* Pp = P_.outerIndexPtr();
+    const int* Pi = P_.innerIndexPtr();
+    const int* Ap = A_.outerIndexPtr();
+    const int* Ai = A_.innerIndexPtr();
+    // Rows of A: for each row, the entries (column, nonzero index) in increasing column order.
+    std::vector<int> rp(m_ + 1, 0), rk(A_.nonZeros());
+    for (int k = 0; k < A_.nonZeros(); ++k) ++rp[Ai[k] + 1];
+    for (int i = 0; i < m_; ++i) rp[i + 1] += rp[i];
     {
-      std::vector<int> next(count.begin(), count.end() - 1);
-      for (int e = 0; e < static_cast<int>(entries.size()); ++e) by_col[next[entries[e].j]++] = {entries[e].i, e};
+      std::vector<int> next(rp.begin(), rp.end() - 1);
+      for (int j = 0; j < n_; ++j) {
+        for (int k = Ap[j]; k < Ap[j + 1]; ++k) rk[next[Ai[k]]++] = k;
+      }
+    }
+    std::vector<int> col_j(A_.nonZeros());  // column of each A nonzero
+    for (int j = 0; j < n_; ++j) {
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) col_j[k] = j;
     }
     Kp_.assign(nk_ + 1, 0);
     Ki_.clear();
+    Ki_.reserve(P_.nonZeros() + A_.nonZeros() + nk_);
     slot_p_.assign(P_.nonZeros(), -1);
     slot_a_.assign(A_.nonZeros(), -1);
     slot_diag_.assign(nk_, -1);
-    for (int j = 0; j < nk_; ++j) {
-      std::sort(by_col.begin() + count[j], by_col.begin() + count[j + 1]);
-      for (int t = count[j]; t < count[j + 1]; ++t) {
-        if (t == count[j] || by_col[t].first != by_col[t - 1].first) Ki_.push_back(by_col[t].first);
+    std::vector<std::pair<int, int>> col;  // (row, source) of one column; source >= 0: P nonzero, < 0: A nonzero
+    auto emit = [&](int j) {
+      // Rows are ascending already for problems built by the QPS reader or the builder; sort otherwise.
+      bool sorted = true;
+      for (size_t t = 1; t < col.size() && sorted; ++t) sorted = col[t].first > col[t - 1].first;
+      if (!sorted) std::stable_sort(col.begin(), col.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      for (size_t t = 0; t < col.size(); ++t) {
+        if (t == 0 || col[t].first != col[t - 1].first) Ki_.push_back(col[t].first);
         const int slot = static_cast<int>(Ki_.size()) - 1;
-        const int src = entries[by_col[t].second].source;
-        if (src >= kDiag) {
-          slot_diag_[src - kDiag] = slot;
-        } else if (src >= 0) {
-          slot_p_[src] = slot;
+        if (col[t].second >= 0) {
+          slot_p_[col[t].second] = slot;
         } else {
-          slot_a_[-1 - src] = slot;
+          slot_a_[-1 - col[t].second] = slot;
         }
       }
+      if (Ki_.empty() || static_cast<int>(Ki_.size()) == Kp_[j] || Ki_.back() != j) Ki_.push_back(j);
+      slot_diag_[j] = static_cast<int>(Ki_.size()) - 1;
       Kp_[j + 1] = static_cast<int>(Ki_.size());
+    };
+    for (int j = 0; j < n_; ++j) {
+      col.clear();
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) col.emplace_back(Pi[k], k);
+      emit(j);
+    }
+    for (int i = 0; i < m_; ++i) {
+      col.clear();
+      for (int t = rp[i]; t < rp[i + 1]; ++t) col.emplace_back(col_j[rk[t]], -1 - rk[t]);
+      emit(n_ + i);
     }
     Kx_.assign(Ki_.size(), 0.0);
     Kx_base_.assign(Ki_.size(), 0.0);

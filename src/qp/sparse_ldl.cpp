@@ -73,35 +73,46 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
     const int rc = amd_order(n, Ap, Ai, amd.data(), control, info);
     if (rc != AMD_OK && rc != AMD_OK_BUT_JUMBLED) return false;
   }
-  // Permuted upper triangle of a given ordering: column starts, rows sorted, source entries.
-  std::vector<int> cp, ci, csrc;
+  // Permuted upper triangle of a given ordering: column starts, rows ascending, source entries. The entries are
+  // bucketed by permuted row first, then moved to their columns row by row (two counting sorts, no comparison sort).
+  std::vector<int> cp, ci, csrc, rp, rc, rsrc;
   auto permuteUpper = [&](const std::vector<int>& perm) {
     std::vector<int> ip(n);
     for (int k = 0; k < n; ++k) ip[perm[k]] = k;
+    rp.assign(n + 1, 0);
     cp.assign(n + 1, 0);
-    for (int j = 0; j < n; ++j) {
-      for (int p = Ap[j]; p < Ap[j + 1]; ++p) ++cp[std::max(ip[Ai[p]], ip[j]) + 1];
-    }
-    for (int j = 0; j < n; ++j) cp[j + 1] += cp[j];
-    ci.assign(nnz, 0);
-    csrc.assign(nnz, 0);
-    std::vector<int> next(cp.begin(), cp.end() - 1);
     for (int j = 0; j < n; ++j) {
       for (int p = Ap[j]; p < Ap[j + 1]; ++p) {
         const int a = ip[Ai[p]], b = ip[j];
-        const int q = next[std::max(a, b)]++;
-        ci[q] = std::min(a, b);
-        csrc[q] = p;
+        ++rp[std::min(a, b) + 1];
+        ++cp[std::max(a, b) + 1];
       }
     }
-    std::vector<std::pair<int, int>> tmp;
-    for (int j = 0; j < n; ++j) {
-      tmp.clear();
-      for (int q = cp[j]; q < cp[j + 1]; ++q) tmp.emplace_back(ci[q], csrc[q]);
-      std::sort(tmp.begin(), tmp.end());
-      for (int q = cp[j]; q < cp[j + 1]; ++q) {
-        ci[q] = tmp[q - cp[j]].first;
-        csrc[q] = tmp[q - cp[j]].second;
+    for (int k = 0; k < n; ++k) {
+      rp[k + 1] += rp[k];
+      cp[k + 1] += cp[k];
+    }
+    rc.assign(nnz, 0);
+    rsrc.assign(nnz, 0);
+    {
+      std::vector<int> next(rp.begin(), rp.end() - 1);
+      for (int j = 0; j < n; ++j) {
+        for (int p = Ap[j]; p < Ap[j + 1]; ++p) {
+          const int a = ip[Ai[p]], b = ip[j];
+          const int q = next[std::min(a, b)]++;
+          rc[q] = std::max(a, b);
+          rsrc[q] = p;
+        }
+      }
+    }
+    ci.assign(nnz, 0);
+    csrc.assign(nnz, 0);
+    std::vector<int> next(cp.begin(), cp.end() - 1);
+    for (int r = 0; r < n; ++r) {
+      for (int q = rp[r]; q < rp[r + 1]; ++q) {
+        const int t = next[rc[q]]++;
+        ci[t] = r;
+        csrc[t] = rsrc[q];
       }
     }
   };
