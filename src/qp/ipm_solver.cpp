@@ -40,11 +40,12 @@
 // exact mode uses them only where the factorisation costs at least 20 solves (flops of the
 // numeric factorisation over 2 nnz(L) + nnz(K)): where it is cheap (LISWET, STADAT, YAO), the
 // solves of the correctors cost more than the iterations they save. The regularised mode uses them
-// where the factorisation costs at least 10 solves: they save more iterations there (QCAPRI takes
-// twice the iterations without them), but on the cheap factorisations of most LP-derived problems
-// (QSTANDAT, QSEBA, QSCAGR25) the solves still cost more than the iterations saved (8 % less time
-// on the regularised-mode problems of the set than with correctors everywhere). A QP takes one
-// step length for the primal and dual variables (an LP two).
+// where the factorisation costs at least 10 solves, and in the iterations whose corrected step is
+// shorter than 0.3: on the cheap factorisations of most LP-derived problems (QSTANDAT, QSEBA,
+// QSCAGR25) the solves cost more than the iterations they save (8 % less time on the
+// regularised-mode problems of the set than with correctors everywhere), but where the steps are
+// short they halve the iterations (QCAPRI 79 -> 44, QSHARE1B 40 -> 26). A QP takes one step length
+// for the primal and dual variables (an LP two).
 //
 // KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
 // the right-hand side in the regularised mode and for the start; in the exact mode below 1e-9,
@@ -115,8 +116,10 @@ constexpr int kMaxExactRetries = 2;
 constexpr int kMaxCorrectors = 3;
 // Exact mode: centrality correctors only when the factorisation costs at least this many solves.
 constexpr double kMinCorrectorCostRatio = 20.0;
-// Regularised mode: where the factorisation costs at least this many solves.
+// Regularised mode: where the factorisation costs at least this many solves, or where the corrected
+// step is shorter than kMccShortStepReg.
 constexpr double kMinCorrectorCostRatioReg = 10.0;
+constexpr double kMccShortStepReg = 0.3;
 constexpr double kMccStep = 0.1;
 constexpr double kMccGain = 0.1;
 constexpr double kMccLow = 0.1;
@@ -1155,10 +1158,10 @@ double IpmSolver::muAfter(double ap, double ad) const noexcept {
 // kMccStep by pulling the complementarity products of the trial point into [kMccLow, kMccHigh] *
 // sigma_mu; a corrector is kept only if it lengthens the step by at least kMccGain * kMccStep.
 void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) noexcept {
-  const int max_correctors =
-      factor_cost_ratio_ >= (regularised_ ? kMinCorrectorCostRatioReg : kMinCorrectorCostRatio)
-          ? kMaxCorrectors
-          : 0;
+  const bool worth = regularised_ ? factor_cost_ratio_ >= kMinCorrectorCostRatioReg ||
+                                        std::min(ap, ad) < kMccShortStepReg
+                                  : factor_cost_ratio_ >= kMinCorrectorCostRatio;
+  const int max_correctors = worth ? kMaxCorrectors : 0;
   for (int k = 0; k < max_correctors; ++k) {
     const double a_now = std::min(ap, ad);
     if (kFractionToBoundary * a_now >= 1.0) return;
