@@ -763,115 +763,122 @@ void IpmSolver::initialPoint() noexcept {
 }
 
 void IpmSolver::residuals() noexcept {
+  // Four passes: the row multipliers; the products P x, A x and A'y (one pass over each column of
+  // P and A); every measure of the rows; every measure of the columns and boxes. (The sums run in
+  // the order of the separate loops they replace: the iterates are the same to the last bit.)
   const double* Pv = P_.valuePtr();
   const double* Av = A_.valuePtr();
+  const int* Pp = P_.outerIndexPtr();
+  const int* Pi = P_.innerIndexPtr();
+  const int* Ap = A_.outerIndexPtr();
+  const int* Ai = A_.innerIndexPtr();
+  const unsigned char* rt = row_type_.data();
+  const unsigned char* bt = box_type_.data();
+  // Full row multipliers into work_m_, box multipliers into work_n_.
+  for (int i = 0; i < m_; ++i) work_m_[i] = rt[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
   Px_.setZero();
   Ax_.setZero();
   for (int j = 0; j < n_; ++j) {
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-      const int i = P_.innerIndexPtr()[k];
-      Px_[i] += Pv[k] * x_[j];
+    const double xj = x_[j];
+    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+      const int i = Pi[k];
+      Px_[i] += Pv[k] * xj;
       if (i != j) Px_[j] += Pv[k] * x_[i];
     }
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
-      Ax_[A_.innerIndexPtr()[k]] += Av[k] * x_[j];
+    double aty = 0.0;
+    for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+      const int i = Ai[k];
+      Ax_[i] += Av[k] * xj;
+      aty += Av[k] * work_m_[i];
+    }
+    Aty_[j] = aty;
   }
-  // Full row multipliers into work_m_, box multipliers into work_n_.
-  for (int i = 0; i < m_; ++i) work_m_[i] = row_type_[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
-  for (int j = 0; j < n_; ++j) work_n_[j] = bzu_[j] - bzl_[j];
-  for (int j = 0; j < n_; ++j) {
-    double s = 0.0;
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
-      s += Av[k] * work_m_[A_.innerIndexPtr()[k]];
-    Aty_[j] = s;
-  }
-  rd_ = Px_ + q_ + Aty_ + work_n_;
-  double sz = 0.0;
+  // Rows. Primal measures unscaled: (Ax)_i / E_i against l, u.
+  double sz = 0.0, prim = 0.0, support = 0.0, yrp = 0.0, ax_norm = 0.0, bound_norm = 0.0;
   for (int i = 0; i < m_; ++i) {
-    re_[i] = row_type_[i] == kEquality ? Ax_[i] - l_[i] : 0.0;
-    rsl_[i] = (row_type_[i] & kLower) ? sl_[i] - Ax_[i] + l_[i] : 0.0;
-    rsu_[i] = (row_type_[i] & kUpper) ? su_[i] + Ax_[i] - u_[i] : 0.0;
-    if (row_type_[i] & kLower) sz += sl_[i] * zl_[i];
-    if (row_type_[i] & kUpper) sz += su_[i] * zu_[i];
+    const unsigned char t = rt[i];
+    const double axs = Ax_[i];
+    const double ax = axs / E_[i];
+    ax_norm = std::max(ax_norm, std::abs(ax));
+    if (t == kEquality) {
+      re_[i] = axs - l_[i];
+      rsl_[i] = rsu_[i] = 0.0;
+      prim = std::max(prim, std::abs(ax - l_[i] / E_[i]));
+      bound_norm = std::max(bound_norm, std::abs(l_[i] / E_[i]));
+      support += l_[i] * y_[i];
+      yrp += std::abs(y_[i] * re_[i]);
+      continue;
+    }
+    re_[i] = 0.0;
+    rsl_[i] = (t & kLower) ? sl_[i] - axs + l_[i] : 0.0;
+    rsu_[i] = (t & kUpper) ? su_[i] + axs - u_[i] : 0.0;
+    if (t & kLower) {
+      sz += sl_[i] * zl_[i];
+      prim = std::max(prim, l_[i] / E_[i] - ax);
+      support -= l_[i] * zl_[i];
+    }
+    if (t & kUpper) {
+      sz += su_[i] * zu_[i];
+      prim = std::max(prim, ax - u_[i] / E_[i]);
+      support += u_[i] * zu_[i];
+    }
+    yrp += std::abs(zl_[i] * rsl_[i]) + std::abs(zu_[i] * rsu_[i]);
   }
+  // Columns: the dual residual rd = P x + q + A'y + w, its unscaled measures (1/c) D^-1 rd, and the
+  // box sides (unscaled: D_j x_j against xl, xu).
+  double x_norm = 0.0, dual = 0.0, px = 0.0, qn = 0.0, aty = 0.0, wn = 0.0;
   for (int j = 0; j < n_; ++j) {
-    rbsl_[j] = (box_type_[j] & kLower) ? bsl_[j] - x_[j] + xl_[j]
-                                       : (box_type_[j] == kEquality ? x_[j] - xl_[j] : 0.0);
-    rbsu_[j] = (box_type_[j] & kUpper) ? bsu_[j] + x_[j] - xu_[j] : 0.0;
-    if (box_type_[j] & kLower) sz += bsl_[j] * bzl_[j];
-    if (box_type_[j] & kUpper) sz += bsu_[j] * bzu_[j];
+    const unsigned char t = bt[j];
+    const double xj = x_[j];
+    const double w = bzu_[j] - bzl_[j];
+    work_n_[j] = w;
+    const double r = Px_[j] + q_[j] + Aty_[j] + w;
+    rd_[j] = r;
+    const double sc = 1.0 / (c_ * D_[j]);
+    dual = std::max(dual, std::abs(r) * sc);
+    px = std::max(px, std::abs(Px_[j]) * sc);
+    qn = std::max(qn, std::abs(q_[j]) * sc);
+    aty = std::max(aty, std::abs(Aty_[j]) * sc);
+    wn = std::max(wn, std::abs(w) * sc);
+    const double xun = D_[j] * xj;
+    x_norm = std::max(x_norm, std::abs(xun));
+    if (t == kEquality) {
+      rbsl_[j] = xj - xl_[j];
+      rbsu_[j] = 0.0;
+      prim = std::max(prim, std::abs(xun - D_[j] * xl_[j]));
+      support += xl_[j] * bzu_[j];
+      yrp += std::abs(bzu_[j] * rbsl_[j]);
+      continue;
+    }
+    rbsl_[j] = (t & kLower) ? bsl_[j] - xj + xl_[j] : 0.0;
+    rbsu_[j] = (t & kUpper) ? bsu_[j] + xj - xu_[j] : 0.0;
+    if (t & kLower) {
+      sz += bsl_[j] * bzl_[j];
+      prim = std::max(prim, D_[j] * xl_[j] - xun);
+      support -= xl_[j] * bzl_[j];
+    }
+    if (t & kUpper) {
+      sz += bsu_[j] * bzu_[j];
+      prim = std::max(prim, xun - D_[j] * xu_[j]);
+      support += xu_[j] * bzu_[j];
+    }
+    yrp += std::abs(bzl_[j] * rbsl_[j]) + std::abs(bzu_[j] * rbsu_[j]);
   }
   mu_ = num_sides_ > 0 ? sz / num_sides_ : 0.0;
   compl_ = sz / c_;  // unscaled s'z
-
-  // Unscaled measures. Primal: rows (Ax)_i / E_i against l, u; box D_j x_j against xl, xu.
-  double prim = 0.0, ax_norm = 0.0, bound_norm = 0.0;
-  for (int i = 0; i < m_; ++i) {
-    const double ax = Ax_[i] / E_[i];
-    ax_norm = std::max(ax_norm, std::abs(ax));
-    const unsigned char t = row_type_[i];
-    if (t == kEquality) {
-      prim = std::max(prim, std::abs(ax - l_[i] / E_[i]));
-      bound_norm = std::max(bound_norm, std::abs(l_[i] / E_[i]));
-    } else {
-      if (t & kLower) prim = std::max(prim, l_[i] / E_[i] - ax);
-      if (t & kUpper) prim = std::max(prim, ax - u_[i] / E_[i]);
-    }
-  }
-  double x_norm = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    const double xj = D_[j] * x_[j];
-    x_norm = std::max(x_norm, std::abs(xj));
-    if (box_type_[j] == kEquality) prim = std::max(prim, std::abs(xj - D_[j] * xl_[j]));
-    if (box_type_[j] & kLower) prim = std::max(prim, D_[j] * xl_[j] - xj);
-    if (box_type_[j] & kUpper) prim = std::max(prim, xj - D_[j] * xu_[j]);
-  }
   prim_res_ = prim;
   prim_scale_ = std::max({ax_norm, bound_norm, has_box_ ? x_norm : 0.0});
-  // Dual: (1/c) D^-1 rd.
-  double dual = 0.0, px = 0.0, qn = 0.0, aty = 0.0, wn = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    const double s = 1.0 / (c_ * D_[j]);
-    dual = std::max(dual, std::abs(rd_[j]) * s);
-    px = std::max(px, std::abs(Px_[j]) * s);
-    qn = std::max(qn, std::abs(q_[j]) * s);
-    aty = std::max(aty, std::abs(Aty_[j]) * s);
-    wn = std::max(wn, std::abs(work_n_[j]) * s);
-  }
   dual_res_ = dual;
   dual_scale_ = std::max({px, qn, aty, wn});
   // Objectives (unscaled): f = (1/2 x'Px + q'x)/c, g = (-1/2 x'Px - b'y - sum beta z)/c.
   const double xPx = x_.dot(Px_);
   const double f = (0.5 * xPx + q_.dot(x_)) / c_;
-  double support = 0.0;
-  for (int i = 0; i < m_; ++i) {
-    if (row_type_[i] == kEquality) support += l_[i] * y_[i];
-    if (row_type_[i] & kLower) support -= l_[i] * zl_[i];
-    if (row_type_[i] & kUpper) support += u_[i] * zu_[i];
-  }
-  for (int j = 0; j < n_; ++j) {
-    if (box_type_[j] == kEquality) support += xl_[j] * bzu_[j];
-    if (box_type_[j] & kLower) support -= xl_[j] * bzl_[j];
-    if (box_type_[j] & kUpper) support += xu_[j] * bzu_[j];
-  }
   const double g = (-0.5 * xPx - support) / c_;
   obj_ = f;
   gap_ = std::abs(f - g);
   // f - g = x'rd + s'z - (multipliers)'(primal residuals): the parts separately, so that they
   // cannot cancel.
   xrd_ = (x_.array() * rd_.array()).abs().sum() / c_;
-  double yrp = 0.0;
-  for (int i = 0; i < m_; ++i) {
-    if (row_type_[i] == kEquality) yrp += std::abs(y_[i] * re_[i]);
-    yrp += std::abs(zl_[i] * rsl_[i]) + std::abs(zu_[i] * rsu_[i]);
-  }
-  for (int j = 0; j < n_; ++j) {
-    if (box_type_[j] == kEquality) {
-      yrp += std::abs(bzu_[j] * rbsl_[j]);
-    } else {
-      yrp += std::abs(bzl_[j] * rbsl_[j]) + std::abs(bzu_[j] * rbsu_[j]);
-    }
-  }
   yrp_ = yrp / c_;
   // Relative to the objective values themselves, constant included (what a user compares).
   gap_scale_ = std::max(std::abs(f + objective_constant_), std::abs(g + objective_constant_));
