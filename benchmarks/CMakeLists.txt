@@ -26,3 +26,23 @@ target_include_directories(retarget_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(retarget_bench PRIVATE locoman::io locoman::retarget locoman::stabilizer benchmark::benchmark)
 target_compile_definitions(retarget_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(retarget_bench)
+
+# ipm's KKT factorisation (SparseLdl) against SuiteSparse LDL, the earlier kernel, on the Maros-Meszaros problems of
+# $LOCOMAN_MM_DIR (default data/maros_meszaros), same matrices in the same loop.
+add_executable(sparse_ldl_bench sparse_ldl_bench.cpp)
+target_include_directories(sparse_ldl_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src
+                                                    ${LOCOMAN_SUITESPARSE_INCLUDE_DIR})
+target_link_libraries(sparse_ldl_bench PRIVATE locoman::qp ${LOCOMAN_LDL_LIBRARY} ${LOCOMAN_AMD_LIBRARY}
+                                               ${LOCOMAN_SUITESPARSECONFIG_LIBRARY} benchmark::benchmark)
+target_compile_definitions(sparse_ldl_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+locoman_set_warnings(sparse_ldl_bench)
+
+# The same-run comparison of ipm with PIQP on a Maros-Meszaros folder: `cmake --build <dir> --target mm_compare`.
+# PIQP stays outside the repository: LOCOMAN_PIQP_ANCHOR names the folder with its headers and compare_mm.sh.
+set(LOCOMAN_PIQP_ANCHOR "" CACHE PATH "Folder with compare_mm.sh and PIQP's headers (the same-run reference)")
+set(LOCOMAN_MM_FOLDER "${PROJECT_SOURCE_DIR}/data/maros_meszaros" CACHE PATH "Maros-Meszaros folder for mm_compare")
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_custom_target(mm_compare
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mm_compare.py --locoman $<TARGET_FILE:locoman>
+          --anchor "${LOCOMAN_PIQP_ANCHOR}" --folder "${LOCOMAN_MM_FOLDER}" --runs 5
+  DEPENDS locoman USES_TERMINAL VERBATIM)

@@ -38,10 +38,19 @@ class LatencyRecorder {
   void record(double seconds) {
     if (samples_.size() < samples_.capacity()) samples_.push_back(seconds * 1e6);
   }
-  void report(benchmark::State& state) {
+  /// \brief Counters median_us, p99_us, max_us (and cpu_*) under an optional name prefix ("ipm_" gives
+  /// ipm_median_us, ...), for a second recorder in the same benchmark (a reference measured in the same run).
+  void report(benchmark::State& state, const std::string& name = "") {
     if (samples_.empty()) return;
-    put(state, samples_, "");
-    if (!cpu_samples_.empty()) put(state, cpu_samples_, "cpu_");  // record() gives wall time only
+    put(state, samples_, name);
+    if (!cpu_samples_.empty()) put(state, cpu_samples_, name + "cpu_");  // record() gives wall time only
+  }
+  /// \brief Median of the wall-clock samples (us); 0 without samples.
+  double median() const {
+    if (samples_.empty()) return 0.0;
+    std::vector<double> v = samples_;
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
   }
 
  private:

@@ -72,9 +72,15 @@ void BM_WbcQpSolveWarm(benchmark::State& state) {
     (void)s.step();
   }
   auto solver = qp::makeSolver("active_set");
-  if (solver->setup(s.c.levelProblem(0), qp::Settings{}) != qp::Status::kSolved) state.SkipWithError("setup");
-  bench::LatencyRecorder rec;
-  int failures = 0;
+  // The reference measured in the same run: ipm, cold, on the same QP every 10th tick (ipm_median_us;
+  // ratio_to_ipm = active_set median / ipm median).
+  auto reference = qp::makeSolver("ipm");
+  if (solver->setup(s.c.levelProblem(0), qp::Settings{}) != qp::Status::kSolved ||
+      reference->setup(s.c.levelProblem(0), qp::Settings{}) != qp::Status::kSolved) {
+    state.SkipWithError("setup");
+  }
+  bench::LatencyRecorder rec, ref;
+  int failures = 0, ref_failures = 0, tick = 0;
   for (auto _ : state) {
     state.PauseTiming();
     s.setTargets();
@@ -84,9 +90,19 @@ void BM_WbcQpSolveWarm(benchmark::State& state) {
     const qp::Status st = solver->solve(s.c.levelProblem(0));
     rec.stop();
     if (st != qp::Status::kSolved) ++failures;
+    if (tick++ % 10 == 0) {
+      ref.start();
+      const qp::Status rst = reference->solve(s.c.levelProblem(0));
+      ref.stop();
+      if (rst != qp::Status::kSolved) ++ref_failures;
+    }
   }
+  const double median = rec.median(), ref_median = ref.median();
   rec.report(state);
+  ref.report(state, "ipm_");
+  state.counters["ratio_to_ipm"] = ref_median > 0.0 ? median / ref_median : 0.0;
   state.counters["failures"] = failures;
+  state.counters["ipm_failures"] = ref_failures;
 }
 BENCHMARK(BM_WbcQpSolveWarm)->Iterations(5000);
 

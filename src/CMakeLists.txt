@@ -17,7 +17,7 @@ locoman_add_module(qp
   SOURCES qp/problem.cpp qp/builder.cpp qp/ipm_solver.cpp qp/qps_reader.cpp qp/ipopt_solver.cpp qp/nlopt_solver.cpp
           qp/active_set_solver.cpp qp/solver_registry.cpp qp/sparse_ldl.cpp
   PUBLIC_DEPS locoman::core Eigen3::Eigen
-  PRIVATE_DEPS ${LOCOMAN_LDL_LIBRARY} ${LOCOMAN_AMD_LIBRARY} ${LOCOMAN_SUITESPARSECONFIG_LIBRARY}
+  PRIVATE_DEPS ${LOCOMAN_AMD_LIBRARY} ${LOCOMAN_SUITESPARSECONFIG_LIBRARY}
                PkgConfig::IPOPT NLopt::nlopt)
 target_include_directories(locoman_qp PRIVATE ${LOCOMAN_SUITESPARSE_INCLUDE_DIR})
 target_compile_definitions(locoman_qp PRIVATE HAVE_CSTDDEF)
