@@ -191,7 +191,7 @@ TEST(Ipm, SolveAllocatesNothingAfterSetup) {
 // adds a small quadratic part on every fifth variable, variant 3 on every second one. The
 // multipliers of each pair are unbounded along (1, 1): exact Newton directions stall, the
 // regularised mode solves. Variants 0 to 2 (at least 75% of the columns without a P entry) start in
-// the regularised mode; variant 3 starts in the exact mode and often restarts in the regularised
+// the regularised mode; variant 3 starts in the exact mode and often switches to the regularised
 // one.
 Problem implicitEqualityQp(int n, unsigned seed, int variant) {
   std::mt19937 rng(seed);
@@ -288,9 +288,10 @@ TEST(Ipm, RegularisedModeAllocatesNothing) {
   EXPECT_EQ(solved, 10);
 }
 
-// The restart: at these settings this problem stalls in the exact mode and is finished by the
-// regularised mode from a fresh start (checked on the verbose output of a second solver).
-TEST(Ipm, RestartInTheRegularisedModeAllocatesNothing) {
+// The switch: at these settings this problem stalls in the exact mode and is finished by the
+// regularised mode, which goes on from the stalled iterate (checked on the verbose output of a
+// second solver).
+TEST(Ipm, SwitchToTheRegularisedModeAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "malloc counting unavailable under ASan";
   Problem p = implicitEqualityQp(40, 3, 3);
   {
@@ -304,7 +305,7 @@ TEST(Ipm, RestartInTheRegularisedModeAllocatesNothing) {
     ASSERT_EQ(status, Status::kSolved);
     EXPECT_NE(log.find("ipm: exact mode\n"), std::string::npos);
     EXPECT_NE(log.find("ipm: exact mode stalled"), std::string::npos);
-    EXPECT_NE(log.find("ipm: regularised mode"), std::string::npos);
+    EXPECT_NE(log.find("ipm: regularised mode from the stalled iterate"), std::string::npos);
   }
   auto solver = makeIpmSolver();
   ASSERT_EQ(solver->setup(p, tight()), Status::kSolved);
@@ -321,7 +322,7 @@ TEST(Ipm, RestartInTheRegularisedModeAllocatesNothing) {
   }
   EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(solved, 10);
-  expectKkt(p, *solver, "after the restarts");
+  expectKkt(p, *solver, "after the switches");
 }
 
 }  // namespace
