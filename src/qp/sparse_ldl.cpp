@@ -21,8 +21,10 @@ using VecMap = Eigen::Map<Eigen::VectorXd>;
 constexpr int kRelax0 = 4, kRelax1 = 16, kRelax2 = 48;
 constexpr double kZeros0 = 0.8, kZeros1 = 0.1, kZeros2 = 0.05;
 // The supernodal kernel is chosen where a factorisation costs at least this many multiply-adds per factor entry
-// (dense blocks large enough for dense kernels to pay).
-constexpr double kSupernodalFlopsPerEntry = 40.0;
+// (dense blocks large enough for dense kernels to pay) and the updates between supernodes have a mean width of at
+// least kMinUpdateWidth columns.
+constexpr double kSupernodalFlopsPerEntry = 30.0;
+constexpr double kMinUpdateWidth = 2.0;
 // Updates whose multiply-adds stay below this are done by plain loops (no dense product call).
 constexpr long kSmallUpdate = 256;
 // Panel factorisation block width; dense products are tiled so that Eigen's packing buffers stay on the stack.
@@ -196,7 +198,8 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
     walk([&](int i, int k) { Li_[next[i]++] = k; });
   }
 
-  if (kernel == Kernel::kAuto) {
+  const bool automatic = kernel == Kernel::kAuto;
+  if (automatic) {
     kernel = lnz_ > 0 && flops_ >= kSupernodalFlopsPerEntry * static_cast<double>(lnz_) ? Kernel::kSupernodal
                                                                                        : Kernel::kSimplicial;
   }
@@ -206,7 +209,8 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
   y_.assign(n, 0.0);
   dest_.assign(nnz, 0);
 
-  if (kernel_ == Kernel::kSimplicial) {
+  auto buildSimplicial = [&]() {
+    kernel_ = Kernel::kSimplicial;
     Kp_ = cp;
     Ki_ = ci;
     for (int q = 0; q < nnz; ++q) dest_[csrc[q]] = q;
@@ -227,6 +231,9 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
       }
     }
     sup_first_.assign(1, 0);
+  };
+  if (kernel_ == Kernel::kSimplicial) {
+    buildSimplicial();
     return true;
   }
 
@@ -341,6 +348,26 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
   for (int s = 0; s < ns; ++s) {
     const long w = sup_first_[s + 1] - sup_first_[s];
     max_w = std::max(max_w, std::min<long>(w, kPanelBlock) * w);
+  }
+  if (automatic && upd_p_[ns] > 0) {
+    // The dense products pay only where the descendants are wide: with updates of mean width below
+    // kMinUpdateWidth (weighted by their size) they are scattered rank-1 updates, slower than the
+    // simplicial kernel (PRIMAL1, PRIMAL3: width 1).
+    double scatter = 0.0, products = 0.0;
+    for (int u = 0; u < upd_p_[ns]; ++u) {
+      const int d = upd_d_[u];
+      const double wd = sup_first_[d + 1] - sup_first_[d];
+      const double r12 = sup_rp_[d + 1] - sup_rp_[d] - upd_lo_[u], r1 = upd_hi_[u] - upd_lo_[u];
+      scatter += r12 * r1;
+      products += wd * r12 * r1;
+    }
+    if (products < kMinUpdateWidth * scatter) {
+      for (auto* v : {&sup_rp_, &sup_rows_, &upd_p_, &upd_d_, &upd_lo_, &upd_hi_}) std::vector<int>().swap(*v);
+      std::vector<long>().swap(sup_off_);
+      std::vector<double>().swap(Sx_);
+      buildSimplicial();
+      return true;
+    }
   }
   work_.assign(std::max(max_w, max_h), 0.0);
   work2_.assign(std::max(max_c, max_h), 0.0);
