@@ -203,13 +203,13 @@ class IpmSolver final : public Solver {
   bool is_lp_ = false;
   bool linear_columns_ = false;  // LP-derived: at least kLinearColumnFraction of the columns P-free
   double objective_constant_ = 0.0;
-  Eigen::VectorXd Adx_;
   // Off-diagonal part of the last K v of kktMultiply(), [P_off v_x + A' v_y; A v_x], valid for the solution the last
   // solveKkt() returned when kv_valid_ (recover() takes A dx and P dx + A' dy from it); the diagonal of K and of P.
   Eigen::VectorXd kv_, kdiag_, pdiag_;
   bool kv_valid_ = false;
   // Regularised mode: the solves refine to kRefineTolTight (else kRefineTolReg), see the header comment.
   bool tight_refinement_ = false;
+  bool cor_dirty_ = false;  // cor_* hold targets of centrality correctors
 
   // KKT upper triangle in CSC form (original ordering; the factorisation permutes), and its factorisation.
   std::vector<int> Kp_, Ki_;
@@ -371,7 +371,7 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   }
   for (auto* v : {&y_,      &sl_,     &zl_,     &su_,      &zu_,      &dy_,      &dsl_,
                   &dzl_,    &dsu_,    &dzu_,    &aff_dsl_, &aff_dzl_, &aff_dsu_, &aff_dzu_,
-                  &re_,     &rsl_,    &rsu_,    &Ax_,      &Drow_,    &y_out_,   &Adx_,
+                  &re_,     &rsl_,    &rsu_,    &Ax_,      &Drow_,    &y_out_,
                   &cor_sl_, &cor_su_, &sav_dy_, &sav_dsl_, &sav_dzl_, &sav_dsu_, &sav_dzu_}) {
     vec(*v, m_);
   }
@@ -1041,7 +1041,6 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
   // system. Both from the off-diagonal part of K times the solution (free rows have no entries in K, their dy = 0).
   const double rho = regularised_ ? rho_ : 0.0;
   for (int j = 0; j < n_; ++j) work_n_[j] = kv_[j] + (pdiag_[j] + rho) * dx_[j];
-  Adx_ = kv_.tail(m_);
   const double delta = sideDelta();
   // dz of one side from c'dx (used only for the better-conditioned side of a two-sided constraint).
   auto dzOf = [&](double cdx, double s, double z, double r_s, double rc) {
@@ -1083,7 +1082,7 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
     const double rcl = (t & kLower) ? complementarity(sl_[i], zl_[i], aff_dsl_[i], aff_dzl_[i],
                                                       cor_sl_[i], corrector, sigma_mu)
                                     : 0.0;
-    split(t, rhs_[n_ + i], Adx_[i], su_[i], zu_[i], rsu_[i], rcu, sl_[i], zl_[i], rsl_[i], rcl,
+    split(t, rhs_[n_ + i], kv_[n_ + i], su_[i], zu_[i], rsu_[i], rcu, sl_[i], zl_[i], rsl_[i], rcl,
           dzu_[i], dzl_[i]);
     dsu_[i] = (t & kUpper) ? (-rcu - su_[i] * dzu_[i]) / zu_[i] : 0.0;
     dsl_[i] = (t & kLower) ? (-rcl - sl_[i] * dzl_[i]) / zl_[i] : 0.0;
@@ -1183,6 +1182,7 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
       if (v > hi) return std::max(-hi, hi - v);
       return 0.0;
     };
+    cor_dirty_ = true;
     for (int i = 0; i < m_; ++i) {
       if (row_type_[i] & kLower) cor_sl_[i] += target(sl_[i], dsl_[i], zl_[i], dzl_[i]);
       if (row_type_[i] & kUpper) cor_su_[i] += target(su_[i], dsu_[i], zu_[i], dzu_[i]);
@@ -1294,10 +1294,13 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       aff_dbzl_.swap(dbzl_);
       aff_dbsu_.swap(dbsu_);
       aff_dbzu_.swap(dbzu_);
-      cor_sl_.setZero();
-      cor_su_.setZero();
-      cor_bsl_.setZero();
-      cor_bsu_.setZero();
+      if (cor_dirty_) {  // the centrality correctors of the last iteration left targets
+        cor_sl_.setZero();
+        cor_su_.setZero();
+        cor_bsl_.setZero();
+        cor_bsu_.setZero();
+        cor_dirty_ = false;
+      }
       direction(true, sigma_mu);
       solveKkt(rhs_);
       recover(true, sigma_mu);

@@ -207,6 +207,7 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
   D_.assign(n, 0.0);
   Dinv_.assign(n, 0.0);
   y_.assign(n, 0.0);
+  xp_.assign(n, 0.0);
   dest_.assign(nnz, 0);
 
   auto buildSimplicial = [&]() {
@@ -387,7 +388,7 @@ bool SparseLdl::factor(const double* Ax) noexcept {
 
 void SparseLdl::solve(double* x) noexcept {
   if (n_ == 0) return;
-  double* y = y_.data();
+  double* y = xp_.data();
   for (int k = 0; k < n_; ++k) y[k] = x[perm_[k]];
   if (kernel_ == Kernel::kSimplicial) {
     solveSimplicial(y);
@@ -402,12 +403,10 @@ void SparseLdl::solve(double* x) noexcept {
 bool SparseLdl::factorSimplicial(const double* Ax) noexcept {
   const int n = n_;
   const int nnz = n > 0 ? Kp_[n] : 0;
-  for (int q = 0; q < nnz; ++q) Kx_[q] = 0.0;
-  for (int p = 0; p < nnz; ++p) Kx_[dest_[p]] += Ax[p];
-  double* y = y_.data();
+  for (int p = 0; p < nnz; ++p) Kx_[dest_[p]] = Ax[p];  // a permutation of the entries (no duplicates)
+  double* y = y_.data();  // zero between rows: every entry scattered into it is cleared when used
   double* Lx = Lx_.data();
   const int* rows = Li_.data();
-  std::fill(y_.begin(), y_.end(), 0.0);  // solve() uses it as scratch
   for (int k = 0; k < n; ++k) {
     const int q_end = Kp_[k + 1] - 1;  // the diagonal is last
     for (int q = Kp_[k]; q < q_end; ++q) y[Ki_[q]] = Kx_[q];

@@ -56,7 +56,8 @@ class SparseLdl {
   long lnz_ = 0;
   std::vector<int> perm_;              // new -> old
   std::vector<signed char> sign_;      // expected pivot sign, new ordering
-  std::vector<double> D_, Dinv_, y_;   // pivots (new ordering); scratch of n
+  std::vector<double> D_, Dinv_, y_, xp_;  // pivots (new ordering); the factorisation's scratch (zero between
+                                           // rows), the permuted right-hand side of solve()
   std::vector<int> dest_;              // input entry -> index into Kx_ (simplicial) or Lx_ (supernodal)
 
   // Simplicial: permuted upper triangle, L by columns (rows ascending), row patterns of L with the slot of each entry.
