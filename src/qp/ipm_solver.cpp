@@ -925,7 +925,9 @@ bool IpmSolver::primalInfeasible() noexcept {
 
 bool IpmSolver::dualInfeasible() noexcept {
   // Certificate: a direction dx with P dx = 0, q'dx < 0, A dx in the recession cone of the
-  // constraints.
+  // constraints. The cheap conditions first: the box from dx, the rows from A dx (the off-diagonal
+  // part of K times the predictor's solution, kept by recover(); free rows have no condition), the
+  // product P dx last.
   double dxn = 0.0;
   for (int j = 0; j < n_; ++j) dxn = std::max(dxn, std::abs(D_[j] * dx_[j]));
   if (!(dxn > 0.0)) return false;
@@ -934,31 +936,29 @@ bool IpmSolver::dualInfeasible() noexcept {
   for (int j = 0; j < n_; ++j) qdx += q_[j] * dx_[j];
   qdx /= c_;
   if (!(qdx < -eps * dxn)) return false;
-  const double* Pv = P_.valuePtr();
-  const double* Av = A_.valuePtr();
-  work_n_.setZero();
-  work_m_.setZero();
   for (int j = 0; j < n_; ++j) {
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-      const int i = P_.innerIndexPtr()[k];
-      work_n_[i] += Pv[k] * dx_[j];
-      if (i != j) work_n_[j] += Pv[k] * dx_[i];
-    }
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
-      work_m_[A_.innerIndexPtr()[k]] += Av[k] * dx_[j];
-  }
-  for (int j = 0; j < n_; ++j) {
-    if (std::abs(work_n_[j] / (c_ * D_[j])) > eps * dxn) return false;
     const double d = D_[j] * dx_[j];
     if (box_type_[j] == kEquality && std::abs(d) > eps * dxn) return false;
     if ((box_type_[j] & kLower) && d < -eps * dxn) return false;
     if ((box_type_[j] & kUpper) && d > eps * dxn) return false;
   }
   for (int i = 0; i < m_; ++i) {
-    const double a = work_m_[i] / E_[i];
+    const double a = kv_[n_ + i] / E_[i];
     if (row_type_[i] == kEquality && std::abs(a) > eps * dxn) return false;
     if ((row_type_[i] & kLower) && a < -eps * dxn) return false;
     if ((row_type_[i] & kUpper) && a > eps * dxn) return false;
+  }
+  const double* Pv = P_.valuePtr();
+  work_n_.setZero();
+  for (int j = 0; j < n_; ++j) {
+    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
+      const int i = P_.innerIndexPtr()[k];
+      work_n_[i] += Pv[k] * dx_[j];
+      if (i != j) work_n_[j] += Pv[k] * dx_[i];
+    }
+  }
+  for (int j = 0; j < n_; ++j) {
+    if (std::abs(work_n_[j] / (c_ * D_[j])) > eps * dxn) return false;
   }
   return true;
 }
