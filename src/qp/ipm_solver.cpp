@@ -4,8 +4,13 @@
 // on the quasi-definite KKT system
 //     [ P + rho I + W_box   A'  ] [dx]   [r_x]
 //     [ A                  -D   ] [dy] = [r_y]
-// factorised by SuiteSparse LDL with an AMD ordering computed once at setup (symbolic analysis
-// once, numeric refactorisation every iteration on the same pattern). Every finite side of a row or
+// factorised by SparseLdl (sparse_ldl.hpp: AMD ordering, symbolic analysis and the choice of a
+// simplicial or a supernodal kernel once at setup, numeric refactorisation every iteration on the
+// same pattern). The full system is kept rather than a reduced one (inequality rows eliminated into
+// the (1,1) block): that is cheaper only where A has few columns or chains of rows (DUALC*, KSIP,
+// LISWET, STADAT: half the size) and much dearer where A has long rows (QSHIP04L 800x the
+// factorisation flops, PRIMAL*), and it would divide the multiplier steps by s/z (see
+// docs/qp_ipm.md). Every finite side of a row or
 // of the box carries a slack s > 0 and a multiplier z > 0. The sides of a row are condensed into
 // one KKT row, D = 1 / sum_sides 1/(s/z + d_s); equality rows get D = delta; the box sides are
 // condensed into the diagonal, W_box = sum_sides 1/(s/z + d_s); a fixed variable (xl = xu) is an
