@@ -1,29 +1,36 @@
 find_package(benchmark REQUIRED)
+
+# The same-run reference every timing row is given as a ratio to (dart_yardstick.hpp).
+add_library(locoman_bench_reference STATIC dart_yardstick.cpp)
+target_include_directories(locoman_bench_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(locoman_bench_reference PUBLIC benchmark::benchmark PRIVATE locoman::io locoman::model dart)
+target_compile_definitions(locoman_bench_reference PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+locoman_set_warnings(locoman_bench_reference)
 add_executable(model_kinematics_bench model_kinematics_bench.cpp)
 target_include_directories(model_kinematics_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(model_kinematics_bench PRIVATE locoman::io locoman::model dart dart-utils-urdf benchmark::benchmark)
+target_link_libraries(model_kinematics_bench PRIVATE locoman_bench_reference locoman::io locoman::model dart dart-utils-urdf benchmark::benchmark)
 target_compile_definitions(model_kinematics_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(model_kinematics_bench)
 
 add_executable(qp_bench qp_bench.cpp)
 target_include_directories(qp_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(qp_bench PRIVATE locoman::qp benchmark::benchmark)
+target_link_libraries(qp_bench PRIVATE locoman_bench_reference locoman::qp benchmark::benchmark)
 locoman_set_warnings(qp_bench)
 
 add_executable(gait_bench gait_bench.cpp)
 target_include_directories(gait_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(gait_bench PRIVATE locoman::gait benchmark::benchmark)
+target_link_libraries(gait_bench PRIVATE locoman_bench_reference locoman::gait benchmark::benchmark)
 locoman_set_warnings(gait_bench)
 
 add_executable(wbc_bench wbc_bench.cpp)
 target_include_directories(wbc_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(wbc_bench PRIVATE locoman::wbc locoman::io locoman::gait locoman::sim locoman::mocap benchmark::benchmark)
+target_link_libraries(wbc_bench PRIVATE locoman_bench_reference locoman::wbc locoman::io locoman::experiment locoman::gait locoman::sim locoman::mocap benchmark::benchmark)
 target_compile_definitions(wbc_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(wbc_bench)
 
 add_executable(retarget_bench retarget_bench.cpp)
 target_include_directories(retarget_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(retarget_bench PRIVATE locoman::io locoman::retarget locoman::stabilizer benchmark::benchmark)
+target_link_libraries(retarget_bench PRIVATE locoman_bench_reference locoman::io locoman::retarget locoman::stabilizer benchmark::benchmark)
 target_compile_definitions(retarget_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(retarget_bench)
 

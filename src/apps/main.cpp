@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
   addMocapCommands(app, job);
   addSimCommands(app, job);
   addSimRetargetCommands(app, job);  // adds `retarget` to the `sim` parent created above, and `teleop`
+  addGamepadCommands(app, job);
+  addRunCommands(app, job);
+  addOfflineCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
