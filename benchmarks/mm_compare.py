@@ -7,10 +7,16 @@ script runs that comparison several times, since the speed of a shared host chan
 each run's solved counts, ratio of shifted geometric means (shift 10 ms, problems both solve) and worst problem, and
 the median ratio over the runs.
 
-Usage: mm_compare.py --locoman EXE --anchor DIR [--folder DIR] [--eps 1e-6] [--runs 5]
+With --per-problem K it then solves every problem K times with each solver, alternating (the PIQP driver that
+compare_mm.sh built, ${TMPDIR:-/tmp}/locoman-piqp-anchor/mm_piqp), and prints each problem's median times, iterations
+and their ratio, and the problems more than 3x slower with ipm: a single run's worst ratio is often a preemption of a
+0.1 ms solve on a shared host, the median of K is not.
+
+Usage: mm_compare.py --locoman EXE --anchor DIR [--folder DIR] [--eps 1e-6] [--runs 5] [--per-problem K]
 Exit status: 0 done, 1 a run failed, 2 bad input (no anchor, no folder).
 """
 import argparse
+import csv
 import os
 import re
 import statistics
@@ -29,6 +35,7 @@ def main():
     ap.add_argument("--folder", required=True, help="Maros-Meszaros folder (SIF/QPS files and the reference CSV)")
     ap.add_argument("--eps", default="1e-6")
     ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--per-problem", type=int, default=0, help="solves of each problem by each solver (0: none)")
     a = ap.parse_args()
     script = os.path.join(a.anchor, "compare_mm.sh")
     if not a.anchor or not os.path.isfile(script):
@@ -55,8 +62,48 @@ def main():
         ratios.append(ratio)
         print(f"run {run + 1}: solved ipm {m.group(1)}, PIQP {m.group(2)} of {m.group(3)}; shifted geometric mean "
               f"ipm {m.group(4)} ms, PIQP {m.group(5)} ms, ratio {ratio:.3f}; worst both-solved {worst}", flush=True)
-    print(f"eps={a.eps} runs={len(ratios)} median_ratio={statistics.median(ratios):.3f} "
-          f"min={min(ratios):.3f} max={max(ratios):.3f}")
+    if ratios:
+        print(f"eps={a.eps} runs={len(ratios)} median_ratio={statistics.median(ratios):.3f} "
+              f"min={min(ratios):.3f} max={max(ratios):.3f}")
+    if a.per_problem > 0:
+        return per_problem(a)
+    return 0
+
+
+def solve(cmd):
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        return dict(re.findall(r"(\w+)=(\S+)", p.stdout + p.stderr))
+    except subprocess.TimeoutExpired:
+        return {"status": "timeout", "time_ms": "120000"}
+
+
+def per_problem(a):
+    driver = os.path.join(os.environ.get("TMPDIR", "/tmp"), "locoman-piqp-anchor", "mm_piqp")
+    table = next((f for f in sorted(os.listdir(a.folder)) if f.endswith(".csv")), None)
+    if not os.access(driver, os.X_OK) or table is None:
+        print(f"mm_compare: no PIQP driver at '{driver}' or no CSV in '{a.folder}'", file=sys.stderr)
+        return 2
+    rows = []
+    with open(os.path.join(a.folder, table)) as f:
+        for r in csv.DictReader(f):
+            path = os.path.join(a.folder, r["file"])
+            t_ipm, t_piqp, it_ipm, it_piqp, ok = [], [], "-", "-", True
+            for _ in range(a.per_problem):
+                g = solve([a.locoman, "qp", "solve", path, "--solver", "ipm", "--eps", a.eps])
+                h = solve([driver, path, a.eps])
+                t_ipm.append(float(g.get("time_ms") or 120000))
+                t_piqp.append(float(h.get("time_ms") or 120000))
+                it_ipm, it_piqp = g.get("iterations", "-"), h.get("iterations", "-")
+                ok = ok and g.get("status", "").startswith("solved") and h.get("status", "").startswith("solved")
+            mi, mp = statistics.median(t_ipm), statistics.median(t_piqp)
+            rows.append((r["name"], mi, it_ipm, mp, it_piqp, mi / max(mp, 1e-3), ok))
+    print(f"per problem, median of {a.per_problem} alternated solves each (ms):")
+    for name, mi, ii, mp, ip, ratio, ok in sorted(rows, key=lambda x: -x[5]):
+        print(f"  {name:<12} ipm {mi:9.3f} ms {ii:>4} it | PIQP {mp:9.3f} ms {ip:>4} it | ratio {ratio:6.2f}"
+              f"{'' if ok else '  (not solved by both)'}")
+    over = [x[0] for x in rows if x[6] and x[5] > 3.0]
+    print(f"problems solved by both with ipm more than 3x slower: {len(over)} {' '.join(over)}")
     return 0
 
 
