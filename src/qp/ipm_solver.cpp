@@ -4,8 +4,13 @@
 // on the quasi-definite KKT system
 //     [ P + rho I + W_box   A'  ] [dx]   [r_x]
 //     [ A                  -D   ] [dy] = [r_y]
-// factorised by SuiteSparse LDL with an AMD ordering computed once at setup (symbolic analysis
-// once, numeric refactorisation every iteration on the same pattern). Every finite side of a row or
+// factorised by SparseLdl (sparse_ldl.hpp: AMD ordering, symbolic analysis and the choice of a
+// simplicial or a supernodal kernel once at setup, numeric refactorisation every iteration on the
+// same pattern). The full system is kept rather than a reduced one (inequality rows eliminated into
+// the (1,1) block): that is cheaper only where A has few columns or chains of rows (DUALC*, KSIP,
+// LISWET, STADAT: half the size) and much dearer where A has long rows (QSHIP04L 800x the
+// factorisation flops, PRIMAL*), and it would divide the multiplier steps by s/z (see
+// docs/qp_ipm.md). Every finite side of a row or
 // of the box carries a slack s > 0 and a multiplier z > 0. The sides of a row are condensed into
 // one KKT row, D = 1 / sum_sides 1/(s/z + d_s); equality rows get D = delta; the box sides are
 // condensed into the diagonal, W_box = sum_sides 1/(s/z + d_s); a fixed variable (xl = xu) is an
@@ -26,21 +31,27 @@
 //   PIQP, Schwan et al. 2023) down to 1e-13.
 // solve() runs the exact mode first. When it stalls (two consecutive steps shorter than 5e-4, more
 // than two factorisations that needed a raised regularisation, a failed factorisation or
-// non-finite iterates) it restarts from a fresh initial point in the regularised mode;
-// max_iterations bounds the iterations of both modes together. LP-derived problems (inequalities
+// non-finite iterates) the regularised mode goes on from the stalled iterate (a fresh start only
+// after non-finite iterates; going on took 15 % fewer iterations than restarting on the
+// implicit-equality problems of the unit tests, all solved either way); max_iterations bounds the
+// iterations of both modes together. LP-derived problems (inequalities
 // and at least 75% of the columns without a P entry, as QSHELL, QGROW22 or QSCFXM2) start in the
 // regularised mode directly, and fall back to the exact mode only on a numerical failure: on such
-// problems the exact mode stalls often (dependent active rows) and the restart doubled their
-// iterations.
+// problems the exact mode stalls often (dependent active rows) and the switch (then a restart from
+// a fresh point) doubled their iterations.
 //
-// In both modes a factorisation counts as failed, and rho and delta are raised by 100 before
+// In both modes a factorisation counts as failed, and rho and delta are raised by 10 before
 // refactorising, when a pivot has the wrong sign or when the KKT solve leaves a relative residual
 // above 1e-5. Mehrotra's corrector is followed by up to three centrality correctors (Colombo &
 // Gondzio 2008), each kept only if it lengthens the step. A corrector costs one KKT solve, so the
 // exact mode uses them only where the factorisation costs at least 20 solves (flops of the
 // numeric factorisation over 2 nnz(L) + nnz(K)): where it is cheap (LISWET, STADAT, YAO), the
-// solves of the correctors cost more than the iterations they save. The regularised mode always
-// uses them (without them QSHARE1B takes three times the iterations). A QP takes one step length
+// solves of the correctors cost more than the iterations they save. The regularised mode uses them
+// where the factorisation costs at least 10 solves, and in the iterations whose corrected step is
+// shorter than 0.3: on the cheap factorisations of most LP-derived problems (QSTANDAT, QSEBA,
+// QSCAGR25) the solves cost more than the iterations they save (8 % less time on the
+// regularised-mode problems of the set than with correctors everywhere), but where the steps are
+// short they halve the iterations (QCAPRI 79 -> 44, QSHARE1B 40 -> 26). A QP takes one step length
 // for the primal and dual variables (an LP two).
 //
 // KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
@@ -48,28 +59,27 @@
 // tightened to 1e-4 mu near the end (down to 1e-14): the looser tolerance changes almost no
 // iteration count on the set but skips most refinement steps (LISWET fails from 1e-7 on), the
 // tighter one near the end keeps the last steps accurate (QPILOTNO stalls without it). The
-// regularised mode needs the tight tolerance (QBEACONF and QSHARE1B fail at 1e-12). In the exact
-// mode, when the predictor's solve met the tolerance without refinement, the corrector solves on
-// the same factorisation skip the residual check.
+// regularised mode refines to 1e-10, and to 1e-14 for the rest of the solve from the first step
+// that raises mu: most problems need no more (half the solves of 1e-14 throughout), QBEACONF
+// fails below 1e-13 without that switch. In the exact mode, when the predictor's solve met the
+// tolerance without refinement, the corrector solves on the same factorisation skip the residual
+// check. The last residual of a solve gives A dx and P dx + A'dy to the recovery of the steps
+// (the off-diagonal part of K times the solution), so that a checked solve costs no products.
 //
 // The start is a regularised least-squares point shifted into the interior (Mehrotra). The data are
-// equilibrated (modified Ruiz on [P A'; A 0], then a cost scaling); every tolerance is checked on
-// the original, unscaled problem: primal and dual residuals, the gap |f - g| and, so that the
+// equilibrated (modified Ruiz on [P A'; A 0], then a cost scaling that only scales down); every
+// tolerance is checked on the original, unscaled problem: primal and dual residuals, the gap |f - g| and, so that the
 // objective and not only the residuals is accurate, the sum of the parts of the gap,
 // sum |x_j rd_j| + sum |z_i r_i| + s'z, against half the gap tolerance. Primal and dual
 // infeasibility are detected from certificates built from the dual iterates and the primal
 // directions. After setup, solve() allocates nothing.
-#include <suitesparse/amd.h>
-extern "C" {  // ldl.h has no C++ guards
-#include <suitesparse/ldl.h>
-}
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 
 #include "qp/solvers.hpp"
+#include "qp/sparse_ldl.hpp"
 
 namespace locoman::qp {
 
@@ -84,6 +94,7 @@ constexpr int kRefinementSteps = 3;
 constexpr double kRefineTolTight = 1e-14;
 constexpr double kRefineTolExact = 1e-9;
 constexpr double kRefineTolMu = 1e-4;
+constexpr double kRefineTolReg = 1e-10;
 // LP-derived problems: at least this fraction of the columns have no P entry.
 constexpr double kLinearColumnFraction = 0.75;
 // Regularisation (scaled problem). Exact mode: rho and delta start at 1e-8 and relax to kExactReg.
@@ -94,6 +105,10 @@ constexpr double kRhoInit = 1e-6;
 constexpr double kDeltaInit = 1e-4;
 constexpr double kRegLimit = 1e-13;
 constexpr double kRegMax = 1e-2;
+// A failed factorisation raises rho and delta by this factor (not the floor kRegLimit: a raised floor kept the
+// regularisation, and with it a floor of the dual residual of about rho |dx|, high for the rest of the solve:
+// QBEACONF failed, QSHARE1B took 68 iterations with 100 and a raised floor; 13 and 19 with 10).
+constexpr double kRaiseFactor = 10.0;
 // A KKT solve whose relative residual exceeds kMaxSolveError fails its factorisation; at most
 // kSolveAttempts factorisations per iteration.
 constexpr double kMaxSolveError = 1e-5;
@@ -108,6 +123,10 @@ constexpr int kMaxExactRetries = 2;
 constexpr int kMaxCorrectors = 3;
 // Exact mode: centrality correctors only when the factorisation costs at least this many solves.
 constexpr double kMinCorrectorCostRatio = 20.0;
+// Regularised mode: where the factorisation costs at least this many solves, or where the corrected
+// step is shorter than kMccShortStepReg.
+constexpr double kMinCorrectorCostRatioReg = 10.0;
+constexpr double kMccShortStepReg = 0.3;
 constexpr double kMccStep = 0.1;
 constexpr double kMccGain = 0.1;
 constexpr double kMccLow = 0.1;
@@ -138,6 +157,18 @@ class IpmSolver final : public Solver {
   void stepLengths(double& ap, double& ad) const noexcept;
   double muAfter(double ap, double ad) const noexcept;
   void centralityCorrectors(double sigma_mu, double& ap, double& ad) noexcept;
+  void swapSaved() noexcept {
+    dx_.swap(sav_dx_);
+    dy_.swap(sav_dy_);
+    dsl_.swap(sav_dsl_);
+    dzl_.swap(sav_dzl_);
+    dsu_.swap(sav_dsu_);
+    dzu_.swap(sav_dzu_);
+    dbsl_.swap(sav_dbsl_);
+    dbzl_.swap(sav_dbzl_);
+    dbsu_.swap(sav_dbsu_);
+    dbzu_.swap(sav_dbzu_);
+  }
   Status iterate(Clock::time_point t0, int& it, bool& stalled) noexcept;
   // Dual regularisation of the sides of inequalities: delta in the regularised mode, none in the
   // exact mode.
@@ -148,8 +179,6 @@ class IpmSolver final : public Solver {
   void kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noexcept;
   void residuals() noexcept;
   void direction(bool corrector, double sigma_mu) noexcept;
-  double maxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv, const unsigned char* mask,
-                 unsigned char bit, int size) const noexcept;
   bool converged() noexcept;
   bool primalInfeasible() noexcept;
   bool dualInfeasible() noexcept;
@@ -179,16 +208,20 @@ class IpmSolver final : public Solver {
   bool is_lp_ = false;
   bool linear_columns_ = false;  // LP-derived: at least kLinearColumnFraction of the columns P-free
   double objective_constant_ = 0.0;
-  Eigen::VectorXd Adx_;
+  // Off-diagonal part of the last K v of kktMultiply(), [P_off v_x + A' v_y; A v_x], valid for the solution the last
+  // solveKkt() returned when kv_valid_ (recover() takes A dx and P dx + A' dy from it); the diagonal of K and of P.
+  Eigen::VectorXd kv_, kdiag_, pdiag_;
+  bool kv_valid_ = false;
+  // Regularised mode: the solves refine to kRefineTolTight (else kRefineTolReg), see the header comment.
+  bool tight_refinement_ = false;
+  bool cor_dirty_ = false;  // cor_* hold targets of centrality correctors
 
-  // KKT in permuted upper-triangular CSC form.
-  std::vector<int> Kp_, Ki_, perm_, iperm_;
+  // KKT upper triangle in CSC form (original ordering; the factorisation permutes), and its factorisation.
+  std::vector<int> Kp_, Ki_;
   std::vector<double> Kx_, Kx_base_;
   std::vector<int> slot_p_, slot_a_, slot_diag_;
-  std::vector<int> Lp_, parent_, lnz_, flag_, Li_, pattern_;
-  std::vector<double> Lx_, Dl_, Yl_;
+  SparseLdl ldl_;
   double rho_ = 1e-8, delta_ = 1e-8;
-  double reg_limit_ = kRegLimit;
   // factorise(): scalings from the iterates (else the fixed scalings of the start).
   bool iterating_ = false;
   bool regularised_ = false;  // regularised mode (else: exact mode), see the header comment
@@ -260,102 +293,77 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   row_type_.assign(m_, 0);
   box_type_.assign(n_, 0);
 
-  // KKT upper triangle (unpermuted) as triplets tagged with their source.
-  struct K {
-    int i, j;
-    int source;  // >= 0: P nonzero k; -1 - k: A nonzero k; kDiag: diagonal
-  };
-  constexpr int kDiag = 1 << 30;
-  std::vector<K> entries;
-  entries.reserve(P_.nonZeros() + A_.nonZeros() + nk_);
-  for (int j = 0; j < n_; ++j) {
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k)
-      entries.push_back({P_.innerIndexPtr()[k], j, k});
-  }
-  for (int j = 0; j < n_; ++j) {
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
-      entries.push_back({j, n_ + A_.innerIndexPtr()[k], -1 - k});
-    }
-  }
-  for (int d = 0; d < nk_; ++d) entries.push_back({d, d, kDiag + d});
-
-  // AMD ordering on the pattern (upper triangle given; AMD uses A + A').
+  // KKT upper triangle in CSC, rows ascending, duplicates merged, and the slot of every source entry: column j < n
+  // holds P's column j and the diagonal, column n + i row i of A (its columns ascending) and the diagonal.
   {
-    std::vector<int> cp(nk_ + 1, 0), ci;
-    std::vector<std::vector<int>> cols(nk_);
-    for (const auto& e : entries) cols[e.j].push_back(e.i);
-    for (int j = 0; j < nk_; ++j) {
-      std::sort(cols[j].begin(), cols[j].end());
-      cols[j].erase(std::unique(cols[j].begin(), cols[j].end()), cols[j].end());
-      cp[j + 1] = cp[j] + static_cast<int>(cols[j].size());
+    const int* Pp = P_.outerIndexPtr();
+    const int* Pi = P_.innerIndexPtr();
+    const int* Ap = A_.outerIndexPtr();
+    const int* Ai = A_.innerIndexPtr();
+    // Rows of A: for each row, the entries (column, nonzero index) in increasing column order.
+    std::vector<int> rp(m_ + 1, 0), rk(A_.nonZeros());
+    for (int k = 0; k < A_.nonZeros(); ++k) ++rp[Ai[k] + 1];
+    for (int i = 0; i < m_; ++i) rp[i + 1] += rp[i];
+    {
+      std::vector<int> next(rp.begin(), rp.end() - 1);
+      for (int j = 0; j < n_; ++j) {
+        for (int k = Ap[j]; k < Ap[j + 1]; ++k) rk[next[Ai[k]]++] = k;
+      }
     }
-    ci.reserve(cp[nk_]);
-    for (const auto& c : cols) ci.insert(ci.end(), c.begin(), c.end());
-    perm_.assign(nk_, 0);
-    double control[AMD_CONTROL], amd_info[AMD_INFO];
-    amd_defaults(control);
-    const int rc =
-        nk_ > 0 ? amd_order(nk_, cp.data(), ci.data(), perm_.data(), control, amd_info) : AMD_OK;
-    if (rc != AMD_OK && rc != AMD_OK_BUT_JUMBLED) {
-      info_.status = Status::kNumericalError;
-      return info_.status;
-    }
-    iperm_.assign(nk_, 0);
-    for (int k = 0; k < nk_; ++k) iperm_[perm_[k]] = k;
-  }
-
-  // Permuted upper triangle, merged duplicates, and the slot of every source entry.
-  {
-    std::vector<std::vector<std::pair<int, int>>> cols(nk_);  // (row, entry index)
-    for (int e = 0; e < static_cast<int>(entries.size()); ++e) {
-      const int pi = iperm_[entries[e].i];
-      const int pj = iperm_[entries[e].j];
-      cols[std::max(pi, pj)].emplace_back(std::min(pi, pj), e);
+    std::vector<int> col_j(A_.nonZeros());  // column of each A nonzero
+    for (int j = 0; j < n_; ++j) {
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) col_j[k] = j;
     }
     Kp_.assign(nk_ + 1, 0);
     Ki_.clear();
+    Ki_.reserve(P_.nonZeros() + A_.nonZeros() + nk_);
     slot_p_.assign(P_.nonZeros(), -1);
     slot_a_.assign(A_.nonZeros(), -1);
     slot_diag_.assign(nk_, -1);
-    for (int j = 0; j < nk_; ++j) {
-      auto& c = cols[j];
-      std::sort(c.begin(), c.end());
-      for (size_t t = 0; t < c.size(); ++t) {
-        if (t == 0 || c[t].first != c[t - 1].first) Ki_.push_back(c[t].first);
+    std::vector<std::pair<int, int>> col;  // (row, source) of one column; source >= 0: P nonzero, < 0: A nonzero
+    auto emit = [&](int j) {
+      // Rows are ascending already for problems built by the QPS reader or the builder; sort otherwise.
+      bool sorted = true;
+      for (size_t t = 1; t < col.size() && sorted; ++t) sorted = col[t].first > col[t - 1].first;
+      if (!sorted) std::stable_sort(col.begin(), col.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      for (size_t t = 0; t < col.size(); ++t) {
+        if (t == 0 || col[t].first != col[t - 1].first) Ki_.push_back(col[t].first);
         const int slot = static_cast<int>(Ki_.size()) - 1;
-        const int src = entries[c[t].second].source;
-        if (src >= kDiag) {
-          slot_diag_[src - kDiag] = slot;
-        } else if (src >= 0) {
-          slot_p_[src] = slot;
+        if (col[t].second >= 0) {
+          slot_p_[col[t].second] = slot;
         } else {
-          slot_a_[-1 - src] = slot;
+          slot_a_[-1 - col[t].second] = slot;
         }
       }
+      if (Ki_.empty() || static_cast<int>(Ki_.size()) == Kp_[j] || Ki_.back() != j) Ki_.push_back(j);
+      slot_diag_[j] = static_cast<int>(Ki_.size()) - 1;
       Kp_[j + 1] = static_cast<int>(Ki_.size());
+    };
+    for (int j = 0; j < n_; ++j) {
+      col.clear();
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) col.emplace_back(Pi[k], k);
+      emit(j);
+    }
+    for (int i = 0; i < m_; ++i) {
+      col.clear();
+      for (int t = rp[i]; t < rp[i + 1]; ++t) col.emplace_back(col_j[rk[t]], -1 - rk[t]);
+      emit(n_ + i);
     }
     Kx_.assign(Ki_.size(), 0.0);
     Kx_base_.assign(Ki_.size(), 0.0);
   }
 
-  // Symbolic factorisation.
-  Lp_.assign(nk_ + 1, 0);
-  parent_.assign(nk_, 0);
-  lnz_.assign(nk_, 0);
-  flag_.assign(nk_, 0);
-  pattern_.assign(nk_, 0);
-  Dl_.assign(nk_, 0.0);
-  Yl_.assign(nk_, 0.0);
-  if (nk_ > 0)
-    ldl_symbolic(nk_, Kp_.data(), Ki_.data(), Lp_.data(), parent_.data(), lnz_.data(), flag_.data(),
-                 nullptr, nullptr);
+  // Ordering, symbolic analysis and the choice of the numeric kernel, once.
   {
-    double flops = 0.0;
-    for (int k = 0; k < nk_; ++k) flops += static_cast<double>(lnz_[k]) * lnz_[k];
-    factor_cost_ratio_ = flops / (2.0 * Lp_[nk_] + Kp_[nk_] + 1.0);
+    std::vector<signed char> sign(nk_, 1);
+    for (int i = 0; i < m_; ++i) sign[n_ + i] = -1;
+    if (!ldl_.analyse(nk_, Kp_.data(), Ki_.data(), sign.data())) {
+      info_.status = Status::kNumericalError;
+      return info_.status;
+    }
+    factor_cost_ratio_ =
+        ldl_.flops() / (2.0 * static_cast<double>(ldl_.factorNonZeros()) + Kp_[nk_] + 1.0);
   }
-  Li_.assign(std::max(1, Lp_[nk_]), 0);
-  Lx_.assign(std::max(1, Lp_[nk_]), 0.0);
 
   auto vec = [](Eigen::VectorXd& v, int size) { v = Eigen::VectorXd::Zero(size); };
   for (auto* v : {&x_, &dx_, &rd_, &Px_, &Aty_, &Wbox_, &x_out_, &cor_bsl_, &cor_bsu_, &sav_dx_,
@@ -368,11 +376,12 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   }
   for (auto* v : {&y_,      &sl_,     &zl_,     &su_,      &zu_,      &dy_,      &dsl_,
                   &dzl_,    &dsu_,    &dzu_,    &aff_dsl_, &aff_dzl_, &aff_dsu_, &aff_dzu_,
-                  &re_,     &rsl_,    &rsu_,    &Ax_,      &Drow_,    &y_out_,   &Adx_,
+                  &re_,     &rsl_,    &rsu_,    &Ax_,      &Drow_,    &y_out_,
                   &cor_sl_, &cor_su_, &sav_dy_, &sav_dsl_, &sav_dzl_, &sav_dsu_, &sav_dzu_}) {
     vec(*v, m_);
   }
-  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_}) vec(*v, nk_);
+  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_, &kv_, &kdiag_}) vec(*v, nk_);
+  vec(pdiag_, n_);
   w_out_ = has_box_ ? Eigen::VectorXd::Zero(n_) : Eigen::VectorXd();
   setup_done_ = true;
   info_.setup_time = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -497,7 +506,8 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     E_.array() *= work_m_.array();
     if (change < 1e-3) break;
   }
-  // Cost scaling: make the largest of the mean column norm of P and ||q||_inf about 1.
+  // Cost scaling: make the largest of the mean column norm of P and ||q||_inf about 1 where it is larger; a
+  // small cost is not scaled up (STADAT2 and STADAT3, scaled up by 360 and 740, took 55 and 66 iterations, now 15).
   {
     double pnorm = 0.0;
     work_n_.setZero();
@@ -512,7 +522,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     const double qnorm = n_ > 0 ? (D_.array() * q_.array()).abs().maxCoeff() : 0.0;
     double s = std::max(pnorm, qnorm);
     if (s < 1e-4) s = 1.0;
-    c_ = 1.0 / std::min(s, 1e4);
+    c_ = std::min(1.0, 1.0 / std::min(s, 1e4));
   }
   for (int k = 0; k < P_.nonZeros(); ++k) Pv[k] *= c_;
   q_.array() = c_ * D_.array() * q_.array();
@@ -530,6 +540,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
   for (int k = 0; k < A_.nonZeros(); ++k) {
     if (row_type_[A_.innerIndexPtr()[k]] != 0) Kx_base_[slot_a_[k]] += Av[k];
   }
+  for (int j = 0; j < n_; ++j) pdiag_[j] = Kx_base_[slot_diag_[j]];
   return true;
 }
 
@@ -549,21 +560,8 @@ bool IpmSolver::factorise() noexcept {
     std::copy(Kx_base_.begin(), Kx_base_.end(), Kx_.begin());
     for (int j = 0; j < n_; ++j) Kx_[slot_diag_[j]] += rho_ + Wbox_[j];
     for (int i = 0; i < m_; ++i) Kx_[slot_diag_[n_ + i]] -= Drow_[i];
-    const int rank =
-        nk_ > 0 ? ldl_numeric(nk_, Kp_.data(), Ki_.data(), Kx_.data(), Lp_.data(), parent_.data(),
-                              lnz_.data(), Li_.data(), Lx_.data(), Dl_.data(), Yl_.data(),
-                              pattern_.data(), flag_.data(), nullptr, nullptr)
-                : 0;
-    bool ok = rank == nk_;
-    if (ok) {
-      for (int k = 0; k < nk_; ++k) {
-        const bool primal = perm_[k] < n_;
-        if (!std::isfinite(Dl_[k]) || (primal ? Dl_[k] <= 0.0 : Dl_[k] >= 0.0)) {
-          ok = false;
-          break;
-        }
-      }
-    }
+    for (int d = 0; d < nk_; ++d) kdiag_[d] = Kx_[slot_diag_[d]];
+    const bool ok = nk_ == 0 || ldl_.factor(Kx_.data());
     if (ok) {
       if (attempt > 0) ++retried_factorisations_;
       return true;
@@ -575,9 +573,9 @@ bool IpmSolver::factorise() noexcept {
 }
 
 void IpmSolver::raiseRegularisation() noexcept {
-  rho_ = std::min(kRegMax, std::max(rho_ * 100.0, 1e-8));
-  delta_ = std::min(kRegMax, std::max(delta_ * 100.0, 1e-8));
-  reg_limit_ = std::min(10.0 * reg_limit_, 1e-8);
+  if (settings_.verbose) std::printf("ipm: raising the regularisation (rho %.1e, delta %.1e)\n", rho_, delta_);
+  rho_ = std::min(kRegMax, rho_ * kRaiseFactor);
+  delta_ = std::min(kRegMax, delta_ * kRaiseFactor);
 }
 
 // KKT scalings of the current iterate: box sides condensed into the (1,1) block, the sides of a row
@@ -609,43 +607,41 @@ void IpmSolver::scalings() noexcept {
 }
 
 void IpmSolver::kktMultiply(const Eigen::VectorXd& v, Eigen::VectorXd& out) noexcept {
-  // v and out in permuted order; K stored as permuted upper triangle (the factorised, regularised
-  // matrix).
-  out.setZero();
+  // K (the factorised, regularised matrix) stored as its upper triangle, the diagonal last in each column. The
+  // off-diagonal part goes to kv_ (see recover()).
+  kv_.setZero();
   for (int j = 0; j < nk_; ++j) {
-    for (int k = Kp_[j]; k < Kp_[j + 1]; ++k) {
+    const double vj = v[j];
+    double s = 0.0;
+    const int last = Kp_[j + 1] - 1;
+    for (int k = Kp_[j]; k < last; ++k) {
       const int i = Ki_[k];
-      out[i] += Kx_[k] * v[j];
-      if (i != j) out[j] += Kx_[k] * v[i];
+      kv_[i] += Kx_[k] * vj;
+      s += Kx_[k] * v[i];
     }
+    kv_[j] += s;
   }
+  out = kv_ + kdiag_.cwiseProduct(v);
 }
 
 double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
-  // Permute the right-hand side, solve, refine against the factorised (regularised) matrix, permute
-  // back. Returns the residual of the returned solution relative to the right-hand side (infinity
-  // norms); 0 for an unchecked corrector solve.
-  for (int k = 0; k < nk_; ++k) tmp_nk_[k] = b[perm_[k]];  // permuted rhs
-  sol_ = tmp_nk_;
-  if (nk_ > 0) {
-    ldl_lsolve(nk_, sol_.data(), Lp_.data(), Li_.data(), Lx_.data());
-    ldl_dsolve(nk_, sol_.data(), Dl_.data());
-    ldl_ltsolve(nk_, sol_.data(), Lp_.data(), Li_.data(), Lx_.data());
-  }
-  if (!predictor && solve_trusted_) {
-    for (int k = 0; k < nk_; ++k) b[perm_[k]] = sol_[k];
-    return 0.0;
-  }
+  // Solve, refine against the factorised (regularised) matrix. Returns the residual of the returned solution
+  // relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
+  tmp_nk_ = b;  // the right-hand side
+  ldl_.solve(b.data());
+  kv_valid_ = false;
+  if (!predictor && solve_trusted_) return 0.0;
+  kv_valid_ = true;  // the last kktMultiply() below is of the returned solution
   if (predictor) solve_trusted_ = !regularised_;
   const double tol =
       regularised_ || !iterating_
-          ? kRefineTolTight
+          ? (regularised_ && iterating_ && !tight_refinement_ ? kRefineTolReg : kRefineTolTight)
           : std::max(kRefineTolTight, std::min(kRefineTolExact, kRefineTolMu * mu_));
   const double bnorm = tmp_nk_.lpNorm<Eigen::Infinity>();
   double last = kInf;
-  bool refined = false;  // sol_ changed since the last residual
+  bool refined = false;  // b changed since the last residual
   for (int r = 0; r < kRefinementSteps; ++r) {
-    kktMultiply(sol_, res_);
+    kktMultiply(b, res_);
     res_ = tmp_nk_ - res_;
     const double rn = res_.lpNorm<Eigen::Infinity>();
     refined = false;
@@ -655,18 +651,15 @@ double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
     }
     last = rn;
     solve_trusted_ = false;
-    ldl_lsolve(nk_, res_.data(), Lp_.data(), Li_.data(), Lx_.data());
-    ldl_dsolve(nk_, res_.data(), Dl_.data());
-    ldl_ltsolve(nk_, res_.data(), Lp_.data(), Li_.data(), Lx_.data());
-    sol_ += res_;
+    ldl_.solve(res_.data());
+    b += res_;
     refined = true;
   }
   if (refined || kRefinementSteps == 0) {
-    kktMultiply(sol_, res_);
+    kktMultiply(b, res_);
     res_ = tmp_nk_ - res_;
     last = res_.lpNorm<Eigen::Infinity>();
   }
-  for (int k = 0; k < nk_; ++k) b[perm_[k]] = sol_[k];
   return bnorm > 0.0 ? last / bnorm : last;
 }
 
@@ -777,115 +770,122 @@ void IpmSolver::initialPoint() noexcept {
 }
 
 void IpmSolver::residuals() noexcept {
+  // Four passes: the row multipliers; the products P x, A x and A'y (one pass over each column of
+  // P and A); every measure of the rows; every measure of the columns and boxes. (The sums run in
+  // the order of the separate loops they replace: the iterates are the same to the last bit.)
   const double* Pv = P_.valuePtr();
   const double* Av = A_.valuePtr();
+  const int* Pp = P_.outerIndexPtr();
+  const int* Pi = P_.innerIndexPtr();
+  const int* Ap = A_.outerIndexPtr();
+  const int* Ai = A_.innerIndexPtr();
+  const unsigned char* rt = row_type_.data();
+  const unsigned char* bt = box_type_.data();
+  // Full row multipliers into work_m_, box multipliers into work_n_.
+  for (int i = 0; i < m_; ++i) work_m_[i] = rt[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
   Px_.setZero();
   Ax_.setZero();
   for (int j = 0; j < n_; ++j) {
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-      const int i = P_.innerIndexPtr()[k];
-      Px_[i] += Pv[k] * x_[j];
+    const double xj = x_[j];
+    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+      const int i = Pi[k];
+      Px_[i] += Pv[k] * xj;
       if (i != j) Px_[j] += Pv[k] * x_[i];
     }
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
-      Ax_[A_.innerIndexPtr()[k]] += Av[k] * x_[j];
+    double aty = 0.0;
+    for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+      const int i = Ai[k];
+      Ax_[i] += Av[k] * xj;
+      aty += Av[k] * work_m_[i];
+    }
+    Aty_[j] = aty;
   }
-  // Full row multipliers into work_m_, box multipliers into work_n_.
-  for (int i = 0; i < m_; ++i) work_m_[i] = row_type_[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
-  for (int j = 0; j < n_; ++j) work_n_[j] = bzu_[j] - bzl_[j];
-  for (int j = 0; j < n_; ++j) {
-    double s = 0.0;
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
-      s += Av[k] * work_m_[A_.innerIndexPtr()[k]];
-    Aty_[j] = s;
-  }
-  rd_ = Px_ + q_ + Aty_ + work_n_;
-  double sz = 0.0;
+  // Rows. Primal measures unscaled: (Ax)_i / E_i against l, u.
+  double sz = 0.0, prim = 0.0, support = 0.0, yrp = 0.0, ax_norm = 0.0, bound_norm = 0.0;
   for (int i = 0; i < m_; ++i) {
-    re_[i] = row_type_[i] == kEquality ? Ax_[i] - l_[i] : 0.0;
-    rsl_[i] = (row_type_[i] & kLower) ? sl_[i] - Ax_[i] + l_[i] : 0.0;
-    rsu_[i] = (row_type_[i] & kUpper) ? su_[i] + Ax_[i] - u_[i] : 0.0;
-    if (row_type_[i] & kLower) sz += sl_[i] * zl_[i];
-    if (row_type_[i] & kUpper) sz += su_[i] * zu_[i];
+    const unsigned char t = rt[i];
+    const double axs = Ax_[i];
+    const double ax = axs / E_[i];
+    ax_norm = std::max(ax_norm, std::abs(ax));
+    if (t == kEquality) {
+      re_[i] = axs - l_[i];
+      rsl_[i] = rsu_[i] = 0.0;
+      prim = std::max(prim, std::abs(ax - l_[i] / E_[i]));
+      bound_norm = std::max(bound_norm, std::abs(l_[i] / E_[i]));
+      support += l_[i] * y_[i];
+      yrp += std::abs(y_[i] * re_[i]);
+      continue;
+    }
+    re_[i] = 0.0;
+    rsl_[i] = (t & kLower) ? sl_[i] - axs + l_[i] : 0.0;
+    rsu_[i] = (t & kUpper) ? su_[i] + axs - u_[i] : 0.0;
+    if (t & kLower) {
+      sz += sl_[i] * zl_[i];
+      prim = std::max(prim, l_[i] / E_[i] - ax);
+      support -= l_[i] * zl_[i];
+    }
+    if (t & kUpper) {
+      sz += su_[i] * zu_[i];
+      prim = std::max(prim, ax - u_[i] / E_[i]);
+      support += u_[i] * zu_[i];
+    }
+    yrp += std::abs(zl_[i] * rsl_[i]) + std::abs(zu_[i] * rsu_[i]);
   }
+  // Columns: the dual residual rd = P x + q + A'y + w, its unscaled measures (1/c) D^-1 rd, and the
+  // box sides (unscaled: D_j x_j against xl, xu).
+  double x_norm = 0.0, dual = 0.0, px = 0.0, qn = 0.0, aty = 0.0, wn = 0.0;
   for (int j = 0; j < n_; ++j) {
-    rbsl_[j] = (box_type_[j] & kLower) ? bsl_[j] - x_[j] + xl_[j]
-                                       : (box_type_[j] == kEquality ? x_[j] - xl_[j] : 0.0);
-    rbsu_[j] = (box_type_[j] & kUpper) ? bsu_[j] + x_[j] - xu_[j] : 0.0;
-    if (box_type_[j] & kLower) sz += bsl_[j] * bzl_[j];
-    if (box_type_[j] & kUpper) sz += bsu_[j] * bzu_[j];
+    const unsigned char t = bt[j];
+    const double xj = x_[j];
+    const double w = bzu_[j] - bzl_[j];
+    work_n_[j] = w;
+    const double r = Px_[j] + q_[j] + Aty_[j] + w;
+    rd_[j] = r;
+    const double sc = 1.0 / (c_ * D_[j]);
+    dual = std::max(dual, std::abs(r) * sc);
+    px = std::max(px, std::abs(Px_[j]) * sc);
+    qn = std::max(qn, std::abs(q_[j]) * sc);
+    aty = std::max(aty, std::abs(Aty_[j]) * sc);
+    wn = std::max(wn, std::abs(w) * sc);
+    const double xun = D_[j] * xj;
+    x_norm = std::max(x_norm, std::abs(xun));
+    if (t == kEquality) {
+      rbsl_[j] = xj - xl_[j];
+      rbsu_[j] = 0.0;
+      prim = std::max(prim, std::abs(xun - D_[j] * xl_[j]));
+      support += xl_[j] * bzu_[j];
+      yrp += std::abs(bzu_[j] * rbsl_[j]);
+      continue;
+    }
+    rbsl_[j] = (t & kLower) ? bsl_[j] - xj + xl_[j] : 0.0;
+    rbsu_[j] = (t & kUpper) ? bsu_[j] + xj - xu_[j] : 0.0;
+    if (t & kLower) {
+      sz += bsl_[j] * bzl_[j];
+      prim = std::max(prim, D_[j] * xl_[j] - xun);
+      support -= xl_[j] * bzl_[j];
+    }
+    if (t & kUpper) {
+      sz += bsu_[j] * bzu_[j];
+      prim = std::max(prim, xun - D_[j] * xu_[j]);
+      support += xu_[j] * bzu_[j];
+    }
+    yrp += std::abs(bzl_[j] * rbsl_[j]) + std::abs(bzu_[j] * rbsu_[j]);
   }
   mu_ = num_sides_ > 0 ? sz / num_sides_ : 0.0;
   compl_ = sz / c_;  // unscaled s'z
-
-  // Unscaled measures. Primal: rows (Ax)_i / E_i against l, u; box D_j x_j against xl, xu.
-  double prim = 0.0, ax_norm = 0.0, bound_norm = 0.0;
-  for (int i = 0; i < m_; ++i) {
-    const double ax = Ax_[i] / E_[i];
-    ax_norm = std::max(ax_norm, std::abs(ax));
-    const unsigned char t = row_type_[i];
-    if (t == kEquality) {
-      prim = std::max(prim, std::abs(ax - l_[i] / E_[i]));
-      bound_norm = std::max(bound_norm, std::abs(l_[i] / E_[i]));
-    } else {
-      if (t & kLower) prim = std::max(prim, l_[i] / E_[i] - ax);
-      if (t & kUpper) prim = std::max(prim, ax - u_[i] / E_[i]);
-    }
-  }
-  double x_norm = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    const double xj = D_[j] * x_[j];
-    x_norm = std::max(x_norm, std::abs(xj));
-    if (box_type_[j] == kEquality) prim = std::max(prim, std::abs(xj - D_[j] * xl_[j]));
-    if (box_type_[j] & kLower) prim = std::max(prim, D_[j] * xl_[j] - xj);
-    if (box_type_[j] & kUpper) prim = std::max(prim, xj - D_[j] * xu_[j]);
-  }
   prim_res_ = prim;
   prim_scale_ = std::max({ax_norm, bound_norm, has_box_ ? x_norm : 0.0});
-  // Dual: (1/c) D^-1 rd.
-  double dual = 0.0, px = 0.0, qn = 0.0, aty = 0.0, wn = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    const double s = 1.0 / (c_ * D_[j]);
-    dual = std::max(dual, std::abs(rd_[j]) * s);
-    px = std::max(px, std::abs(Px_[j]) * s);
-    qn = std::max(qn, std::abs(q_[j]) * s);
-    aty = std::max(aty, std::abs(Aty_[j]) * s);
-    wn = std::max(wn, std::abs(work_n_[j]) * s);
-  }
   dual_res_ = dual;
   dual_scale_ = std::max({px, qn, aty, wn});
   // Objectives (unscaled): f = (1/2 x'Px + q'x)/c, g = (-1/2 x'Px - b'y - sum beta z)/c.
   const double xPx = x_.dot(Px_);
   const double f = (0.5 * xPx + q_.dot(x_)) / c_;
-  double support = 0.0;
-  for (int i = 0; i < m_; ++i) {
-    if (row_type_[i] == kEquality) support += l_[i] * y_[i];
-    if (row_type_[i] & kLower) support -= l_[i] * zl_[i];
-    if (row_type_[i] & kUpper) support += u_[i] * zu_[i];
-  }
-  for (int j = 0; j < n_; ++j) {
-    if (box_type_[j] == kEquality) support += xl_[j] * bzu_[j];
-    if (box_type_[j] & kLower) support -= xl_[j] * bzl_[j];
-    if (box_type_[j] & kUpper) support += xu_[j] * bzu_[j];
-  }
   const double g = (-0.5 * xPx - support) / c_;
   obj_ = f;
   gap_ = std::abs(f - g);
   // f - g = x'rd + s'z - (multipliers)'(primal residuals): the parts separately, so that they
   // cannot cancel.
   xrd_ = (x_.array() * rd_.array()).abs().sum() / c_;
-  double yrp = 0.0;
-  for (int i = 0; i < m_; ++i) {
-    if (row_type_[i] == kEquality) yrp += std::abs(y_[i] * re_[i]);
-    yrp += std::abs(zl_[i] * rsl_[i]) + std::abs(zu_[i] * rsu_[i]);
-  }
-  for (int j = 0; j < n_; ++j) {
-    if (box_type_[j] == kEquality) {
-      yrp += std::abs(bzu_[j] * rbsl_[j]);
-    } else {
-      yrp += std::abs(bzl_[j] * rbsl_[j]) + std::abs(bzu_[j] * rbsu_[j]);
-    }
-  }
   yrp_ = yrp / c_;
   // Relative to the objective values themselves, constant included (what a user compares).
   gap_scale_ = std::max(std::abs(f + objective_constant_), std::abs(g + objective_constant_));
@@ -930,7 +930,9 @@ bool IpmSolver::primalInfeasible() noexcept {
 
 bool IpmSolver::dualInfeasible() noexcept {
   // Certificate: a direction dx with P dx = 0, q'dx < 0, A dx in the recession cone of the
-  // constraints.
+  // constraints. The cheap conditions first: the box from dx, the rows from A dx (the off-diagonal
+  // part of K times the predictor's solution, kept by recover(); free rows have no condition), the
+  // product P dx last.
   double dxn = 0.0;
   for (int j = 0; j < n_; ++j) dxn = std::max(dxn, std::abs(D_[j] * dx_[j]));
   if (!(dxn > 0.0)) return false;
@@ -939,31 +941,29 @@ bool IpmSolver::dualInfeasible() noexcept {
   for (int j = 0; j < n_; ++j) qdx += q_[j] * dx_[j];
   qdx /= c_;
   if (!(qdx < -eps * dxn)) return false;
-  const double* Pv = P_.valuePtr();
-  const double* Av = A_.valuePtr();
-  work_n_.setZero();
-  work_m_.setZero();
   for (int j = 0; j < n_; ++j) {
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-      const int i = P_.innerIndexPtr()[k];
-      work_n_[i] += Pv[k] * dx_[j];
-      if (i != j) work_n_[j] += Pv[k] * dx_[i];
-    }
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k)
-      work_m_[A_.innerIndexPtr()[k]] += Av[k] * dx_[j];
-  }
-  for (int j = 0; j < n_; ++j) {
-    if (std::abs(work_n_[j] / (c_ * D_[j])) > eps * dxn) return false;
     const double d = D_[j] * dx_[j];
     if (box_type_[j] == kEquality && std::abs(d) > eps * dxn) return false;
     if ((box_type_[j] & kLower) && d < -eps * dxn) return false;
     if ((box_type_[j] & kUpper) && d > eps * dxn) return false;
   }
   for (int i = 0; i < m_; ++i) {
-    const double a = work_m_[i] / E_[i];
+    const double a = kv_[n_ + i] / E_[i];
     if (row_type_[i] == kEquality && std::abs(a) > eps * dxn) return false;
     if ((row_type_[i] & kLower) && a < -eps * dxn) return false;
     if ((row_type_[i] & kUpper) && a > eps * dxn) return false;
+  }
+  const double* Pv = P_.valuePtr();
+  work_n_.setZero();
+  for (int j = 0; j < n_; ++j) {
+    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
+      const int i = P_.innerIndexPtr()[k];
+      work_n_[i] += Pv[k] * dx_[j];
+      if (i != j) work_n_[j] += Pv[k] * dx_[i];
+    }
+  }
+  for (int j = 0; j < n_; ++j) {
+    if (std::abs(work_n_[j] / (c_ * D_[j])) > eps * dxn) return false;
   }
   return true;
 }
@@ -1017,15 +1017,6 @@ void IpmSolver::direction(bool corrector, double sigma_mu) noexcept {
   }
 }
 
-double IpmSolver::maxStep(const Eigen::VectorXd& v, const Eigen::VectorXd& dv,
-                          const unsigned char* mask, unsigned char bit, int size) const noexcept {
-  double a = 1.0;
-  for (int k = 0; k < size; ++k) {
-    if ((mask[k] & bit) && dv[k] < 0.0) a = std::min(a, -v[k] / dv[k]);
-  }
-  return a;
-}
-
 void IpmSolver::writeOutput(Status status, int iterations) noexcept {
   for (int j = 0; j < n_; ++j) x_out_[j] = D_[j] * x_[j];
   for (int i = 0; i < m_; ++i) {
@@ -1050,29 +1041,11 @@ void IpmSolver::writeOutput(Status status, int iterations) noexcept {
 // Newton equations exactly (up to the KKT solve's accuracy).
 void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
   dx_ = rhs_.head(n_);
-  const double* Av = A_.valuePtr();
-  const double* Pv = P_.valuePtr();
-  Adx_.setZero();
-  // (P + rho I) dx + A' dy in the regularised mode; the exact mode takes the steps of the
-  // unregularised system.
-  if (regularised_) {
-    work_n_ = rho_ * dx_;
-  } else {
-    work_n_.setZero();
-  }
-  for (int i = 0; i < m_; ++i) work_m_[i] = row_type_[i] != 0 ? rhs_[n_ + i] : 0.0;
-  for (int j = 0; j < n_; ++j) {
-    for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
-      const int i = A_.innerIndexPtr()[k];
-      Adx_[i] += Av[k] * dx_[j];
-      work_n_[j] += Av[k] * work_m_[i];
-    }
-    for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-      const int i = P_.innerIndexPtr()[k];
-      work_n_[i] += Pv[k] * dx_[j];
-      if (i != j) work_n_[j] += Pv[k] * dx_[i];
-    }
-  }
+  if (!kv_valid_) kktMultiply(rhs_, res_);
+  // A dx, and (P + rho I) dx + A' dy in the regularised mode; the exact mode takes the steps of the unregularised
+  // system. Both from the off-diagonal part of K times the solution (free rows have no entries in K, their dy = 0).
+  const double rho = regularised_ ? rho_ : 0.0;
+  for (int j = 0; j < n_; ++j) work_n_[j] = kv_[j] + (pdiag_[j] + rho) * dx_[j];
   const double delta = sideDelta();
   // dz of one side from c'dx (used only for the better-conditioned side of a two-sided constraint).
   auto dzOf = [&](double cdx, double s, double z, double r_s, double rc) {
@@ -1114,7 +1087,7 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
     const double rcl = (t & kLower) ? complementarity(sl_[i], zl_[i], aff_dsl_[i], aff_dzl_[i],
                                                       cor_sl_[i], corrector, sigma_mu)
                                     : 0.0;
-    split(t, rhs_[n_ + i], Adx_[i], su_[i], zu_[i], rsu_[i], rcu, sl_[i], zl_[i], rsl_[i], rcl,
+    split(t, rhs_[n_ + i], kv_[n_ + i], su_[i], zu_[i], rsu_[i], rcu, sl_[i], zl_[i], rsl_[i], rcl,
           dzu_[i], dzl_[i]);
     dsu_[i] = (t & kUpper) ? (-rcu - su_[i] * dzu_[i]) / zu_[i] : 0.0;
     dsl_[i] = (t & kLower) ? (-rcl - sl_[i] * dzl_[i]) / zl_[i] : 0.0;
@@ -1145,7 +1118,7 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
 }
 
 // Regularisation after a step. Exact mode: rho and delta relax by 10 per iteration to kExactReg.
-// Regularised mode: both shrink with the relative decrease of mu (PIQP's rule), to reg_limit_.
+// Regularised mode: both shrink with the relative decrease of mu (PIQP's rule), to kRegLimit.
 void IpmSolver::updateRegularisation(double mu_prev) noexcept {
   if (!regularised_) {
     rho_ = std::max(kExactReg, rho_ * 0.1);
@@ -1154,19 +1127,30 @@ void IpmSolver::updateRegularisation(double mu_prev) noexcept {
   }
   double rate = 0.9;  // no inequality: no mu to follow
   if (num_sides_ > 0) rate = mu_prev > 0.0 ? std::max(0.0, (mu_prev - mu_) / mu_prev) : 0.0;
-  rho_ = std::max(reg_limit_, (1.0 - rate) * rho_);
-  delta_ = std::max(reg_limit_, (1.0 - rate) * delta_);
+  rho_ = std::max(kRegLimit, (1.0 - rate) * rho_);
+  delta_ = std::max(kRegLimit, (1.0 - rate) * delta_);
 }
 
 // Longest steps in (0, 1] that keep the slacks (primal) and the side multipliers (dual)
 // nonnegative.
 void IpmSolver::stepLengths(double& ap, double& ad) const noexcept {
-  const unsigned char* rt = row_type_.data();
-  const unsigned char* bt = box_type_.data();
-  ap = std::min({maxStep(sl_, dsl_, rt, kLower, m_), maxStep(su_, dsu_, rt, kUpper, m_),
-                 maxStep(bsl_, dbsl_, bt, kLower, n_), maxStep(bsu_, dbsu_, bt, kUpper, n_)});
-  ad = std::min({maxStep(zl_, dzl_, rt, kLower, m_), maxStep(zu_, dzu_, rt, kUpper, m_),
-                 maxStep(bzl_, dbzl_, bt, kLower, n_), maxStep(bzu_, dbzu_, bt, kUpper, n_)});
+  double a = 1.0, b = 1.0;
+  auto side = [&](double sv, double dsv, double zv, double dzv) {
+    if (dsv < 0.0) a = std::min(a, -sv / dsv);
+    if (dzv < 0.0) b = std::min(b, -zv / dzv);
+  };
+  for (int i = 0; i < m_; ++i) {
+    const unsigned char t = row_type_[i];
+    if (t & kLower) side(sl_[i], dsl_[i], zl_[i], dzl_[i]);
+    if (t & kUpper) side(su_[i], dsu_[i], zu_[i], dzu_[i]);
+  }
+  for (int j = 0; j < n_; ++j) {
+    const unsigned char t = box_type_[j];
+    if (t & kLower) side(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
+    if (t & kUpper) side(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
+  }
+  ap = a;
+  ad = b;
 }
 
 // Mean complementarity s'z / (number of sides) after steps ap (slacks) and ad (multipliers).
@@ -1187,8 +1171,10 @@ double IpmSolver::muAfter(double ap, double ad) const noexcept {
 // kMccStep by pulling the complementarity products of the trial point into [kMccLow, kMccHigh] *
 // sigma_mu; a corrector is kept only if it lengthens the step by at least kMccGain * kMccStep.
 void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) noexcept {
-  const int max_correctors =
-      regularised_ || factor_cost_ratio_ >= kMinCorrectorCostRatio ? kMaxCorrectors : 0;
+  const bool worth = regularised_ ? factor_cost_ratio_ >= kMinCorrectorCostRatioReg ||
+                                        std::min(ap, ad) < kMccShortStepReg
+                                  : factor_cost_ratio_ >= kMinCorrectorCostRatio;
+  const int max_correctors = worth ? kMaxCorrectors : 0;
   for (int k = 0; k < max_correctors; ++k) {
     const double a_now = std::min(ap, ad);
     if (kFractionToBoundary * a_now >= 1.0) return;
@@ -1201,6 +1187,7 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
       if (v > hi) return std::max(-hi, hi - v);
       return 0.0;
     };
+    cor_dirty_ = true;
     for (int i = 0; i < m_; ++i) {
       if (row_type_[i] & kLower) cor_sl_[i] += target(sl_[i], dsl_[i], zl_[i], dzl_[i]);
       if (row_type_[i] & kUpper) cor_su_[i] += target(su_[i], dsu_[i], zu_[i], dzu_[i]);
@@ -1209,16 +1196,7 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
       if (box_type_[j] & kLower) cor_bsl_[j] += target(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
       if (box_type_[j] & kUpper) cor_bsu_[j] += target(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
     }
-    sav_dx_ = dx_;
-    sav_dy_ = dy_;
-    sav_dsl_ = dsl_;
-    sav_dzl_ = dzl_;
-    sav_dsu_ = dsu_;
-    sav_dzu_ = dzu_;
-    sav_dbsl_ = dbsl_;
-    sav_dbzl_ = dbzl_;
-    sav_dbsu_ = dbsu_;
-    sav_dbzu_ = dbzu_;
+    swapSaved();  // the accepted direction into sav_*
     direction(true, sigma_mu);
     solveKkt(rhs_);
     recover(true, sigma_mu);
@@ -1230,16 +1208,7 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
       ad = nd;
       continue;
     }
-    dx_ = sav_dx_;
-    dy_ = sav_dy_;
-    dsl_ = sav_dsl_;
-    dzl_ = sav_dzl_;
-    dsu_ = sav_dsu_;
-    dzu_ = sav_dzu_;
-    dbsl_ = sav_dbsl_;
-    dbzl_ = sav_dbzl_;
-    dbsu_ = sav_dbsu_;
-    dbzu_ = sav_dbzu_;
+    swapSaved();  // back to the accepted direction
     return;
   }
 }
@@ -1280,13 +1249,18 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       status = Status::kTimeLimit;
       break;
     }
+    if (regularised_ && it > first && mu_ > mu_prev && !tight_refinement_) {
+      // A step that raised the complementarity: the solves refine to kRefineTolTight from here.
+      if (settings_.verbose) std::printf("ipm: mu increased, tight refinement from here\n");
+      tight_refinement_ = true;
+    }
     if (it > first) updateRegularisation(mu_prev);
     // Predictor. A factorisation that does not solve its own system accurately counts as failed:
     // the regularisation is raised and the matrix refactorised.
     bool factorised = false;
     for (int attempt = 0; attempt < kSolveAttempts && !factorised; ++attempt) {
       if (!factorise()) break;
-      direction(false, 0.0);
+        direction(false, 0.0);
       const double solve_error = solveKkt(rhs_, true);
       factorised = solve_error <= kMaxSolveError;
       if (!factorised) {
@@ -1316,18 +1290,22 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       const double sigma = std::pow(std::min(1.0, muAfter(ap, ad) / mu_), 3);
       sigma_mu = sigma * mu_;
       // Mehrotra's corrector with the same factorisation, then the centrality correctors.
-      aff_dsl_ = dsl_;
-      aff_dzl_ = dzl_;
-      aff_dsu_ = dsu_;
-      aff_dzu_ = dzu_;
-      aff_dbsl_ = dbsl_;
-      aff_dbzl_ = dbzl_;
-      aff_dbsu_ = dbsu_;
-      aff_dbzu_ = dbzu_;
-      cor_sl_.setZero();
-      cor_su_.setZero();
-      cor_bsl_.setZero();
-      cor_bsu_.setZero();
+      // The affine steps move to aff_* (the swapped-in vectors are overwritten by recover()).
+      aff_dsl_.swap(dsl_);
+      aff_dzl_.swap(dzl_);
+      aff_dsu_.swap(dsu_);
+      aff_dzu_.swap(dzu_);
+      aff_dbsl_.swap(dbsl_);
+      aff_dbzl_.swap(dbzl_);
+      aff_dbsu_.swap(dbsu_);
+      aff_dbzu_.swap(dbzu_);
+      if (cor_dirty_) {  // the centrality correctors of the last iteration left targets
+        cor_sl_.setZero();
+        cor_su_.setZero();
+        cor_bsl_.setZero();
+        cor_bsu_.setZero();
+        cor_dirty_ = false;
+      }
       direction(true, sigma_mu);
       solveKkt(rhs_);
       recover(true, sigma_mu);
@@ -1378,20 +1356,26 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
     return info_.status;
   }
   // The exact mode first (LP-derived problems: the regularised mode); if it stalls, the other mode
-  // from a fresh start with the remaining iterations.
+  // with the remaining iterations: the regularised mode goes on from the stalled exact iterate (when
+  // it is finite), the exact mode after a failed regularised one from a fresh start.
   int it = 0;
   bool stalled = false;
   Status status = Status::kMaxIterations;
   for (int mode = 0; mode < 2; ++mode) {
     regularised_ = (mode == 1) != linear_columns_;
-    initialPoint();
+    const bool go_on = mode == 1 && regularised_ && std::isfinite(mu_) && std::isfinite(prim_res_) &&
+                       std::isfinite(dual_res_);
+    if (!go_on) initialPoint();
     iterating_ = true;
+    tight_refinement_ = false;
     if (regularised_) {
       rho_ = kRhoInit;
       delta_ = kDeltaInit;
     }
-    reg_limit_ = kRegLimit;
-    if (settings_.verbose) std::printf("ipm: %s mode\n", regularised_ ? "regularised" : "exact");
+    if (settings_.verbose) {
+      std::printf("ipm: %s mode%s\n", regularised_ ? "regularised" : "exact",
+                  go_on ? " from the stalled iterate" : "");
+    }
     status = iterate(t0, it, stalled);
     if (!stalled || it >= settings_.max_iterations) break;
   }
