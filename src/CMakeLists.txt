@@ -49,10 +49,25 @@ locoman_add_module(sim
   PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::mocap
   PRIVATE_DEPS dart)
 
+# ---- calibration: the operator's limb-length ratios (Ceres 2.1) ----
+find_package(Ceres 2.1 REQUIRED)
+add_custom_target(locoman_build_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${PROJECT_BINARY_DIR}/generated/locoman_build_commit.hpp
+          -P ${PROJECT_SOURCE_DIR}/cmake/BuildCommit.cmake
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/locoman_build_commit.hpp)
+locoman_add_module(calibration
+  SOURCES calibration/segment_lengths.cpp calibration/calibration.cpp calibration/stage_r_problem.cpp
+          calibration/mvn_skeleton.cpp calibration/synthetic.cpp calibration/operator_file.cpp
+          calibration/build_info.cpp
+  PUBLIC_DEPS locoman::retarget locoman::mocap
+  PRIVATE_DEPS Ceres::ceres)
+add_dependencies(locoman_calibration locoman_build_commit)
+target_include_directories(locoman_calibration PRIVATE ${PROJECT_BINARY_DIR}/generated)
+
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp io/sim_settings_reader.cpp
-          io/retarget_sim_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim
+          io/retarget_sim_config.cpp io/operator_file.cpp io/calibration_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim locoman::calibration
   PRIVATE_DEPS yaml-cpp)
 
 

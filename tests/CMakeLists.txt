@@ -96,3 +96,7 @@ locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_
 target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_cli_test locoman)
 locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)
+
+# ---- calibration module (limb-length ratios, Ceres) ----
+locoman_add_test(calibration_monte_carlo_test integration SOURCES unit/calibration/monte_carlo_test.cpp
+                 LIBS locoman::calibration locoman::io locoman::mocap)

@@ -25,5 +25,7 @@ void addSimRetargetCommand(CLI::App& sim, Job& job);
 void addTeleopCommands(CLI::App& app, Job& job);
 /// \brief Both: finds or creates the `sim` parent, adds `retarget` to it, and adds `teleop`.
 void addSimRetargetCommands(CLI::App& app, Job& job);
+/// \brief `locoman calibrate` (the operator's limb-length ratios).
+void addCalibrateCommands(CLI::App& app, Job& job);
 
 }  // namespace locoman::apps

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   addMocapCommands(app, job);
   addSimCommands(app, job);
   addSimRetargetCommands(app, job);  // adds `retarget` to the `sim` parent created above, and `teleop`
+  addCalibrateCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

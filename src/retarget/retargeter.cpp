@@ -80,9 +80,11 @@ void RetargetSettings::validate() const {
     check(v > 0.0 && std::isfinite(v), field, "a finite number > 0", v);
   };
   positive(ratios.head, "limb_ratios.head");
-  positive(ratios.hands, "limb_ratios.hands");
-  positive(ratios.feet, "limb_ratios.feet");
-  positive(ratios.base_z, "limb_ratios.base_z");
+  positive(ratios.left_arm, "limb_ratios.left_arm");
+  positive(ratios.right_arm, "limb_ratios.right_arm");
+  positive(ratios.left_leg, "limb_ratios.left_leg");
+  positive(ratios.right_leg, "limb_ratios.right_leg");
+  positive(ratios.pelvis_height, "limb_ratios.pelvis_height");
   check(safety.limit_margin >= 0.0 && std::isfinite(safety.limit_margin), "safety.limit_margin",
         "a finite number >= 0", safety.limit_margin);
   positive(safety.spike_threshold, "safety.spike_threshold");
@@ -195,8 +197,8 @@ void Retargeter::configure(const RetargetSettings& settings, const model::RobotM
   if (!comGroundOffset(data.com().head<2>(), lsole.head<2>(), rsole.head<2>(), home_com_offset_)) {
     throw std::invalid_argument("retargeter: the home posture's soles coincide");
   }
-  ratio_ = {settings.ratios.head, settings.ratios.hands, settings.ratios.hands, settings.ratios.feet,
-            settings.ratios.feet};
+  ratio_ = {settings.ratios.head, settings.ratios.left_arm, settings.ratios.right_arm, settings.ratios.left_leg,
+            settings.ratios.right_leg};
 
   mapped_.assign(static_cast<size_t>(nj_), false);
   for (const Entry& e : entries_) mapped_[static_cast<size_t>(e.robot)] = true;
@@ -319,7 +321,7 @@ void Retargeter::useSample(double t, const mocap::HumanSample& s) noexcept {
       for (size_t i = 0; i < kNumVec; ++i) {
         delta_[i].noalias() = ratio_[i] * (heading_R_ * (segment(s, kVecSegments[i]) - waist - human0_vec_[i]));
       }
-      base_delta_ = settings_.ratios.base_z * (waist.z() - human0_waist_z_);
+      base_delta_ = settings_.ratios.pelvis_height * (waist.z() - human0_waist_z_);
       has_cartesian_ = true;
     }
   }

@@ -303,8 +303,8 @@ void RetargetingSimulation::Impl::updateHumanSupport(const mocap::HumanSample* h
 
 void RetargetingSimulation::Impl::updateRobotSupport(const Eigen::Isometry3d* soles,
                                                      const Eigen::Vector2d& com) noexcept {
-  const double ratio = s.retarget.ratios.feet;
   for (int side = 0; side < 2; ++side) {
+    const double ratio = side == 0 ? s.retarget.ratios.left_leg : s.retarget.ratios.right_leg;
     const int other = 1 - side;
     // Tracking the operator only: while waiting, approaching from the robot's posture or returning home, the robot
     // keeps (or gets back) both feet on the ground.

@@ -54,13 +54,16 @@ enum class JointMode { kDelta, kAbsolute, kHybrid };
 [[nodiscard]] const char* toString(JointMode m) noexcept;
 [[nodiscard]] bool parseJointMode(const std::string& name, JointMode& out) noexcept;
 
-/// \brief Robot / human limb-length ratios (doc/limbRatio.txt of the authors' code): waist->head,
-/// shoulder->hand, hip->foot, world->waist height.
+/// \brief Robot / human limb-length ratios, one per retargeted chain, left and right apart. Defaults: the authors'
+/// (doc/limbRatio.txt of their code: waist->head, shoulder->hand, hip->foot, world->waist height, from one static
+/// measurement of one operator). `locoman calibrate` estimates them per operator (include/locoman/calibration/).
 struct LimbRatios {
-  double head = 0.545;
-  double hands = 0.509;
-  double feet = 0.485;
-  double base_z = 0.457;
+  double head = 0.545;           ///< waist -> head vector
+  double left_arm = 0.509;       ///< waist -> left hand vector
+  double right_arm = 0.509;      ///< waist -> right hand vector
+  double left_leg = 0.485;       ///< waist -> left foot (sole) vector
+  double right_leg = 0.485;      ///< waist -> right foot (sole) vector
+  double pelvis_height = 0.457;  ///< waist height
 };
 
 struct SafetySettings {

@@ -67,7 +67,7 @@ enum class StabilizerState {
 /// than `lift_height` above the other foot's, and down again below `land_height` (hysteresis); or unloaded by
 /// the offset rule below. The robot then
 /// releases that foot only once its measured CoM ground point lies inside the other foot's footprint shrunk by
-/// `com_margin`; the released foot rises by ratio_feet times the human foot's height gain over the stance foot,
+/// `com_margin`; the released foot rises by its leg ratio times the human foot's height gain over the stance foot,
 /// at most `max_lift` and at most `lift_velocity`; when the operator puts the foot down the robot's foot goes
 /// down at `lift_velocity` and the contact is restored when the simulated foot touches the ground (normal force
 /// above the simulator's threshold) or its controller pose reaches the ground.

@@ -92,7 +92,9 @@ TEST_F(RetargetConfigTest, ShippedFileIsTheAuthorsMap) {
     }
   }
   EXPECT_DOUBLE_EQ(c.settings.ratios.head, 0.545);
-  EXPECT_DOUBLE_EQ(c.settings.ratios.base_z, 0.457);
+  EXPECT_DOUBLE_EQ(c.settings.ratios.pelvis_height, 0.457);
+  EXPECT_DOUBLE_EQ(c.settings.ratios.left_arm, 0.509);
+  EXPECT_DOUBLE_EQ(c.settings.ratios.right_leg, 0.485);
   EXPECT_DOUBLE_EQ(c.settings.safety.spike_threshold, 0.5);
   EXPECT_EQ(c.settings.absolute_joints.size(), 6u);
 }
