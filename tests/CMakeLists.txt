@@ -100,3 +100,5 @@ locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_conf
 # ---- calibration module (limb-length ratios, Ceres) ----
 locoman_add_test(calibration_monte_carlo_test integration SOURCES unit/calibration/monte_carlo_test.cpp
                  LIBS locoman::calibration locoman::io locoman::mocap)
+locoman_add_test(calibration_test unit SOURCES unit/calibration/calibration_test.cpp
+                 LIBS locoman::calibration locoman::io locoman::mocap)

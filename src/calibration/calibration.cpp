@@ -744,6 +744,54 @@ CalibrationResult calibrate(const std::vector<mocap::HumanSample>& samples, cons
   return res;
 }
 
+TrackingError trackingError(const std::vector<mocap::HumanSample>& samples, const CalibrationRobot& robot,
+                            const retarget::LimbRatios& ratios) {
+  if (robot.model == nullptr) throw std::invalid_argument("tracking error: no robot model");
+  const model::RobotModel& model = *robot.model;
+  retarget::RetargetSettings rs = robot.retarget;
+  rs.ratios = ratios;
+  retarget::Retargeter retargeter;
+  retargeter.configure(rs, model, robot.frames, robot.q_home);
+  retarget::RetargetOutput out = retargeter.makeOutput();
+  model::KinematicsData data(model);
+  const Eigen::VectorXd v0 = Eigen::VectorXd::Zero(model.nv());
+  const model::FrameId f_waist = model.frameId(robot.frames.waist);
+  const std::array<model::FrameId, 5> f_end = {model.frameId(robot.frames.head), model.frameId(robot.frames.left_hand),
+                                               model.frameId(robot.frames.right_hand),
+                                               model.frameId(robot.frames.left_sole),
+                                               model.frameId(robot.frames.right_sole)};
+  data.update(model, robot.q_home, v0);
+  retarget::RetargetInput in;
+  in.left_sole = data.framePose(model, f_end[3]).translation().head<2>();
+  in.right_sole = data.framePose(model, f_end[4]).translation().head<2>();
+  Eigen::VectorXd q = robot.q_home;
+  TrackingError e;
+  std::array<double, 5> sq{};
+  const double t0 = samples.empty() ? 0.0 : samples.front().t;
+  double last = -std::numeric_limits<double>::infinity();
+  for (const auto& s : samples) {
+    const double t = s.t - t0;
+    if (!(t > last)) continue;
+    last = t;
+    in.t = t;
+    in.sample = &s;
+    retargeter.step(in, out);
+    if (out.state != retarget::RetargetState::kTracking || !out.has_cartesian || !out.fresh_sample) continue;
+    q.tail(model.nj()) = out.q;
+    data.update(model, q, v0);
+    const Eigen::Vector3d pw = data.framePose(model, f_waist).translation();
+    const std::array<Eigen::Vector3d, 5> target = {out.head, out.left_hand, out.right_hand, out.left_foot, out.right_foot};
+    for (size_t k = 0; k < 5; ++k) {
+      const double d = (target[k] - (data.framePose(model, f_end[k]).translation() - pw)).norm();
+      sq[k] += d * d;
+      e.max[k] = std::max(e.max[k], d);
+    }
+    ++e.ticks;
+  }
+  for (size_t k = 0; k < 5; ++k) e.rms[k] = e.ticks > 0 ? std::sqrt(sq[k] / e.ticks) : 0.0;
+  return e;
+}
+
 std::string recordingHash(const std::string& path) {
   namespace fs = std::filesystem;
   std::vector<fs::path> files;

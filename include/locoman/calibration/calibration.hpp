@@ -45,6 +45,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -232,6 +233,20 @@ struct LinearFit {
 };
 [[nodiscard]] LinearFit leastSquaresChain(const ChainSeries& series, Chain c, double static_ratio, double sigma,
                                           const CalibrationSettings& settings);
+
+/// \brief How well the Cartesian targets agree with the joint targets of the retargeting over a recording: the
+/// retargeter (the robot's configuration with `ratios`) replayed sample by sample; for every tracking tick the
+/// distance between each Cartesian target (relative to the waist) and the forward kinematics of the joint
+/// targets (base at the home posture). What a whole-body controller given both would have to reconcile.
+struct TrackingError {
+  /// m, per vector: head, left hand, right hand, left foot, right foot.
+  std::array<double, 5> rms{};
+  std::array<double, 5> max{};
+  int ticks = 0;  ///< tracking ticks evaluated
+  [[nodiscard]] double handsRms() const { return std::sqrt(0.5 * (rms[1] * rms[1] + rms[2] * rms[2])); }
+};
+[[nodiscard]] TrackingError trackingError(const std::vector<mocap::HumanSample>& samples, const CalibrationRobot& robot,
+                                          const retarget::LimbRatios& ratios);
 
 /// \brief FNV-1a 64 of a recording's bytes (a folder: its data.log files in name order; a file: itself), as
 /// "fnv1a64:<16 hex digits>". \throws std::invalid_argument when nothing can be read.
