@@ -102,3 +102,7 @@ locoman_add_test(calibration_monte_carlo_test integration SOURCES unit/calibrati
                  LIBS locoman::calibration locoman::io locoman::mocap)
 locoman_add_test(calibration_test unit SOURCES unit/calibration/calibration_test.cpp
                  LIBS locoman::calibration locoman::io locoman::mocap)
+locoman_add_test(calibration_recordings_test integration SOURCES integration/calibration_recordings_test.cpp
+                 LIBS locoman::calibration locoman::io locoman::mocap)
+locoman_add_test(calibration_io_test unit SOURCES unit/calibration/calibration_io_test.cpp
+                 LIBS locoman::calibration locoman::io locoman::mocap)

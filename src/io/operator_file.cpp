@@ -158,7 +158,7 @@ calibration::OperatorFile readOperatorFile(const std::string& path) {
       const std::string key(calibration::name(c));
       MapReader r = ratios.map(key);
       calibration::OperatorRatio& o = f.ratios[static_cast<size_t>(calibration::index(c))];
-      f.ratio_line[static_cast<size_t>(calibration::index(c))] = ratios.lineOf(key);
+      f.ratio_line[static_cast<size_t>(calibration::index(c))] = r.line();  // the chain's key
       o.value = r.positive("value");
       o.sigma = r.number("sigma");
       if (o.sigma < 0.0) throw r.error("sigma", "expected a number >= 0");

@@ -11,64 +11,79 @@
 namespace locoman::io {
 namespace {
 
-// limb_ratios: {head, hands, feet, base_z} (the authors' four, left = right), the six chains typed
-// ({head, left_arm, right_arm, left_leg, right_leg, pelvis_height}), or {operator: FILE, unidentified: error|static}.
-void readLimbRatios(MapReader& r, const std::string& path, RetargetConfig& c) {
-  auto& ratios = c.settings.ratios;
-  const bool by_operator = r.has("operator");
+// Typed ratios: {head, hands, feet, base_z} (the authors' four, left = right) or the six chains.
+void readTypedRatios(MapReader& r, retarget::LimbRatios& ratios) {
   const bool six = r.has("left_arm") || r.has("right_arm") || r.has("left_leg") || r.has("right_leg") ||
                    r.has("pelvis_height");
-  if (by_operator) {
-    for (const char* typed : {"head", "hands", "feet", "base_z", "left_arm", "right_arm", "left_leg", "right_leg",
-                              "pelvis_height"}) {
-      if (r.has(typed)) {
-        throw r.error(typed, "typed ratios and an operator file exclude each other (limb_ratios.operator is given)");
-      }
-    }
-    const std::string file = r.string("operator");
-    const std::string policy = r.string("unidentified", "error");
-    if (policy != "error" && policy != "static") {
-      throw r.error("unidentified", "expected error or static, got '" + policy + "'");
-    }
-    std::filesystem::path p(file);
-    if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
-    const std::string op_path = p.lexically_normal().string();
-    std::error_code ec;
-    if (!std::filesystem::exists(op_path, ec)) {
-      throw r.error("operator", "operator file '" + op_path + "' does not exist (write it with `locoman calibrate`)");
-    }
-    const calibration::OperatorFile f = readOperatorFile(op_path);
-    for (const calibration::Chain ch : calibration::kChains) {
-      const calibration::OperatorRatio& o = f[ch];
-      const auto k = static_cast<size_t>(calibration::index(ch));
-      if (o.identified) {
-        calibration::setRatio(ratios, ch, o.value);
-      } else if (policy == "static") {
-        calibration::setRatio(ratios, ch, o.static_ratio);
-      } else {
-        throw ConfigError(op_path, f.ratio_line[k], "ratios." + std::string(calibration::name(ch)),
-                          "the calibration did not identify this ratio (" + o.reason + "); recalibrate, or set "
-                          "limb_ratios.unidentified: static in " + path + " to use the static length ratio " +
-                          std::to_string(o.static_ratio));
-      }
-    }
-    c.ratios_source = op_path;
-    c.operator_file = f;
-  } else if (six) {
+  if (six) {
     ratios.head = r.positive("head");
     ratios.left_arm = r.positive("left_arm");
     ratios.right_arm = r.positive("right_arm");
     ratios.left_leg = r.positive("left_leg");
     ratios.right_leg = r.positive("right_leg");
     ratios.pelvis_height = r.positive("pelvis_height");
-    c.ratios_source = "typed";
   } else {
     ratios.head = r.positive("head");
     ratios.left_arm = ratios.right_arm = r.positive("hands");
     ratios.left_leg = ratios.right_leg = r.positive("feet");
     ratios.pelvis_height = r.positive("base_z");
-    c.ratios_source = "typed";
   }
+}
+
+// limb_ratios: typed (readTypedRatios), or {operator: FILE, unidentified: error | static | typed, typed: {...}}.
+void readLimbRatios(MapReader& r, const std::string& path, RetargetConfig& c) {
+  auto& ratios = c.settings.ratios;
+  if (!r.has("operator")) {
+    readTypedRatios(r, ratios);
+    c.ratios_source = "typed";
+    return;
+  }
+  for (const char* typed : {"head", "hands", "feet", "base_z", "left_arm", "right_arm", "left_leg", "right_leg",
+                            "pelvis_height"}) {
+    if (r.has(typed)) {
+      throw r.error(typed, "typed ratios and an operator file exclude each other (limb_ratios.operator is given; "
+                           "fallback ratios for unidentified chains go under limb_ratios.typed)");
+    }
+  }
+  const std::string file = r.string("operator");
+  const std::string policy = r.string("unidentified", "error");
+  if (policy != "error" && policy != "static" && policy != "typed") {
+    throw r.error("unidentified", "expected error, static or typed, got '" + policy + "'");
+  }
+  retarget::LimbRatios fallback = ratios;
+  if (policy == "typed") {
+    MapReader t = r.map("typed");
+    readTypedRatios(t, fallback);
+    t.finish();
+  } else if (r.has("typed")) {
+    throw r.error("typed", "limb_ratios.typed is read only with unidentified: typed (it is '" + policy + "')");
+  }
+  std::filesystem::path p(file);
+  if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
+  const std::string op_path = p.lexically_normal().string();
+  std::error_code ec;
+  if (!std::filesystem::exists(op_path, ec)) {
+    throw r.error("operator", "operator file '" + op_path + "' does not exist (write it with `locoman calibrate`)");
+  }
+  const calibration::OperatorFile f = readOperatorFile(op_path);
+  for (const calibration::Chain ch : calibration::kChains) {
+    const calibration::OperatorRatio& o = f[ch];
+    const auto k = static_cast<size_t>(calibration::index(ch));
+    if (o.identified) {
+      calibration::setRatio(ratios, ch, o.value);
+    } else if (policy == "static") {
+      calibration::setRatio(ratios, ch, o.static_ratio);
+    } else if (policy == "typed") {
+      calibration::setRatio(ratios, ch, calibration::ratioOf(fallback, ch));
+    } else {
+      throw ConfigError(op_path, f.ratio_line[k], "ratios." + std::string(calibration::name(ch)),
+                        "the calibration did not identify this ratio (" + o.reason + "); recalibrate, or set "
+                        "limb_ratios.unidentified: static (the static length ratio " + std::to_string(o.static_ratio) +
+                        ") or typed in " + path);
+    }
+  }
+  c.ratios_source = op_path;
+  c.operator_file = f;
 }
 
 }  // namespace

@@ -6,9 +6,10 @@
 ///
 /// `limb_ratios` takes one of three forms: the authors' four typed ratios {head, hands, feet, base_z} (left = right);
 /// the six chains typed {head, left_arm, right_arm, left_leg, right_leg, pelvis_height}; or an operator file
-/// written by `locoman calibrate`, {operator: FILE (relative to this file), unidentified: error | static}: a ratio
-/// the calibration did not identify is an error naming the file, line, chain and reason, unless `unidentified:
-/// static` uses that chain's static length ratio from the same file.
+/// written by `locoman calibrate`, {operator: FILE (relative to this file), unidentified: error | static | typed}:
+/// a ratio the calibration did not identify is an error naming the file, line, chain and reason, unless
+/// `unidentified: static` uses that chain's static length ratio from the same file or `unidentified: typed` the
+/// chain's ratio from `typed: {...}` (either typed form).
 
 #include <optional>
 #include <string>
