@@ -24,6 +24,12 @@ def plot(directory, out):
     if missing or "t" not in res.columns:
         raise ValueError(f"{directory}/residuals.csv: expected columns t,{','.join(CHAINS)}; missing {missing}")
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 8), gridspec_kw={"height_ratios": [3, 2]})
+    # Break the lines where frames are missing (dropouts, frozen or non-rigid samples).
+    dt = res["t"].diff().median()
+    gaps = res.index[res["t"].diff() > 3.0 * dt]
+    for g in gaps:
+        res.loc[g - 0.5] = [res.loc[g, "t"] - dt] + [float("nan")] * (len(res.columns) - 1)
+    res = res.sort_index().reset_index(drop=True)
     for c in CHAINS:
         top.plot(res["t"], 100.0 * res[c], linewidth=0.9, label=c.replace("_", " "))
     top.set_xlabel("t [s]")

@@ -106,3 +106,7 @@ locoman_add_test(calibration_recordings_test integration SOURCES integration/cal
                  LIBS locoman::calibration locoman::io locoman::mocap)
 locoman_add_test(calibration_io_test unit SOURCES unit/calibration/calibration_io_test.cpp
                  LIBS locoman::calibration locoman::io locoman::mocap)
+add_test(NAME calibrate.cli COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/calibrate_cli -DPYTHON=/usr/bin/python3
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/calibrate_cli_test.cmake)
+set_tests_properties(calibrate.cli PROPERTIES LABELS integration)

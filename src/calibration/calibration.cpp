@@ -78,6 +78,21 @@ std::uint64_t splitmix64(std::uint64_t& x) {
   return z ^ (z >> 31);
 }
 
+void checkStreams(const std::vector<mocap::HumanSample>& samples) {
+  const bool any_angles = std::any_of(samples.begin(), samples.end(), [](const auto& s) { return s.has_joint_angles; });
+  const bool any_poses = std::any_of(samples.begin(), samples.end(), [](const auto& s) { return s.has_segment_poses; });
+  if (!any_poses) {
+    throw std::invalid_argument(
+        "calibration: the recording has no segment positions (an Xsens folder needs its pos/ stream; MVNX its "
+        "position and orientation frames): the Cartesian deltas cannot be computed");
+  }
+  if (!any_angles) {
+    throw std::invalid_argument(
+        "calibration: the recording has no joint angles (an Xsens folder needs its jointAngles/ stream): the "
+        "joint-space retargeting cannot be computed");
+  }
+}
+
 }  // namespace
 
 const char* toString(Loss l) noexcept {
@@ -161,18 +176,7 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
   out.joint_names = model.jointNames();
   out.samples_total = static_cast<int>(samples.size());
   if (samples.empty()) throw std::invalid_argument("calibration: the recording has no samples");
-  const bool any_angles = std::any_of(samples.begin(), samples.end(), [](const auto& s) { return s.has_joint_angles; });
-  const bool any_poses = std::any_of(samples.begin(), samples.end(), [](const auto& s) { return s.has_segment_poses; });
-  if (!any_poses) {
-    throw std::invalid_argument(
-        "calibration: the recording has no segment positions (an Xsens folder needs its pos/ stream; MVNX its "
-        "position and orientation frames): the Cartesian deltas cannot be computed");
-  }
-  if (!any_angles) {
-    throw std::invalid_argument(
-        "calibration: the recording has no joint angles (an Xsens folder needs its jointAngles/ stream): the "
-        "joint-space retargeting cannot be computed");
-  }
+  checkStreams(samples);
   if (settings.first_sample >= out.samples_total) {
     throw std::invalid_argument("calibration: first_sample " + std::to_string(settings.first_sample) +
                                 " is beyond the recording's " + std::to_string(out.samples_total) + " samples");
@@ -704,6 +708,8 @@ CalibrationResult calibrate(const std::vector<mocap::HumanSample>& samples, cons
     if (progress) progress(stage, line);
   };
   if (robot.model == nullptr) throw std::invalid_argument("calibration: no robot model");
+  if (samples.empty()) throw std::invalid_argument("calibration: the recording has no samples");
+  checkStreams(samples);
   auto t_h = Clock::now();
   SegmentLengths human = estimateSegmentLengths(samples, settings.segments, settings.first_sample);
   const std::array<double, kNumChains> robot_len =
