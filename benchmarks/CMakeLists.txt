@@ -26,3 +26,11 @@ target_include_directories(retarget_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(retarget_bench PRIVATE locoman::io locoman::retarget locoman::stabilizer benchmark::benchmark)
 target_compile_definitions(retarget_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(retarget_bench)
+
+add_executable(calibration_bench calibration_bench.cpp)
+target_include_directories(calibration_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/support
+                           ${PROJECT_SOURCE_DIR}/tests/unit/calibration)
+target_link_libraries(calibration_bench PRIVATE locoman::calibration locoman::io locoman::mocap benchmark::benchmark)
+target_compile_definitions(calibration_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                     LOCOMAN_BINARY_DIR="${PROJECT_BINARY_DIR}")
+locoman_set_warnings(calibration_bench)
