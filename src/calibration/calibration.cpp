@@ -735,7 +735,8 @@ CalibrationResult calibrate(const std::vector<mocap::HumanSample>& samples, cons
          << " of " << series.samples_total << " samples (" << series.samples_invalid << " invalid, "
          << series.samples_frozen << " frozen, " << series.samples_nonrigid << " non-rigid above "
          << fmt(1000.0 * series.rigidity_threshold, 1) << " mm, " << series.samples_skipped
-         << " before the latch or skipped)";
+         << " before the latch or skipped); human-side noise per frame (mm)";
+    for (const Chain c : kChains) line << " " << name(c) << " " << fmt(1000.0 * series.human_noise[static_cast<size_t>(index(c))], 2);
     report("data", line.str());
   }
   CalibrationResult res = fitRatios(series, static_ratio, settings, progress);

@@ -24,11 +24,10 @@ using testing::recordingPath;
 TEST(CalibrationRecordings, CalibratedFileTracksAtLeastAsWellAsTheTypedRatios) {
   const auto& ic = icub();
   const CalibrationRobot robot = ic.calibration_robot();
-  CalibrationSettings s = ic.config.settings;
-  s.bootstrap_resamples = 100;
+  const CalibrationSettings& s = ic.config.settings;  // as shipped: what `locoman calibrate` runs
   const std::string dir = locoman::testing::binaryPath("tests/calibration_recordings");
   std::filesystem::create_directories(dir);
-  std::printf("recording   | ratios (* identified; else refused, the typed one kept)   | RMS head / hands cm: typed -> calibrated\n");
+  std::printf("recording   | estimates (* identified: used; else refused, the typed ratio kept) | RMS head / hands cm: typed -> calibrated\n");
   for (const char* name : {"N-squat", "N-shift", "N-oneFoot", "T-N", "Nupperbody", "Ntorso", "Tbottle", "N-box"}) {
     SCOPED_TRACE(name);
     const auto& samples = recording(name);
@@ -65,7 +64,7 @@ TEST(CalibrationRecordings, CalibratedFileTracksAtLeastAsWellAsTheTypedRatios) {
     EXPECT_LE(cal.rms[0], typed.rms[0] + 1e-4) << "head";
     EXPECT_LE(cal.handsRms(), typed.handsRms() + 1e-4) << "hands";
     std::printf("%-11s |", name);
-    for (const Chain c : kChains) std::printf(" %.3f%s", ratioOf(calibrated.settings.ratios, c), r[c].identified ? "*" : " ");
+    for (const Chain c : kChains) std::printf(" %.3f%s", r[c].value, r[c].identified ? "*" : " ");
     std::printf(" | %.2f / %.2f -> %.2f / %.2f\n", 100 * typed.rms[0], 100 * typed.handsRms(), 100 * cal.rms[0],
                 100 * cal.handsRms());
   }
