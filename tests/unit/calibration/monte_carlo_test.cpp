@@ -44,9 +44,10 @@ struct Draw {
   double stage_h_error_clean = 0.0;  // m, noise-free
 };
 
-class MonteCarlo : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
+// One test (ctest runs each TEST in its own process: the draws are made once).
+class MonteCarlo {
+ public:
+  static void run() {
     const auto& ic = icub();
     const CalibrationRobot robot = ic.calibration_robot();
     CalibrationSettings s = ic.config.settings;
@@ -112,7 +113,6 @@ class MonteCarlo : public ::testing::Test {
                   100.0 * coverage(c), sigmaRatio(c), outlierError(c, true), outlierError(c, false));
     }
   }
-  static void TearDownTestSuite() { delete draws_; }
 
   static double bias(int c, int subject) {
     double sum = 0.0;
@@ -155,8 +155,10 @@ class MonteCarlo : public ::testing::Test {
   static std::vector<Draw>* draws_;
 };
 std::vector<Draw>* MonteCarlo::draws_ = nullptr;
+using MC = MonteCarlo;
 
-TEST_F(MonteCarlo, StageHRecoversTheTrueSegmentLengths) {
+void stageH() {
+  const auto* draws_ = MC::draws_;
   double worst = 0.0, worst_clean = 0.0;
   for (const Draw& d : *draws_) {
     worst = std::max(worst, d.stage_h_error);
@@ -166,46 +168,73 @@ TEST_F(MonteCarlo, StageHRecoversTheTrueSegmentLengths) {
   EXPECT_LT(worst, 0.003) << "worst segment length error over " << draws_->size() << " corrupted recordings";
 }
 
-TEST_F(MonteCarlo, MeanBias) {
+void meanBias() {
   // Issue criterion 0.005 where it holds; the measured level with a margin elsewhere (see the file comment).
   const std::array<double, kNumChains> bound = {0.013, 0.005, 0.005, 0.010, 0.010, 0.005};
   for (int c = 0; c < kNumChains; ++c) {
     for (int sub = 0; sub < 3; ++sub) {
-      EXPECT_LE(std::abs(bias(c, sub)), bound[static_cast<size_t>(c)])
+      EXPECT_LE(std::abs(MC::bias(c, sub)), bound[static_cast<size_t>(c)])
           << kChainNames[static_cast<size_t>(c)] << ", " << kHeights[static_cast<size_t>(sub)] << " m";
     }
   }
 }
 
-TEST_F(MonteCarlo, TwoSigmaCoverageAndSigmaRatio) {
+void coverageAndSigma() {
   // pelvis height: the issue's 90-98 % and [0.7, 1.4]; the others at their measured levels (file comment).
   const auto c = static_cast<int>(Chain::kPelvisHeight);
-  EXPECT_GE(coverage(c), 0.90);
-  EXPECT_LE(coverage(c), 0.98 + 0.02);  // 100 seeds: one seed is 1 %
-  EXPECT_GE(sigmaRatio(c), 0.55);
-  EXPECT_LE(sigmaRatio(c), 1.4);
+  EXPECT_GE(MC::coverage(c), 0.90);
+  EXPECT_LE(MC::coverage(c), 0.98 + 0.02);  // 100 seeds: one seed is 1 %
+  EXPECT_GE(MC::sigmaRatio(c), 0.55);
+  EXPECT_LE(MC::sigmaRatio(c), 1.4);
   for (const Chain arm : {Chain::kLeftArm, Chain::kRightArm}) {
-    EXPECT_GE(coverage(index(arm)), 0.95) << name(arm) << ": conservative";
+    EXPECT_GE(MC::coverage(index(arm)), 0.95) << name(arm) << ": conservative";
   }
   for (const Chain ch : {Chain::kHead, Chain::kLeftLeg, Chain::kRightLeg}) {
-    EXPECT_GE(coverage(index(ch)), 0.75) << name(ch);
-    EXPECT_LE(sigmaRatio(index(ch)), 2.2) << name(ch);
+    EXPECT_GE(MC::coverage(index(ch)), 0.75) << name(ch);
+    EXPECT_LE(MC::sigmaRatio(index(ch)), 2.2) << name(ch);
   }
 }
 
-TEST_F(MonteCarlo, CauchyAgainstLeastSquaresWithOutliers) {
-  EXPECT_LE(outlierError(index(Chain::kHead), true), 0.5 * outlierError(index(Chain::kHead), false));
+void cauchyAgainstLeastSquares() {
+  EXPECT_LE(MC::outlierError(index(Chain::kHead), true), 0.5 * MC::outlierError(index(Chain::kHead), false));
   for (int c = 1; c < kNumChains; ++c) {
-    EXPECT_LE(outlierError(c, true), 2.5 * outlierError(c, false) + 0.001) << kChainNames[static_cast<size_t>(c)];
+    EXPECT_LE(MC::outlierError(c, true), 2.5 * MC::outlierError(c, false) + 0.001) << kChainNames[static_cast<size_t>(c)];
   }
 }
 
-TEST_F(MonteCarlo, EveryRatioIdentified) {
+void everyRatioIdentified() {
+  const auto* draws_ = MC::draws_;
   for (int c = 0; c < kNumChains; ++c) {
     int n = 0;
     for (const Draw& d : *draws_) n += d.identified[static_cast<size_t>(c)] ? 1 : 0;
     EXPECT_GE(n, 95) << kChainNames[static_cast<size_t>(c)] << ": identified in " << n << " of " << draws_->size();
   }
+}
+
+TEST(MonteCarlo, IssueCriteria) {
+  MC::run();
+  {
+    SCOPED_TRACE("Stage H");
+    stageH();
+  }
+  {
+    SCOPED_TRACE("mean bias");
+    meanBias();
+  }
+  {
+    SCOPED_TRACE("coverage and sigma");
+    coverageAndSigma();
+  }
+  {
+    SCOPED_TRACE("Cauchy against least squares");
+    cauchyAgainstLeastSquares();
+  }
+  {
+    SCOPED_TRACE("identified");
+    everyRatioIdentified();
+  }
+  delete MC::draws_;
+  MC::draws_ = nullptr;
 }
 
 }  // namespace
