@@ -43,7 +43,10 @@ joint_map:
   r_knee: "-jRightKnee.z"                                  # -47
   r_ankle_pitch: "-jRightAnkle.z"                          # -50
   r_ankle_roll: "+jRightAnkle.x"                           # +48
-limb_ratios:                       # robot / human limb lengths (the authors' doc/limbRatio.txt)
+limb_ratios:                       # robot / human limb lengths (the authors' doc/limbRatio.txt); or the six chains
+                                   # {head, left_arm, right_arm, left_leg, right_leg, pelvis_height}; or an operator
+                                   # file of `locoman calibrate`: {operator: operators/NAME.yaml, unidentified:
+                                   # error | static | typed, typed: {...}} (README, operator calibration)
   head: 0.545                      # waist -> head
   hands: 0.509                     # shoulder -> hand
   feet: 0.485                      # hip -> foot

@@ -8,12 +8,13 @@
 /// The recording is replayed through the retargeter itself (retarget::Retargeter, the configured joint map, mode
 /// and safety layer, ratios 1) from the latch sample `first_sample` (the N-pose; the retargeting latches the
 /// operator's reference there), preceded by the mean of the samples of the first `latch_window` seconds as the
-/// reference pose (a single sample's noise would be a constant error in every delta). Per sample: the unscaled human deltas Delta d_H,c (retargeter axes: the heading
-/// frame of the latch sample, see retargeter.hpp) and the joint targets q(t); the robot chain vectors d_R,c(q(t))
-/// by forward kinematics with the base at the home posture, Delta d_R,c = d_R,c(q(t)) - d_R,c(q(t0)). Samples
-/// without finite segment poses or joint angles, and samples identical to the previous one (a frozen stream), are
-/// dropouts. Both sides are averaged over windows of 1 / frame_rate s (anti-alias decimation to ~10 Hz).
-///
+/// reference pose (a single sample's noise would be a constant error in every delta). Per sample: the unscaled
+/// human deltas Delta d_H,c (retargeter axes: the heading frame of the latch, see retargeter.hpp) and the joint
+/// targets q(t); the robot chain vectors d_R,c(q(t)) by forward kinematics with the base at the home posture,
+/// Delta d_R,c = d_R,c(q(t)) - d_R,c(q(t0)). Samples without finite segment poses or joint angles, samples
+/// identical to the previous one (a frozen stream) and samples breaking the body's rigidity (Stage H) are left
+/// out. Both sides are the componentwise median over windows of 1 / frame_rate s (robust decimation to ~10 Hz).
+
 /// ## Problem
 /// Parameters per chain c: the ratio s_c in [lower, upper], an offset b_c (3, or 1 for the pelvis height; prior 0,
 /// sigma offset_sigma); optionally (joint_offsets) one constant offset per retargeted joint of the chains, dq_j
@@ -23,11 +24,13 @@
 /// under a robust loss (Cauchy by default; Huber or plain least squares), and a prior (s_c - s_c^len) / prior_sigma
 /// at the static length ratio of Stage H. Analytic Jacobians (-Delta d_H / sigma, -I / sigma, J_c / sigma).
 /// sigma_c is estimated robustly: a first solve at `residual_sigma`, then sigma_c = 1.4826 MAD of the residual
-/// components (at least `min_residual_sigma`), then the final solve (Levenberg-Marquardt, dense QR).
+/// components (at least `min_residual_sigma`), then the final solve (Levenberg-Marquardt, dense QR; without joint
+/// offsets each chain on its own). The loss's scale is loss_scale sqrt(dim) in whitened units.
 /// Independent check: with the other parameters fixed, each ratio has the closed form
 ///     s_c = [sum_t w_t <Delta d_R + J dq - b, Delta d_H> / sigma_c^2 + s^len / prior_sigma^2]
 ///           / [sum_t w_t |Delta d_H|^2 / sigma_c^2 + 1 / prior_sigma^2],
-/// w_t = rho'(|r_c(t)|^2) the loss's weight at the solution (1 for least squares).
+/// w_t = rho'(|r_c(t)|^2) the loss's weight at the solution (1 for least squares). The reported ratio is the
+/// solver's times the errors-in-variables factor (CalibrationSettings::errors_in_variables).
 ///
 /// ## Uncertainty and identifiability
 /// - sigma: ceres::Covariance (DENSE_SVD, null_space_rank 0: Compute() fails on rank deficiency instead of

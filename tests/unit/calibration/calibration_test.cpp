@@ -345,3 +345,40 @@ TEST(BadInput, MissingStreamsNaNAndUnknownFramesAreClearErrors) {
 
 }  // namespace
 }  // namespace locoman::calibration
+
+namespace locoman::calibration {
+namespace {
+
+TEST(StageR, LossesOnCleanData) {
+  // Without corruption the losses fit the same disagreement and differ by the weights of its large residuals.
+  // Where it is small and even (head, arms) the three agree within 0.03; for the legs and the pelvis height its
+  // tail is heavy and the ratio depends on the loss by up to 0.13 (Cauchy > Huber > least squares: measured,
+  // printed, docs/calibration.md). Asserted: the agreement where it holds, the order where it does not.
+  const auto robot = testing::icub().calibration_robot();
+  CalibrationSettings s = quickSettings();
+  const SyntheticRecording rec = syntheticRecording(testing::protocolMotion(17, 16.0), SyntheticCorruption{});
+  const ChainSeries series = extractChainSeries(rec.samples, robot, s);
+  const std::array<double, kNumChains> prior = {0.7, 0.6, 0.6, 0.6, 0.6, 0.55};
+  const CalibrationResult cauchy = fitRatios(series, prior, s);
+  s.loss = Loss::kHuber;
+  s.loss_scale = 1.345;
+  const CalibrationResult huber = fitRatios(series, prior, s);
+  s.loss = Loss::kLeastSquares;
+  const CalibrationResult l2 = fitRatios(series, prior, s);
+  EXPECT_EQ(huber.loss, Loss::kHuber);
+  for (const Chain c : {Chain::kHead, Chain::kLeftArm, Chain::kRightArm}) {
+    EXPECT_NEAR(huber[c].value, cauchy[c].value, 0.03) << name(c);
+    EXPECT_NEAR(l2[c].value, cauchy[c].value, 0.03) << name(c);
+  }
+  for (const Chain c : {Chain::kLeftLeg, Chain::kRightLeg, Chain::kPelvisHeight}) {
+    EXPECT_GE(cauchy[c].value, huber[c].value - 0.005) << name(c);
+    EXPECT_GE(huber[c].value, l2[c].value - 0.005) << name(c);
+  }
+  for (const Chain c : kChains) {
+    std::printf("%-14s cauchy %.4f huber %.4f least squares %.4f\n", std::string(name(c)).c_str(), cauchy[c].value,
+                huber[c].value, l2[c].value);
+  }
+}
+
+}  // namespace
+}  // namespace locoman::calibration
