@@ -98,8 +98,15 @@ add_dependencies(retarget_cli_test locoman)
 locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)
 
 # ---- calibration module (limb-length ratios, Ceres) ----
-locoman_add_test(calibration_monte_carlo_test integration SOURCES unit/calibration/monte_carlo_test.cpp
-                 LIBS locoman::calibration locoman::io locoman::mocap)
+# The Monte Carlo (one test, ~30 s of CPU) takes both cores: run beside it, the wall-clock-paced loopback tests
+# (RetargetSim.LiveStreamOnLoopback...) miss their ticks on a loaded host.
+add_executable(calibration_monte_carlo_test unit/calibration/monte_carlo_test.cpp)
+target_include_directories(calibration_monte_carlo_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(calibration_monte_carlo_test PRIVATE locoman_testing GTest::gtest_main locoman::calibration
+                      locoman::io locoman::mocap)
+locoman_set_warnings(calibration_monte_carlo_test)
+add_test(NAME MonteCarlo.IssueCriteria COMMAND calibration_monte_carlo_test WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(MonteCarlo.IssueCriteria PROPERTIES LABELS integration PROCESSORS 2)
 locoman_add_test(calibration_test unit SOURCES unit/calibration/calibration_test.cpp
                  LIBS locoman::calibration locoman::io locoman::mocap)
 locoman_add_test(calibration_recordings_test integration SOURCES integration/calibration_recordings_test.cpp
