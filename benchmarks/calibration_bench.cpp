@@ -2,13 +2,15 @@
 // (1.75 m, the protocol: N-pose, T-pose, 120 s of the recordings' motion plus multi-sine excitation, N-pose; the
 // issue's noise, outliers, drift and dropouts; 100 Hz, 12,800 samples, ~1,270 frames), `calibrate()` with the
 // shipped configuration (Stage H, Stage R, both covariances, 200 block-bootstrap resamples on 2 threads). Same-run
-// reference: the same calibration without the bootstrap.
+// references: the same calibration without the bootstrap, and DART's kinematics tick (dart_yardstick.hpp: dart_ref_us,
+// ratio_to_dart), sampled 200 times after each iteration.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
 
 #include "bench_stats.hpp"
 #include "calibration_fixture.hpp"
+#include "dart_yardstick.hpp"
 
 namespace {
 
@@ -32,6 +34,7 @@ void run(benchmark::State& state, int resamples) {
   s.bootstrap_resamples = resamples;
   const auto& rec = twoMinutes();
   locoman::bench::LatencyRecorder lat(64);
+  locoman::bench::DartYardstick dart;
   CalibrationResult last;
   for (auto _ : state) {
     lat.start();
@@ -39,8 +42,10 @@ void run(benchmark::State& state, int resamples) {
     lat.stop();
     // (DoNotOptimize on a double lvalue corrupts it with this Google Benchmark: "+r" on a floating-point value.)
     benchmark::ClobberMemory();
+    for (int i = 0; i < 200; ++i) dart.sample();
   }
   lat.report(state);
+  dart.report(state, lat.median());
   for (const Chain c : kChains) {
     const ChainEstimate& e = last[c];
     std::fprintf(stderr, "  %-14s %.4f +- %.4f (bootstrap %.4f) %s\n", std::string(name(c)).c_str(), e.value, e.sigma,

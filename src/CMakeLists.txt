@@ -16,6 +16,7 @@ find_path(LOCOMAN_SUITESPARSE_INCLUDE_DIR ldl.h PATH_SUFFIXES suitesparse REQUIR
 locoman_add_module(qp
   SOURCES qp/problem.cpp qp/builder.cpp qp/ipm_solver.cpp qp/qps_reader.cpp qp/ipopt_solver.cpp qp/nlopt_solver.cpp
           qp/active_set_solver.cpp qp/solver_registry.cpp
+          qp/nlp.cpp qp/nlp_ipopt.cpp qp/nlp_nlopt.cpp
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS ${LOCOMAN_LDL_LIBRARY} ${LOCOMAN_AMD_LIBRARY} ${LOCOMAN_SUITESPARSECONFIG_LIBRARY}
                PkgConfig::IPOPT NLopt::nlopt)
@@ -27,7 +28,10 @@ locoman_add_module(gait
   PUBLIC_DEPS locoman::qp)
 
 locoman_add_module(wbc
-  SOURCES wbc/whole_body_controller.cpp
+  SOURCES wbc/whole_body_controller.cpp wbc/task.cpp wbc/task_registry.cpp wbc/tasks/task_support.cpp
+          wbc/tasks/com_task.cpp wbc/tasks/pose_task.cpp wbc/tasks/position_task.cpp wbc/tasks/orientation_task.cpp
+          wbc/tasks/height_task.cpp wbc/tasks/posture_task.cpp wbc/tasks/relative_position_task.cpp
+          wbc/tasks/joint_task.cpp
   PUBLIC_DEPS locoman::model locoman::qp)
 
 locoman_add_module(stabilizer
@@ -40,14 +44,40 @@ locoman_add_module(retarget
   PUBLIC_DEPS locoman::model)
 
 locoman_add_module(mocap
-  SOURCES mocap/recording.cpp mocap/mvnx_reader.cpp mocap/bvh_reader.cpp mocap/mxtp.cpp mocap/mxtp_network.cpp
+  SOURCES mocap/recording.cpp mocap/any_recording.cpp mocap/mvnx_reader.cpp mocap/bvh_reader.cpp mocap/mxtp.cpp mocap/mxtp_network.cpp
   PUBLIC_DEPS locoman::core Eigen3::Eigen
   PRIVATE_DEPS PkgConfig::TINYXML2)
 
+# The multi-mode runtime: the modes, the state machine and the blend of the task references (no DART, no sockets,
+# no YAML).
+locoman_add_module(control
+  SOURCES control/settings.cpp control/task_references.cpp control/standing_mode.cpp control/walking_mode.cpp
+          control/low_level_mode.cpp control/playback_mode.cpp control/runtime.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::trajectory)
+
 locoman_add_module(sim
-  SOURCES sim/simulator.cpp sim/closed_loop.cpp sim/walking.cpp sim/retargeting.cpp
+  SOURCES sim/simulator.cpp sim/closed_loop.cpp sim/loop.cpp sim/walking.cpp sim/retargeting.cpp sim/replay.cpp
   PUBLIC_DEPS locoman::model locoman::gait locoman::wbc locoman::retarget locoman::stabilizer locoman::mocap
+              locoman::control
   PRIVATE_DEPS dart)
+
+# Pre-optimised trajectories: the file format, its splines and the online player (no DART, Ipopt or NLopt).
+locoman_add_module(trajectory
+  SOURCES trajectory/trajectory.cpp trajectory/spline.cpp trajectory/player.cpp
+  PUBLIC_DEPS locoman::core Eigen3::Eigen)
+
+# Offline whole-body trajectory optimisation (collocation NLP, Ipopt through the qp module's NLP layer).
+find_package(OpenSSL REQUIRED)
+locoman_add_module(offline
+  SOURCES offline/motion.cpp offline/plan.cpp offline/collocation.cpp offline/optimiser.cpp
+  PUBLIC_DEPS locoman::model locoman::qp locoman::trajectory
+  PRIVATE_DEPS locoman::wbc dart OpenSSL::Crypto)
+
+# The independent checker of trajectory files: no optimiser code (DART dynamics and FCL, the qp module's solver).
+locoman_add_module(verify
+  SOURCES verify/trajectory_checker.cpp
+  PUBLIC_DEPS locoman::model locoman::trajectory
+  PRIVATE_DEPS locoman::qp dart PkgConfig::TINYXML2 OpenSSL::Crypto)
 
 # ---- calibration: the operator's limb-length ratios (Ceres 2.1) ----
 find_package(Ceres 2.1 REQUIRED)
@@ -65,10 +95,25 @@ add_dependencies(locoman_calibration locoman_build_commit)
 target_include_directories(locoman_calibration PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 locoman_add_module(io
-  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/walk_config.cpp io/sim_settings_reader.cpp
-          io/retarget_sim_config.cpp io/operator_file.cpp io/calibration_config.cpp
-  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::sim locoman::calibration
+  SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/controller_config.cpp
+          io/gamepad_config.cpp io/motion_config.cpp io/operator_file.cpp io/calibration_config.cpp
+  PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::wbc locoman::input locoman::offline
+              locoman::calibration
   PRIVATE_DEPS yaml-cpp)
 
+# ---- input: operator input devices (gamepad mapping, SDL2 game controller, scripted timeline). No DART, no sim. ----
+find_package(SDL2 REQUIRED CONFIG)
+locoman_add_module(input
+  SOURCES input/event_spec.cpp input/gamepad_mapping.cpp input/timeline.cpp input/sdl_gamepad.cpp
+  PUBLIC_DEPS locoman::core Eigen3::Eigen
+  PRIVATE_DEPS SDL2::SDL2)
+
+# Closed-loop experiment configurations: the simulator's settings, `sim walk`, `sim retarget` and `run` (io reads the
+# online stack's configurations and does not depend on the simulator; this module does).
+locoman_add_module(experiment
+  SOURCES experiment/sim_settings_reader.cpp experiment/mode_readers.cpp experiment/walk_config.cpp experiment/retarget_sim_config.cpp
+          experiment/run_config.cpp experiment/run.cpp
+  PUBLIC_DEPS locoman::io locoman::sim locoman::control locoman::input locoman::mocap
+  PRIVATE_DEPS yaml-cpp)
 
 add_subdirectory(apps)

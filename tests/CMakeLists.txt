@@ -24,7 +24,7 @@ locoman_add_test(model_test unit
   SOURCES unit/model/robot_model_test.cpp unit/model/jacobian_test.cpp unit/model/dynamics_test.cpp
           unit/model/bad_urdf_test.cpp unit/model/home_posture_test.cpp
   LIBS locoman::model locoman::io dart dart-utils-urdf)
-locoman_add_test(io_test unit SOURCES unit/io/robot_config_test.cpp unit/io/walk_config_test.cpp LIBS locoman::io)
+locoman_add_test(io_test unit SOURCES unit/io/robot_config_test.cpp unit/io/walk_config_test.cpp LIBS locoman::io locoman::experiment)
 locoman_add_test(rt_test rt SOURCES rt/kinematics_alloc_test.cpp LIBS locoman::io locoman::model)
 
 # The command line, end to end.
@@ -61,14 +61,16 @@ target_compile_definitions(gait_files_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:lo
 add_dependencies(gait_files_test locoman)
 add_test(NAME notebooks.execute COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/notebooks -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/notebook_test.cmake)
-set_tests_properties(notebooks.execute PROPERTIES LABELS integration TIMEOUT 300)
+# The timeouts guard against a hang only (24 s here; a host 4x slower and busy must pass).
+set_tests_properties(notebooks.execute PROPERTIES LABELS integration TIMEOUT 900)
 
 # ---- wbc module ----
-locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp LIBS locoman::wbc locoman::io)
+locoman_add_test(wbc_test unit SOURCES unit/wbc/whole_body_controller_test.cpp unit/wbc/task_test.cpp
+                 LIBS locoman::wbc locoman::io locoman::experiment)
 
 # ---- sim module ----
-locoman_add_test(sim_test unit SOURCES unit/sim/simulator_test.cpp LIBS locoman::sim locoman::io)
-locoman_add_test(walking_sim_test integration SOURCES integration/walking_sim_test.cpp LIBS locoman::sim locoman::io)
+locoman_add_test(sim_test unit SOURCES unit/sim/simulator_test.cpp LIBS locoman::sim locoman::io locoman::experiment)
+locoman_add_test(walking_sim_test integration SOURCES integration/walking_sim_test.cpp LIBS locoman::sim locoman::io locoman::experiment)
 
 # ---- stabilizer module ----
 locoman_add_test(stabilizer_test unit SOURCES unit/stabilizer/support_polygon_test.cpp
@@ -77,7 +79,7 @@ locoman_add_test(stabilizer_test unit SOURCES unit/stabilizer/support_polygon_te
 # ---- retarget module (and its YAML reader in io) ----
 locoman_add_test(retarget_test unit SOURCES unit/retarget/joint_map_test.cpp unit/retarget/retargeter_test.cpp
                  unit/retarget/recordings_test.cpp unit/retarget/retarget_config_test.cpp
-                 LIBS locoman::retarget locoman::io)
+                 LIBS locoman::retarget locoman::io locoman::experiment)
 
 # ---- mocap module ----
 locoman_add_test(mocap_test unit
@@ -88,25 +90,52 @@ locoman_add_test(mocap_test unit
 # ---- the low-level mode in closed loop (retargeting + stabiliser + controller + DART), and its command line ----
 foreach(part 1 2)
   locoman_add_test(retarget_recordings_${part}_test integration SOURCES integration/retarget_recordings_test.cpp
-                   LIBS locoman::sim locoman::io)
+                   LIBS locoman::sim locoman::io locoman::experiment)
   target_compile_definitions(retarget_recordings_${part}_test PRIVATE LOCOMAN_RECORDINGS_PART=${part})
 endforeach()
-locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io)
+locoman_add_test(retarget_sim_test integration SOURCES integration/retarget_sim_test.cpp LIBS locoman::sim locoman::io locoman::experiment)
 locoman_add_test(retarget_cli_test integration SOURCES integration/retarget_cli_test.cpp LIBS locoman::mocap)
 target_compile_definitions(retarget_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(retarget_cli_test locoman)
-locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io)
+locoman_add_test(retarget_sim_config_test unit SOURCES unit/io/retarget_sim_config_test.cpp LIBS locoman::io locoman::experiment)
+
+# ---- the multi-mode runtime: the paper's experiment ----
+# ---- input module (gamepad mapping, scripted timeline, SDL2 game controller) and its YAML reader in io ----
+locoman_add_test(input_test unit SOURCES unit/input/gamepad_mapping_test.cpp unit/input/timeline_test.cpp
+                 unit/input/gamepad_config_test.cpp LIBS locoman::input locoman::io locoman::experiment)
+find_package(SDL2 REQUIRED CONFIG)  # the test drives SDL's virtual joystick itself
+locoman_add_test(sdl_gamepad_test integration SOURCES integration/sdl_gamepad_test.cpp
+                 LIBS locoman::input locoman::io SDL2::SDL2)
+add_test(NAME cli.gamepad COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/gamepad_cli_work -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/gamepad_cli_test.cmake)
+set_tests_properties(cli.gamepad PROPERTIES LABELS integration)
+
+# ---- NLP description layer (qp module) and the offline trajectory optimisation ----
+locoman_add_test(qp_nlp_test unit SOURCES unit/qp/nlp_test.cpp LIBS locoman::qp)
+locoman_add_test(offline_test unit SOURCES unit/offline/collocation_test.cpp unit/offline/motion_spec_test.cpp
+                 LIBS locoman::offline locoman::io)
+# The trajectory library (file format, splines, player): linked alone, it needs neither DART nor Ipopt nor NLopt.
+locoman_add_test(trajectory_test unit SOURCES unit/trajectory/trajectory_test.cpp LIBS locoman::trajectory)
+locoman_add_test(trajectory_rt_test rt SOURCES rt/player_alloc_test.cpp LIBS locoman::trajectory)
+# The committed trajectories: not stale, converged, passing the independent checker (and its control cases).
+locoman_add_test(trajectories_test integration SOURCES integration/trajectories_test.cpp
+                 LIBS locoman::verify locoman::offline locoman::io)
+locoman_add_test(offline_cli_test integration SOURCES integration/offline_cli_test.cpp LIBS)
+target_compile_definitions(offline_cli_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
+add_dependencies(offline_cli_test locoman)
+locoman_add_test(runtime_test integration SOURCES integration/runtime_test.cpp LIBS locoman::experiment)
+locoman_add_test(multi_mode_sim_test integration SOURCES integration/multi_mode_sim_test.cpp
+                 LIBS locoman::experiment locoman::input locoman::io SDL2::SDL2)
 
 # ---- calibration module (limb-length ratios, Ceres) ----
-# The Monte Carlo (one test, ~30 s of CPU) takes both cores: run beside it, the wall-clock-paced loopback tests
-# (RetargetSim.LiveStreamOnLoopback...) miss their ticks on a loaded host.
+# The Monte Carlo: one test (the 100 seeds drawn once), one thread, 55-60 s on this host; no time budget in it.
 add_executable(calibration_monte_carlo_test unit/calibration/monte_carlo_test.cpp)
 target_include_directories(calibration_monte_carlo_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(calibration_monte_carlo_test PRIVATE locoman_testing GTest::gtest_main locoman::calibration
                       locoman::io locoman::mocap)
 locoman_set_warnings(calibration_monte_carlo_test)
 add_test(NAME MonteCarlo.IssueCriteria COMMAND calibration_monte_carlo_test WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(MonteCarlo.IssueCriteria PROPERTIES LABELS integration PROCESSORS 2)
+set_tests_properties(MonteCarlo.IssueCriteria PROPERTIES LABELS integration)
 locoman_add_test(calibration_test unit SOURCES unit/calibration/calibration_test.cpp
                  LIBS locoman::calibration locoman::io locoman::mocap)
 locoman_add_test(calibration_recordings_test integration SOURCES integration/calibration_recordings_test.cpp

@@ -25,6 +25,12 @@ void addSimRetargetCommand(CLI::App& sim, Job& job);
 void addTeleopCommands(CLI::App& app, Job& job);
 /// \brief Both: finds or creates the `sim` parent, adds `retarget` to it, and adds `teleop`.
 void addSimRetargetCommands(CLI::App& app, Job& job);
+/// \brief `locoman gamepad` (lists SDL's controllers, prints the mapped operator input live).
+void addGamepadCommands(CLI::App& app, Job& job);
+/// \brief `locoman run SPEC` (the multi-mode runtime in closed loop with a scripted operator and a scene).
+void addRunCommands(CLI::App& app, Job& job);
+/// \brief `locoman optimise` (offline trajectory optimisation) and `locoman check` (the independent checker).
+void addOfflineCommands(CLI::App& app, Job& job);
 /// \brief `locoman calibrate` (the operator's limb-length ratios).
 void addCalibrateCommands(CLI::App& app, Job& job);
 

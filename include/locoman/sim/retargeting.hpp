@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "locoman/control/settings.hpp"
 #include "locoman/mocap/human_motion.hpp"
 #include "locoman/mocap/mxtp_network.hpp"
 #include "locoman/model/robot_description.hpp"
@@ -41,52 +42,13 @@
 
 namespace locoman::sim {
 
-/// \brief Where the operator's support (which feet are on the ground) comes from.
-enum class SupportSource {
-  kAuto,     ///< the samples' foot contacts when they have them, else the height rule
-  kContacts, ///< the samples' foot contacts only (samples without them keep the last support)
-  kHeights,  ///< the height rule only
-};
-/// \brief "auto", "contacts", "heights".
-[[nodiscard]] const char* toString(SupportSource s) noexcept;
-[[nodiscard]] bool parseSupportSource(const std::string& name, SupportSource& out) noexcept;
-
-/// \brief Which CoM state the stabiliser's LIP step starts from.
-enum class StabilizerState {
-  kMeasured,  ///< the measured CoM and its (low-passed) measured velocity: the paper's corrector
-  kCommand,   ///< the CoM command and its velocity (the stabiliser shapes the reference so that the commanded
-              ///< motion's LIP ZMP stays in the support; no feedback from the measured state)
-};
-/// \brief "measured", "command".
-[[nodiscard]] const char* toString(StabilizerState s) noexcept;
-[[nodiscard]] bool parseStabilizerState(const std::string& name, StabilizerState& out) noexcept;
-
-/// \brief The operator's support and the robot's foot release / touch-down.
-///
-/// Height rule (the recordings have no foot contacts): a human foot is lifted when its segment origin is more
-/// than `lift_height` above the other foot's, and down again below `land_height` (hysteresis); or unloaded by
-/// the offset rule below. The robot then
-/// releases that foot only once its measured CoM ground point lies inside the other foot's footprint shrunk by
-/// `com_margin`; the released foot rises by its leg ratio times the human foot's height gain over the stance foot,
-/// at most `max_lift` and at most `lift_velocity`; when the operator puts the foot down the robot's foot goes
-/// down at `lift_velocity` and the contact is restored when the simulated foot touches the ground (normal force
-/// above the simulator's threshold) or its controller pose reaches the ground.
-struct SupportSettings {
-  SupportSource source = SupportSource::kAuto;
-  double lift_height = 0.05;    ///< m
-  double land_height = 0.025;   ///< m
-  double com_margin = 0.02;     ///< m
-  double max_lift = 0.06;       ///< m
-  double lift_velocity = 0.15;  ///< m/s
-  /// Offset rule (also without foot heights): the operator's CoM offset o (0 on the left foot, 1 on the right)
-  /// below `unload_offset` unloads the right foot (above 1 - it the left one), until o is back beyond
-  /// `reload_offset`. Double support with all the weight on one leg makes the servos of the two legs fight
-  /// through the ground (a closed chain) until the effort limits give way; releasing the unloaded foot avoids it.
-  double unload_offset = 0.05;
-  double reload_offset = 0.15;
-  double min_lift = 0.01;       ///< m, clearance of a released foot
-  void validate() const;        ///< throws std::invalid_argument
-};
+// The support rule and the stabiliser's state are the low-level mode's (control/settings.hpp).
+using control::parseStabilizerState;
+using control::parseSupportSource;
+using control::StabilizerState;
+using control::SupportSettings;
+using control::SupportSource;
+using control::toString;
 
 /// \brief Everything a closed-loop retargeting run needs. Task names the loop drives: "com" (the stabilised CoM
 /// and the retargeted height), "left_foot" / "right_foot" (pose tasks on the soles, enabled while that foot is
@@ -147,6 +109,9 @@ struct RetargetSummary {
   double com_max_error = 0.0;         ///< m
   double com_retarget_rms_error = 0.0;  ///< m, measured CoM xy to the retargeted reference (tracking ticks)
   double zmp_in_support_share = 0.0;  ///< physics steps with the measured ZMP in the measured support polygon
+  double cop_margin_min = 0.0;        ///< m, the smallest CoP distance to the support polygon's edge
+  double cop_margin_p05 = 0.0;        ///< m, its 5th percentile over the ticks in contact
+  double zmp_error_rms = 0.0;         ///< m, measured CoP against the stabiliser's ZMP
   double worst_position_margin = 0.0; ///< rad (negative: a URDF limit was exceeded)
   double worst_torque_margin = 0.0;   ///< N m, predicted by the controller
   double worst_servo_effort_ratio = 0.0;
@@ -213,17 +178,35 @@ class SamplePlayer {
   std::size_t next_ = 0;
 };
 
+/// \brief The clock the live loop paces itself by. The default is the steady wall clock; a test or a host
+/// integration can drive the loop from its own clock (the test's clock also delivers the stream, so a run does not
+/// depend on how fast the host is).
+class TeleopClock {
+ public:
+  virtual ~TeleopClock() = default;
+  /// \brief Seconds on a monotonic clock.
+  [[nodiscard]] virtual double now() noexcept = 0;
+  /// \brief Returns at `t` (s, on the same clock) or, if that has passed, at once.
+  virtual void sleepUntil(double t) noexcept = 0;
+};
+
 /// \brief Options of the live loop (runTeleop).
 struct TeleopOptions {
   /// s simulated; 0: until the stream has stopped after data came and the retargeter is back home.
   double duration = 0.0;
-  bool real_time = true;  ///< pace the ticks to the wall clock (false: as fast as the simulation goes)
+  bool real_time = true;  ///< pace the ticks to the clock (false: as fast as the simulation goes)
+  TeleopClock* clock = nullptr;  ///< nullptr: the steady wall clock
 };
 
-/// \brief What a live run did.
+/// \brief What a live run did. With real_time, a host too slow for the period shows here, not silently: the ticks
+/// that ended after their period was over are counted, and the receiver skips the samples that went stale while a
+/// tick ran (it gives the loop the newest one): received = used + stale.
 struct TeleopResult {
   long ticks = 0;
-  long samples = 0;           ///< samples received and given to the loop
+  long samples = 0;            ///< complete samples received and given to the loop
+  long samples_stale = 0;      ///< complete samples received but skipped as superseded by a newer one
+  long overruns = 0;           ///< ticks that ended after the start of the next period (real_time only)
+  double max_lag = 0.0;        ///< s, the largest lateness of a tick's end behind its period (real_time only)
   bool fell = false;
   bool stream_stopped = false;  ///< data came, then stopped for longer than the retargeter's timeout
   bool stopped = false;         ///< ended by `stop`
@@ -233,6 +216,7 @@ struct TeleopResult {
 /// ReceiverSettings::skip_to_latest so that a slow loop uses the newest sample) and ticks the simulation with it
 /// or with none. When the stream stops the retargeter holds, then returns home after its timeout. Ends at the
 /// duration, at a fall, when `stop` becomes true, or (duration 0) once the robot is home after the stream stopped.
+/// `on_sample` is called after each tick, before the tick's lateness is measured.
 TeleopResult runTeleop(RetargetingSimulation& simulation, mocap::mxtp::Receiver& receiver,
                        const TeleopOptions& options,
                        const std::function<void(const RetargetSample&)>& on_sample = {},

@@ -45,6 +45,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,6 +53,31 @@
 #include "locoman/model/robot_model.hpp"
 
 namespace locoman::sim {
+
+/// \brief A box in the world: a free rigid body (mass > 0; gravity acts on it) or fixed in the world (mass 0: a
+/// stand, a table). Its shape collides with the ground, the other objects and the robot's grasp links.
+struct SceneBox {
+  std::string name;
+  Eigen::Vector3d size = Eigen::Vector3d::Constant(0.1);          ///< m, along its x, y, z
+  double mass = 0.0;                                              ///< kg; 0: fixed
+  Eigen::Isometry3d world_T_box = Eigen::Isometry3d::Identity();  ///< the initial pose of its centre
+  double friction = 1.0;                                          ///< Coulomb coefficient of its faces
+};
+
+/// \brief The plant's departure from the controller's model (robustness studies): the simulated robot is the URDF's
+/// with these changes, the controller keeps the URDF's.
+struct ModelMismatch {
+  /// Each rigid segment's (a moving link with the links fixed to it) mass and rotational inertia scaled by 1 + u,
+  /// u drawn uniformly in [-link_mass_spread, link_mass_spread] (std::mt19937 of `seed`, segments in the URDF's
+  /// order); in [0, 0.5].
+  double link_mass_spread = 0.0;
+  std::uint32_t seed = 1;
+  /// m, in the base frame: every segment's centre of mass moved by this vector as seen from the base at the zero
+  /// configuration, so the whole-body CoM moves by it there (within a few percent at a bent-knee posture); each
+  /// component in [-0.05, 0.05].
+  Eigen::Vector3d com_offset = Eigen::Vector3d::Zero();
+  [[nodiscard]] bool none() const noexcept { return link_mass_spread == 0.0 && com_offset.isZero(0.0); }
+};
 
 struct SimulatorSettings {
   double time_step = 0.001;             ///< s, physics step
@@ -93,6 +119,24 @@ struct SimulatorSettings {
   double servo_time_constant = 0.005;      ///< s: implicit PD servos, kd = kp * this
   bool servo_saturation = true;            ///< bound the servo torque by the effort limit (false: unbounded)
   double joint_damping = 0.0;              ///< N m s/rad added to every joint (the URDF's own damping is kept)
+  std::vector<SceneBox> objects;           ///< boxes in the world (a box to pick up, its stand)
+  /// Robot links (URDF names) whose collision shapes collide with the objects (e.g. the hands; the other links pass
+  /// through them). With "contact_chains", the joints of the chain from the floating base to a grasp link that touches
+  /// an object are constraint servos (force-bounded, like a stance leg), so a squeeze is bounded by the effort limits.
+  std::vector<std::string> grasp_links;
+  /// The constraint servos of a chain closed only by a grasp link's contact are bounded by this fraction of their
+  /// effort limits (the torque a squeeze may take, as a real arm's grip is bounded; the arm's own weight needs a
+  /// few N m), in (0, 1].
+  double grasp_effort_scale = 1.0;
+  /// Coulomb coefficient of the grasp links' shapes (DART takes the smaller of two touching shapes' coefficients);
+  /// 0: the robot's `friction`.
+  double grasp_friction = 0.0;
+  /// With two grasp links or more: while the first two both touch the same free object, the object is welded to the
+  /// first one (a rigid attachment, DART's weld constraint); it is released once the second one has been off it for
+  /// 0.1 s. (The friction of two iCub palms pressing the sides of a box held it only for a second or two: the palms
+  /// sit at the arms' full reach, where the controller cannot keep squeezing as the operator lifts.)
+  bool grasp_weld = false;
+  ModelMismatch mismatch;  ///< none by default
   void validate() const;  ///< throws std::invalid_argument naming the bad field
 };
 
@@ -107,6 +151,12 @@ struct ContactState {
   double total_force = 0.0;               ///< N, over both feet
   Eigen::Vector2d zmp = Eigen::Vector2d::Zero();  ///< m, world: centre of pressure of the feet's ground contacts
   int num_contacts = 0;                   ///< the feet's contact points with the ground
+  /// Per grasp link (SimulatorSettings::grasp_links order): the total normal force (N) the objects exert on it, and
+  /// whether it touches one.
+  std::vector<double> grasp_force;
+  std::vector<bool> grasp_contact;
+  int welded_object = -1;  ///< the object welded to the first grasp link (-1: none)
+  int welds = 0;           ///< welds made so far
   bool other_contact = false;             ///< a link other than the feet touches the ground (from its shapes)
   std::string other_link;                 ///< its name (setup-reserved; the first one found)
 };
@@ -156,6 +206,10 @@ class Simulator {
   [[nodiscard]] double kineticEnergy() const noexcept;  ///< J, of the merged skeleton
   /// \brief World pose of a URDF link or frame of the model, from the simulated skeleton.
   [[nodiscard]] Eigen::Isometry3d framePose(const std::string& name) const;
+  /// \brief The objects (SimulatorSettings::objects order): world pose of the centre, linear velocity (m/s).
+  [[nodiscard]] int numObjects() const noexcept;
+  [[nodiscard]] Eigen::Isometry3d objectPose(int index) const noexcept;
+  [[nodiscard]] Eigen::Vector3d objectVelocity(int index) const noexcept;
 
  private:
   struct Impl;
