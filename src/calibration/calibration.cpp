@@ -724,6 +724,7 @@ CalibrationResult calibrate(const std::vector<mocap::HumanSample>& samples, cons
     line << human.frames_used << " frames, offsets " << (human.rigid ? "rigid" : "NOT rigid") << " (worst residual RMS "
          << fmt(1000.0 * human.worst_residual_rms, 2) << " mm), static ratios";
     for (const Chain c : kChains) line << " " << name(c) << " " << fmt(static_ratio[static_cast<size_t>(index(c))], 3);
+    if (!human.converged) line << "; NOT converged: " << human.solver_message;
     report("stage H", line.str());
   }
   auto t_data = Clock::now();
@@ -740,6 +741,14 @@ CalibrationResult calibrate(const std::vector<mocap::HumanSample>& samples, cons
     report("data", line.str());
   }
   CalibrationResult res = fitRatios(series, static_ratio, settings, progress);
+  if (!human.converged) {  // the static ratios (the priors) are not to be trusted: nothing is identified
+    res.converged = false;
+    res.solver_message = "stage H did not converge: " + human.solver_message;
+    for (ChainEstimate& e : res.chains) {
+      e.identified = false;
+      e.reason += (e.reason.empty() ? "" : "; ") + res.solver_message;
+    }
+  }
   res.human = std::move(human);
   for (const Chain c : kChains) {
     ChainEstimate& e = res.chains[static_cast<size_t>(index(c))];

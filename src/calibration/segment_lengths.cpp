@@ -152,6 +152,8 @@ SegmentLengths estimateSegmentLengths(const std::vector<mocap::HumanSample>& sam
   so.gradient_tolerance = 1e-14;
   so.parameter_tolerance = 1e-12;
   so.logging_type = ceres::SILENT;
+  so.check_gradients = settings.check_gradients;
+  so.gradient_check_relative_precision = 1e-6;
   std::array<int, mocap::kNumJoints> partner{};
   std::array<bool, mocap::kNumJoints> is_left{};
   partner.fill(-1);
@@ -190,6 +192,10 @@ SegmentLengths estimateSegmentLengths(const std::vector<mocap::HumanSample>& sam
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     out.iterations = std::max(out.iterations, static_cast<int>(summary.iterations.size()));
+    if (summary.termination_type != ceres::CONVERGENCE && out.converged) {
+      out.converged = false;
+      out.solver_message = std::string(mocap::kJointNames[static_cast<size_t>(j0)]) + ": " + summary.message;
+    }
   }
 
   std::ostringstream bad;

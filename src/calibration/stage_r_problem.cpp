@@ -11,8 +11,6 @@ namespace locoman::calibration {
 namespace {
 
 // r = [d_R + J dq - s d_H - b] / sigma over the first `dim` components. Parameter blocks: s (1), b (dim, when
-// offsets), then one block of size 1 per joint offset in `columns`.
-// r = [d_R + J dq - s d_H - b] / sigma over the first `dim` components. Parameter blocks: s (1), b (dim, when
 // offsets), then one block of size 1 per joint offset in `columns`. sigma is read at each evaluation (the robust
 // scale is re-estimated between solves).
 class ChainCost final : public ceres::CostFunction {
@@ -291,6 +289,8 @@ ceres::Solver::Summary StageRProblem::solve(int max_iterations, double function_
   o.parameter_tolerance = parameter_tolerance;
   o.num_threads = 1;
   o.logging_type = ceres::SILENT;
+  o.check_gradients = settings_.check_gradients;
+  o.gradient_check_relative_precision = 1e-6;
   ceres::Solver::Summary summary;
   if (impl_->chain[0] == nullptr) {
     ceres::Solve(o, impl_->full.get(), &summary);

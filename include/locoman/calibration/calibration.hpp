@@ -109,6 +109,9 @@ struct CalibrationSettings {
   double bootstrap_block = 2.0;        ///< s
   std::uint64_t seed = 1;
   int threads = 2;                     ///< bootstrap worker threads
+  /// Tests: Ceres compares Stage R's analytic Jacobians with numeric differences at every iteration
+  /// (check_gradients; a mismatch ends the solve with FAILURE: `converged` false, the message says so).
+  bool check_gradients = false;
   // Stage H and the robot's static chain lengths.
   SegmentLengthSettings segments;
   /// Robot frames whose consecutive distances at the zero configuration sum to each vector chain's length

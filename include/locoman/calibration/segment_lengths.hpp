@@ -40,6 +40,9 @@ struct SegmentLengthSettings {
   double integrity_rms = 0.005;   ///< m: a joint's residual RMS above this flags a non-rigid stream
   int max_frames = 1000;          ///< frames used, evenly spread over the recording
   double reference_window = 0.5;  ///< s from the first sample: the reference pose (ankle and waist heights)
+  /// Tests: Ceres compares the analytic Jacobians with numeric differences at every iteration (check_gradients;
+  /// a mismatch ends the solve with FAILURE, `converged` false).
+  bool check_gradients = false;
   /// \brief Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -65,6 +68,8 @@ struct SegmentLengths {
   std::string message;              ///< why not rigid (joints and their RMS), empty when rigid
   int iterations = 0;
   double solve_seconds = 0.0;
+  bool converged = true;       ///< every joint's solve ended in CONVERGENCE
+  std::string solver_message;  ///< the first joint's Ceres message that did not, empty otherwise
 };
 
 /// \brief Stage H on the samples from index `first` (those with finite segment poses).

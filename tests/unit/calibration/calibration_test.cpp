@@ -4,9 +4,12 @@
 // determinism, the negative controls that must be refused or flagged, and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include "calibration_fixture.hpp"
 #include "locoman/core/error.hpp"
@@ -114,6 +117,33 @@ TEST(StageR, LeastSquaresEqualsTheNormalEquations) {
     EXPECT_NEAR(e.value, f.s, 2e-6) << name(c);
     for (int k = 0; k < dimension(c); ++k) EXPECT_NEAR(e.offset[k], f.b[k], 1e-6) << name(c);
   }
+}
+
+TEST(StageR, AnalyticJacobiansMatchNumericDifferences) {
+  // Ceres's gradient checker (Solver::Options::check_gradients: numeric differences of every residual block at
+  // every iteration, relative precision 1e-6) on Stage H's offset and mirror costs and on Stage R's chain and
+  // prior costs, with the joint offsets estimated too (their Jacobian columns) and the Cauchy loss: a mismatch
+  // would end a solve with FAILURE ("Gradient error detected") and the calibration would not converge (control,
+  // done by hand: a 0.1 % error in Stage R's ratio or joint-offset columns or in Stage H's offset Jacobian fails
+  // this test).
+  const auto robot = icub().calibration_robot();
+  CalibrationSettings s = quickSettings();
+  s.check_gradients = true;
+  s.segments.check_gradients = true;
+  s.joint_offsets = true;
+  s.segments.max_frames = 100;  // the check differentiates every block at every iteration: few frames
+  s.frame_rate = 2.0;
+  const SyntheticRecording rec = syntheticRecording(protocolMotion(8, 6.0), protocolCorruption(8));
+  const CalibrationResult r = calibrate(rec.samples, robot, s);
+  EXPECT_TRUE(r.human.converged) << r.human.solver_message;
+  EXPECT_TRUE(r.converged) << r.solver_message;
+  EXPECT_EQ(r.solver_message.find("radient"), std::string::npos) << r.solver_message;
+  EXPECT_FALSE(r.joint_offsets.empty());
+  // The check does not change the answer: the same calibration without it.
+  s.check_gradients = false;
+  s.segments.check_gradients = false;
+  const CalibrationResult plain = calibrate(rec.samples, robot, s);
+  for (const Chain c : kChains) EXPECT_NEAR(r[c].value, plain[c].value, 1e-9) << name(c);
 }
 
 TEST(StageR, RobustSolutionSatisfiesItsClosedForm) {
@@ -269,6 +299,41 @@ TEST(NegativeControls, MotionsUnderFiveCentimetresAreRefused) {
   const SyntheticRecording full = syntheticRecording(protocolMotion(15, 16.0), protocolCorruption(15));
   const CalibrationResult rf = calibrate(full.samples, icub().calibration_robot(), quickSettings());
   for (const Chain c : kChains) EXPECT_TRUE(rf[c].identified) << name(c) << ": " << rf[c].reason;
+}
+
+TEST(NegativeControls, SigmaAboveTheLimitIsRefusedWithTheReason) {
+  // The same well-excited recording as the control above, judged against a sigma limit between its chains'
+  // sigmas: a chain whose sigma exceeds the limit is refused with the sigma in its reason, the others stay
+  // identified (the shipped limit is 0.02; here it is moved so that the one recording falls on both sides).
+  const SyntheticRecording rec = syntheticRecording(protocolMotion(15, 16.0), protocolCorruption(15));
+  CalibrationSettings s = quickSettings();
+  const CalibrationResult base = calibrate(rec.samples, icub().calibration_robot(), s);
+  std::vector<double> sigmas;
+  for (const Chain c : kChains) {
+    ASSERT_TRUE(base[c].identified) << name(c) << ": " << base[c].reason;
+    sigmas.push_back(base[c].sigma);
+  }
+  std::sort(sigmas.begin(), sigmas.end());
+  s.max_sigma = 0.5 * (sigmas[2] + sigmas[3]);
+  ASSERT_LT(sigmas[2], s.max_sigma);
+  ASSERT_GT(sigmas[3], s.max_sigma);
+  const CalibrationResult r = calibrate(rec.samples, icub().calibration_robot(), s);
+  int refused = 0;
+  for (const Chain c : kChains) {
+    EXPECT_NEAR(r[c].sigma, base[c].sigma, 1e-12) << name(c);  // the limit changes the decision only
+    EXPECT_NEAR(r[c].value, base[c].value, 1e-12) << name(c);
+    if (base[c].sigma > s.max_sigma) {
+      ++refused;
+      EXPECT_FALSE(r[c].identified) << name(c);
+      char want[32];
+      std::snprintf(want, sizeof want, "sigma %.4f > ", base[c].sigma);
+      EXPECT_NE(r[c].reason.find(want), std::string::npos) << name(c) << ": " << r[c].reason;
+      EXPECT_NE(r[c].reason.find("(refused)"), std::string::npos) << name(c) << ": " << r[c].reason;
+    } else {
+      EXPECT_TRUE(r[c].identified) << name(c) << ": " << r[c].reason;
+    }
+  }
+  EXPECT_EQ(refused, 3);
 }
 
 TEST(NegativeControls, DataOnlyRankDeficiencyIsNamed) {
