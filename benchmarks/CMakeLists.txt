@@ -34,6 +34,17 @@ target_link_libraries(retarget_bench PRIVATE locoman_bench_reference locoman::io
 target_compile_definitions(retarget_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(retarget_bench)
 
+add_executable(offline_bench offline_bench.cpp)
+target_include_directories(offline_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(offline_bench PRIVATE locoman::offline locoman::io dart benchmark::benchmark)
+target_compile_definitions(offline_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+locoman_set_warnings(offline_bench)
+
+add_executable(player_bench player_bench.cpp)
+target_include_directories(player_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(player_bench PRIVATE locoman::trajectory benchmark::benchmark)
+target_compile_definitions(player_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+locoman_set_warnings(player_bench)
 add_executable(calibration_bench calibration_bench.cpp)
 target_include_directories(calibration_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/support
                            ${PROJECT_SOURCE_DIR}/tests/unit/calibration)
