@@ -131,14 +131,14 @@ locoman_add_test(multi_mode_sim_test integration SOURCES integration/multi_mode_
                  LIBS locoman::experiment locoman::input locoman::io SDL2::SDL2)
 
 # ---- calibration module (limb-length ratios, Ceres) ----
-# The Monte Carlo: one test (the 100 seeds drawn once), one thread, 55-60 s on this host; no time budget in it.
+# The Monte Carlo: one test (the 100 seeds drawn once) on two threads, so it takes both processors; no time budget.
 add_executable(calibration_monte_carlo_test unit/calibration/monte_carlo_test.cpp)
 target_include_directories(calibration_monte_carlo_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(calibration_monte_carlo_test PRIVATE locoman_testing GTest::gtest_main locoman::calibration
                       locoman::io locoman::mocap)
 locoman_set_warnings(calibration_monte_carlo_test)
 add_test(NAME MonteCarlo.IssueCriteria COMMAND calibration_monte_carlo_test WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(MonteCarlo.IssueCriteria PROPERTIES LABELS integration)
+set_tests_properties(MonteCarlo.IssueCriteria PROPERTIES LABELS integration PROCESSORS 2)
 locoman_add_test(calibration_test unit SOURCES unit/calibration/calibration_test.cpp
                  LIBS locoman::calibration locoman::io locoman::mocap)
 locoman_add_test(calibration_recordings_test integration SOURCES integration/calibration_recordings_test.cpp

@@ -16,8 +16,10 @@
 // - Stage H recovers the true segment lengths within 1 mm (noise-free; within 3 mm with the corruption).
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <thread>
 
 #include "calibration_fixture.hpp"
 
@@ -55,56 +57,68 @@ class MonteCarlo {
     CalibrationSettings l2 = s;
     l2.loss = Loss::kLeastSquares;
     const auto robot_len = robotChainLengths(*robot.model, robot.frames, robot.q_home, s.robot_chain_frames);
-    draws_ = new std::vector<Draw>;
-    for (int seed = 1; seed <= kSeeds; ++seed) {
-      Draw d;
-      d.subject = seed % 3;
-      d.outlier_run = seed % kOutlierEvery == 0;
-      SyntheticSubject subject;
-      subject.height = kHeights[static_cast<size_t>(d.subject)];
-      subject.left_forearm_extra = 0.02;
-      const SyntheticMotion motion = protocolMotion(static_cast<std::uint64_t>(seed), kDuration);
-      const SyntheticCorruption corruption = protocolCorruption(static_cast<std::uint64_t>(seed));
-      const SyntheticRecording rec = synthesize(sourceSkeleton(), subject, motion, corruption, motionSources());
-      const SegmentLengths human = estimateSegmentLengths(rec.samples, s.segments);
-      std::array<double, kNumChains> prior{};
-      for (int c = 0; c < kNumChains; ++c) {
-        prior[static_cast<size_t>(c)] = robot_len[static_cast<size_t>(c)] / human.chain_length[static_cast<size_t>(c)];
-      }
-      const CalibrationResult r = fitRatios(extractChainSeries(rec.samples, robot, s, &human), prior, s);
-      const CalibrationResult truth = fitRatios(extractChainSeries(rec.clean, robot, s), prior, s);
-      for (int c = 0; c < kNumChains; ++c) {
-        const auto k = static_cast<size_t>(c);
-        d.hat[k] = r.chains[k].value;
-        d.truth[k] = truth.chains[k].value;
-        d.sigma[k] = r.chains[k].sigma;
-        d.identified[k] = r.chains[k].identified;
-      }
-      if (d.outlier_run) {
-        // The loss alone against the outliers (no rigidity screening): each loss's change of the ratio when the
-        // outliers are added to the same noisy recording (same noise, drift and dropouts).
-        SyntheticCorruption quiet_c = corruption;
-        quiet_c.outlier_share = 0.0;
-        const SyntheticRecording quiet = synthesize(sourceSkeleton(), subject, motion, quiet_c, motionSources());
-        const ChainSeries raw = extractChainSeries(rec.samples, robot, s);
-        const ChainSeries raw_quiet = extractChainSeries(quiet.samples, robot, s);
-        const CalibrationResult co = fitRatios(raw, prior, s), cq = fitRatios(raw_quiet, prior, s);
-        const CalibrationResult lo = fitRatios(raw, prior, l2), lq = fitRatios(raw_quiet, prior, l2);
+    (void)sourceSkeleton();  // the shared fixtures built before the workers read them
+    (void)motionSources();
+    draws_ = new std::vector<Draw>(kSeeds);
+    // Two workers over the seeds (each draw depends on its seed only, and lands at its index: the same draws in
+    // the same order as one thread; ctest gives this test both processors).
+    std::atomic<int> next{1};
+    auto work = [&] {
+      for (int seed = next++; seed <= kSeeds; seed = next++) {
+        Draw d;
+        d.subject = seed % 3;
+        d.outlier_run = seed % kOutlierEvery == 0;
+        SyntheticSubject subject;
+        subject.height = kHeights[static_cast<size_t>(d.subject)];
+        subject.left_forearm_extra = 0.02;
+        const SyntheticMotion motion = protocolMotion(static_cast<std::uint64_t>(seed), kDuration);
+        const SyntheticCorruption corruption = protocolCorruption(static_cast<std::uint64_t>(seed));
+        const SyntheticRecording rec = synthesize(sourceSkeleton(), subject, motion, corruption, motionSources());
+        const SegmentLengths human = estimateSegmentLengths(rec.samples, s.segments);
+        std::array<double, kNumChains> prior{};
         for (int c = 0; c < kNumChains; ++c) {
           const auto k = static_cast<size_t>(c);
-          d.outlier_error_cauchy[k] = co.chains[k].value - cq.chains[k].value;
-          d.outlier_error_l2[k] = lo.chains[k].value - lq.chains[k].value;
+          prior[k] = robot_len[k] / human.chain_length[k];
         }
+        const CalibrationResult r = fitRatios(extractChainSeries(rec.samples, robot, s, &human), prior, s);
+        const CalibrationResult truth = fitRatios(extractChainSeries(rec.clean, robot, s), prior, s);
+        for (int c = 0; c < kNumChains; ++c) {
+          const auto k = static_cast<size_t>(c);
+          d.hat[k] = r.chains[k].value;
+          d.truth[k] = truth.chains[k].value;
+          d.sigma[k] = r.chains[k].sigma;
+          d.identified[k] = r.chains[k].identified;
+        }
+        if (d.outlier_run) {
+          // The loss alone against the outliers (no rigidity screening): each loss's change of the ratio when the
+          // outliers are added to the same noisy recording (same noise, drift and dropouts).
+          SyntheticCorruption quiet_c = corruption;
+          quiet_c.outlier_share = 0.0;
+          const SyntheticRecording quiet = synthesize(sourceSkeleton(), subject, motion, quiet_c, motionSources());
+          const ChainSeries raw = extractChainSeries(rec.samples, robot, s);
+          const ChainSeries raw_quiet = extractChainSeries(quiet.samples, robot, s);
+          const CalibrationResult co = fitRatios(raw, prior, s), cq = fitRatios(raw_quiet, prior, s);
+          const CalibrationResult lo = fitRatios(raw, prior, l2), lq = fitRatios(raw_quiet, prior, l2);
+          for (int c = 0; c < kNumChains; ++c) {
+            const auto k = static_cast<size_t>(c);
+            d.outlier_error_cauchy[k] = co.chains[k].value - cq.chains[k].value;
+            d.outlier_error_l2[k] = lo.chains[k].value - lq.chains[k].value;
+          }
+        }
+        const SegmentLengths clean_h = estimateSegmentLengths(rec.clean, s.segments);
+        for (int j = 0; j < mocap::kNumJoints; ++j) {
+          const double truth_len = rec.skeleton.joints[static_cast<size_t>(j)].offset.norm();
+          d.stage_h_error =
+              std::max(d.stage_h_error, std::abs(human.joints[static_cast<size_t>(j)].length - truth_len));
+          d.stage_h_error_clean =
+              std::max(d.stage_h_error_clean, std::abs(clean_h.joints[static_cast<size_t>(j)].length - truth_len));
+        }
+        (*draws_)[static_cast<size_t>(seed - 1)] = d;
       }
-      const SegmentLengths clean_h = estimateSegmentLengths(rec.clean, s.segments);
-      for (int j = 0; j < mocap::kNumJoints; ++j) {
-        const double truth_len = rec.skeleton.joints[static_cast<size_t>(j)].offset.norm();
-        d.stage_h_error = std::max(d.stage_h_error, std::abs(human.joints[static_cast<size_t>(j)].length - truth_len));
-        d.stage_h_error_clean =
-            std::max(d.stage_h_error_clean, std::abs(clean_h.joints[static_cast<size_t>(j)].length - truth_len));
-      }
-      draws_->push_back(d);
-    }
+    };
+    std::thread helper(work);
+    work();
+    helper.join();
     // The table the report and docs/calibration.md quote.
     std::printf("chain          bias 1.55 / 1.75 / 1.95 m   | 2-sigma coverage  sigma_emp/sigma | outlier-induced RMS error Cauchy / least squares\n");
     for (int c = 0; c < kNumChains; ++c) {
