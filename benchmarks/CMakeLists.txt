@@ -65,3 +65,11 @@ add_custom_target(mm_compare
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mm_compare.py --locoman $<TARGET_FILE:locoman>
           --anchor "${LOCOMAN_PIQP_ANCHOR}" --folder "${LOCOMAN_MM_FOLDER}" --runs 5
   DEPENDS locoman USES_TERMINAL VERBATIM)
+
+add_executable(calibration_bench calibration_bench.cpp)
+target_include_directories(calibration_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/support
+                           ${PROJECT_SOURCE_DIR}/tests/unit/calibration)
+target_link_libraries(calibration_bench PRIVATE locoman_bench_reference locoman::calibration locoman::io locoman::mocap benchmark::benchmark)
+target_compile_definitions(calibration_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                     LOCOMAN_BINARY_DIR="${PROJECT_BINARY_DIR}")
+locoman_set_warnings(calibration_bench)

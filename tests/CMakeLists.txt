@@ -130,3 +130,23 @@ locoman_add_test(player_replay_test integration SOURCES integration/player_repla
 locoman_add_test(runtime_test integration SOURCES integration/runtime_test.cpp LIBS locoman::experiment)
 locoman_add_test(multi_mode_sim_test integration SOURCES integration/multi_mode_sim_test.cpp
                  LIBS locoman::experiment locoman::input locoman::io SDL2::SDL2)
+
+# ---- calibration module (limb-length ratios, Ceres) ----
+# The Monte Carlo: one test (the 100 seeds drawn once) on two threads, so it takes both processors; no time budget.
+add_executable(calibration_monte_carlo_test unit/calibration/monte_carlo_test.cpp)
+target_include_directories(calibration_monte_carlo_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(calibration_monte_carlo_test PRIVATE locoman_testing GTest::gtest_main locoman::calibration
+                      locoman::io locoman::mocap)
+locoman_set_warnings(calibration_monte_carlo_test)
+add_test(NAME MonteCarlo.IssueCriteria COMMAND calibration_monte_carlo_test WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(MonteCarlo.IssueCriteria PROPERTIES LABELS integration PROCESSORS 2)
+locoman_add_test(calibration_test unit SOURCES unit/calibration/calibration_test.cpp
+                 LIBS locoman::calibration locoman::io locoman::mocap)
+locoman_add_test(calibration_recordings_test integration SOURCES integration/calibration_recordings_test.cpp
+                 LIBS locoman::calibration locoman::io locoman::mocap)
+locoman_add_test(calibration_io_test unit SOURCES unit/calibration/calibration_io_test.cpp
+                 LIBS locoman::calibration locoman::io locoman::mocap)
+add_test(NAME calibrate.cli COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:locoman> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/calibrate_cli -DPYTHON=/usr/bin/python3
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/calibrate_cli_test.cmake)
+set_tests_properties(calibrate.cli PROPERTIES LABELS integration)

@@ -6,6 +6,8 @@ target_include_directories(locoman PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(locoman PRIVATE locoman::io locoman::experiment locoman::model locoman::qp locoman::gait locoman::mocap locoman::sim
                       locoman::offline locoman::verify CLI11::CLI11)
 target_link_libraries(locoman PRIVATE locoman::input)
+target_sources(locoman PRIVATE calibrate_commands.cpp)
+target_link_libraries(locoman PRIVATE locoman::calibration)
 locoman_set_warnings(locoman)
 install(TARGETS locoman EXPORT locomanTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # `locoman optimise` draws trajectory.png with this script.

@@ -31,5 +31,7 @@ void addGamepadCommands(CLI::App& app, Job& job);
 void addRunCommands(CLI::App& app, Job& job);
 /// \brief `locoman optimise` (offline trajectory optimisation) and `locoman check` (the independent checker).
 void addOfflineCommands(CLI::App& app, Job& job);
+/// \brief `locoman calibrate` (the operator's limb-length ratios).
+void addCalibrateCommands(CLI::App& app, Job& job);
 
 }  // namespace locoman::apps

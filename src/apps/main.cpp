@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   addGamepadCommands(app, job);
   addRunCommands(app, job);
   addOfflineCommands(app, job);
+  addCalibrateCommands(app, job);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

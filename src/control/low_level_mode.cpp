@@ -178,8 +178,8 @@ void LowLevelMode::updateHumanSupport(const mocap::HumanSample* h) noexcept {
 
 void LowLevelMode::updateRobotSupport(const Context& ctx, const Eigen::Isometry3d* soles,
                                       const Eigen::Vector2d& com) noexcept {
-  const double ratio = s_.retarget.ratios.feet;
   for (int side = 0; side < 2; ++side) {
+    const double ratio = side == 0 ? s_.retarget.ratios.left_leg : s_.retarget.ratios.right_leg;
     const int other = 1 - side;
     // Tracking the operator only: while waiting, approaching from the robot's posture or returning home, the robot
     // keeps (or gets back) both feet on the ground; after a stop it puts them down.

@@ -71,10 +71,10 @@ enum class StabilizerState {
 /// Height rule (the recordings have no foot contacts): a human foot is lifted when its segment origin is more than
 /// `lift_height` above the other foot's, and down again below `land_height` (hysteresis); or unloaded by the offset
 /// rule below. The robot then releases that foot only once its measured CoM ground point lies inside the other
-/// foot's footprint shrunk by `com_margin`; the released foot rises by ratio_feet times the human foot's height gain
-/// over the stance foot, at most `max_lift` and at most `lift_velocity`; when the operator puts the foot down the
-/// robot's foot goes down at `lift_velocity` and the contact is restored when the robot's foot touches the ground
-/// (measured contact) or its controller pose reaches the ground.
+/// foot's footprint shrunk by `com_margin`; the released foot rises by its leg ratio (`ratios.left_leg`, `right_leg`)
+/// times the human foot's height gain over the stance foot, at most `max_lift` and at most `lift_velocity`; when the
+/// operator puts the foot down the robot's foot goes down at `lift_velocity` and the contact is restored when the
+/// robot's foot touches the ground (measured contact) or its controller pose reaches the ground.
 struct SupportSettings {
   SupportSource source = SupportSource::kAuto;
   double lift_height = 0.05;    ///< m
