@@ -150,3 +150,5 @@ add_test(NAME calibrate.cli COMMAND ${CMAKE_COMMAND} -DLOCOMAN=$<TARGET_FILE:loc
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/calibrate_cli -DPYTHON=/usr/bin/python3
          -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/calibrate_cli_test.cmake)
 set_tests_properties(calibrate.cli PROPERTIES LABELS integration)
+# The foot spread replayed in closed loop in DART: nominal, ten perturbed plants, a control case (one test: one process).
+locoman_add_test(replay_sim_test integration SOURCES integration/replay_sim_test.cpp LIBS locoman::experiment locoman::sim)

@@ -1,0 +1,100 @@
+// The pre-optimised foot spread replayed in closed loop in DART under the shared whole-body controller (the runtime's
+// playback mode, `locoman sim play`): nominal, ten perturbed plants, and the control case a plant whose CoM the
+// trajectory does not know (5 cm towards the moving foot) fails.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "locoman/experiment/walk_config.hpp"
+#include "locoman/sim/replay.hpp"
+#include "test_paths.hpp"
+
+namespace locoman::sim {
+namespace {
+
+const io::WalkConfig& walkConfig() {
+  static const io::WalkConfig c = io::loadWalkConfig(locoman::testing::sourcePath("problems/icub/walk.yaml"));
+  return c;
+}
+
+struct Case {
+  std::string name;
+  double mass_spread = 0.0, friction = 0.0, start = 0.5, rate = 1.0;
+  std::uint32_t seed = 1;
+  Eigen::Vector3d com_offset = Eigen::Vector3d::Zero();
+};
+
+ReplaySummary replay(const Case& c) {
+  WalkSettings s = walkConfig().settings;
+  if (c.friction > 0.0) s.sim.friction = c.friction;
+  s.sim.mismatch.link_mass_spread = c.mass_spread;
+  s.sim.mismatch.seed = c.seed;
+  s.sim.mismatch.com_offset = c.com_offset;
+  ReplaySettings r;
+  r.trajectory = locoman::testing::sourcePath("trajectories/icub/foot_spread_left");
+  r.start = c.start;
+  r.rate = c.rate;
+  ReplaySimulation sim(*walkConfig().robot.model, s, r);
+  sim.run();
+  return sim.summary();
+}
+
+// The criteria, and a balance measure that can fail (how close the CoP comes to the support's edge).
+bool passes(const ReplaySummary& s, std::string* why) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "fell %d, spacing error %.4f m, slip %.4f m, CoM error %.4f m, CoP margin p05 %.4f m",
+                s.fell ? 1 : 0, s.spacing_error, s.max_slip, s.playback_com_max_error, s.cop_margin_p05);
+  *why = buf;
+  return s.played && !s.fell && s.spacing_error <= 0.01 && s.max_slip <= 0.005 && s.playback_com_max_error <= 0.02 &&
+         s.cop_margin_p05 >= 0.002;
+}
+
+TEST(ReplaySim, FootSpreadInClosedLoopPerturbedPlantsAndTheControlCase) {
+  // Nominal.
+  std::string why;
+  const ReplaySummary nominal = replay({"nominal"});
+  EXPECT_TRUE(passes(nominal, &why)) << why << "\n" << nominal.text();
+  EXPECT_NEAR(nominal.target_spacing, 0.20, 1e-3);  // home 0.14 m + the 6 cm spread
+  std::printf("[ nominal ] %s\n", why.c_str());
+
+  // Ten perturbed plants: link masses within +-5 %, friction 0.3-1.0, the CoM 1 cm off in a random direction of
+  // the ground plane, the trajectory's clock shifted and stretched by up to 20 ms.
+  std::mt19937 rng(20261219);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int passed = 0;
+  for (int k = 0; k < 10; ++k) {
+    Case c;
+    c.name = "perturbed_" + std::to_string(k);
+    c.mass_spread = 0.05;
+    c.seed = static_cast<std::uint32_t>(k + 1);
+    c.friction = 0.3 + 0.7 * u(rng);
+    const double a = 2.0 * M_PI * u(rng);
+    c.com_offset = Eigen::Vector3d(0.01 * std::cos(a), 0.01 * std::sin(a), 0.0);
+    c.start = 0.5 + 0.02 * (2.0 * u(rng) - 1.0);
+    c.rate = 1.0 / (1.0 + 0.02 * (2.0 * u(rng) - 1.0) / 4.0);  // the 4 s trajectory ends up to 20 ms early or late
+    const ReplaySummary s = replay(c);
+    const bool ok = passes(s, &why);
+    passed += ok ? 1 : 0;
+    std::printf("[ %s ] friction %.2f, CoM offset (%.4f, %.4f) m, start %.3f s, rate %.4f: %s -> %s\n", c.name.c_str(),
+                c.friction, c.com_offset.x(), c.com_offset.y(), c.start, c.rate, why.c_str(), ok ? "pass" : "FAIL");
+  }
+  EXPECT_GE(passed, 9);
+
+  // The control case: the plant's CoM 5 cm towards the moving (left) foot, unknown to the trajectory: in the single
+  // support on the right foot the true CoM is beyond the stance sole and the robot falls.
+  Case control;
+  control.name = "control";
+  control.com_offset = Eigen::Vector3d(0.0, 0.05, 0.0);
+  const ReplaySummary bad = replay(control);
+  EXPECT_FALSE(passes(bad, &why)) << why;
+  EXPECT_TRUE(bad.fell) << why;
+  std::printf("[ control ] %s\n", why.c_str());
+}
+
+}  // namespace
+}  // namespace locoman::sim
