@@ -73,3 +73,10 @@ target_link_libraries(calibration_bench PRIVATE locoman_bench_reference locoman:
 target_compile_definitions(calibration_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                      LOCOMAN_BINARY_DIR="${PROJECT_BINARY_DIR}")
 locoman_set_warnings(calibration_bench)
+
+# The multi-mode runtime's control tick per mode in the paper's experiment (same-run DART references).
+add_executable(runtime_bench runtime_bench.cpp)
+target_include_directories(runtime_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(runtime_bench PRIVATE locoman_bench_reference locoman::experiment benchmark::benchmark)
+target_compile_definitions(runtime_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+locoman_set_warnings(runtime_bench)

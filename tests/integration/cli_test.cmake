@@ -152,13 +152,20 @@ run(2 sim walk --config ${WORK_DIR}/walk_typo.yaml --commands ${WORK_DIR}/stand.
 expect_contains("walk_typo.yaml:")
 expect_contains("simulation.servo_time_constnt")
 
-# The README's main job, as written there, succeeds (the robot does not fall).
-set(main_walk "sim walk --config problems/icub/walk.yaml --commands problems/icub/commands/walk_demo.csv --duration 33 --out out/walk")
-string(FIND "${readme}" "locoman ${main_walk} && /usr/bin/python3 scripts/plot_walk.py out/walk" pos)
+# The README's main job, as written there, succeeds: the robot does not fall, lifts the box and holds it; the plot.
+set(main_job "run problems/icub/pick_box.yaml --out out/pick_box")
+string(FIND "${readme}" "locoman ${main_job} && /usr/bin/python3 scripts/plot_run.py out/pick_box" pos)
 if(pos EQUAL -1)
-  message(FATAL_ERROR "README.md's main command no longer runs: locoman ${main_walk}")
+  message(FATAL_ERROR "README.md's main command no longer runs: locoman ${main_job}")
 endif()
-separate_arguments(main_walk_args UNIX_COMMAND "${main_walk}")
-list(TRANSFORM main_walk_args REPLACE "^out/walk$" "${WORK_DIR}/main_walk")
-run(0 ${main_walk_args})
+separate_arguments(main_job_args UNIX_COMMAND "${main_job}")
+list(TRANSFORM main_job_args REPLACE "^out/pick_box$" "${WORK_DIR}/pick_box")
+run(0 ${main_job_args})
 expect_contains("fell: no")
+expect_contains("object_lifted: yes")
+expect_contains("object_held_at_end: yes")
+execute_process(COMMAND /usr/bin/python3 ${SOURCE_DIR}/scripts/plot_run.py ${WORK_DIR}/pick_box RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/pick_box/run.png)
+  message(FATAL_ERROR "scripts/plot_run.py failed (${rc}):\n${out}${err}")
+endif()
