@@ -2,21 +2,7 @@
 # Run by ctest as: cmake -DLOCOMAN=... -DSOURCE_DIR=... -DWORK_DIR=... -P gamepad_cli_test.cmake
 file(MAKE_DIRECTORY ${WORK_DIR})
 
-function(run expected_code)
-  execute_process(COMMAND ${LOCOMAN} ${ARGN} WORKING_DIRECTORY ${SOURCE_DIR}
-                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL expected_code)
-    message(FATAL_ERROR "locoman ${ARGN}: exit ${rc}, expected ${expected_code}\nstdout:\n${out}\nstderr:\n${err}")
-  endif()
-  set(OUT "${out}${err}" PARENT_SCOPE)
-endfunction()
-
-function(expect_contains text)
-  string(FIND "${OUT}" "${text}" pos)
-  if(pos EQUAL -1)
-    message(FATAL_ERROR "expected output to contain '${text}', got:\n${OUT}")
-  endif()
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/cli_common.cmake)
 
 run(0 gamepad --config problems/icub/gamepad.yaml --list)
 expect_contains("SDL 2.")

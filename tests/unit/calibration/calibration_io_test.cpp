@@ -10,9 +10,13 @@
 #include "calibration_fixture.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/io/operator_file.hpp"
+#include "text_files.hpp"
 
 namespace locoman::calibration {
 namespace {
+
+using locoman::testing::readFile;
+using locoman::testing::lineOf;
 
 using testing::icub;
 
@@ -20,19 +24,6 @@ std::string dir() {
   const std::string d = locoman::testing::binaryPath("tests/calibration_io");
   std::filesystem::create_directories(d);
   return d;
-}
-
-std::string readFile(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-int lineOf(const std::string& text, const std::string& fragment) {
-  const auto pos = text.find(fragment);
-  if (pos == std::string::npos) return -1;
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
 }
 
 OperatorFile sample() {

@@ -9,27 +9,18 @@
 
 #include "locoman/core/error.hpp"
 #include "test_paths.hpp"
+#include "text_files.hpp"
 
 namespace locoman::io {
 namespace {
+
+using locoman::testing::readFile;
+using locoman::testing::lineOf;
 
 using control::EventType;
 using control::Mode;
 
 std::string shippedPath() { return testing::sourcePath("problems/icub/gamepad.yaml"); }
-
-std::string readFile(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-int lineOf(const std::string& text, const std::string& fragment) {
-  const auto pos = text.find(fragment);
-  if (pos == std::string::npos) return -1;
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
-}
 
 // The shipped file with one edit; returns its path and the line of `to` in it.
 std::string variant(const std::string& name, const std::string& from, const std::string& to, int* line = nullptr) {

@@ -12,26 +12,17 @@
 #include "locoman/core/error.hpp"
 #include "locoman/experiment/retarget_sim_config.hpp"
 #include "test_paths.hpp"
+#include "text_files.hpp"
 
 namespace locoman::io {
 namespace {
 
+using locoman::testing::readFile;
+using locoman::testing::lineOf;
+
 namespace fs = std::filesystem;
 
 std::string shipped() { return testing::sourcePath("problems/icub/retarget.yaml"); }
-
-std::string readFile(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-int lineOf(const std::string& text, const std::string& fragment) {
-  const auto pos = text.find(fragment);
-  if (pos == std::string::npos) return -1;
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
-}
 
 // The shipped file with `from` replaced by `to` (paths made absolute); returns the new file's path.
 std::string edited(const std::string& from, const std::string& to, std::string* text_out = nullptr) {

@@ -9,16 +9,12 @@
 #include "locoman/core/error.hpp"
 #include "locoman/io/robot_config.hpp"
 #include "test_paths.hpp"
+#include "text_files.hpp"
 
 namespace locoman::io {
 namespace {
 
-std::string readFile(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using locoman::testing::readFile;
 
 // A copy of the shipped robot.yaml with one edit, in the build tree; the URDF path made absolute on its line.
 std::string variant(const std::string& name, const std::string& from, const std::string& to) {

@@ -8,18 +8,14 @@
 #include "locoman/core/error.hpp"
 #include "locoman/experiment/walk_config.hpp"
 #include "test_paths.hpp"
+#include "text_files.hpp"
 
 namespace locoman::io {
 namespace {
 
-std::string shipped() { return testing::sourcePath("problems/icub/walk.yaml"); }
+using locoman::testing::readFile;
 
-std::string readFile(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+std::string shipped() { return testing::sourcePath("problems/icub/walk.yaml"); }
 
 int lineOf(const std::string& text, const std::string& needle) {
   std::istringstream in(text);

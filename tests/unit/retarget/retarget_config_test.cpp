@@ -11,24 +11,15 @@
 #include "locoman/io/retarget_config.hpp"
 #include "locoman/io/robot_config.hpp"
 #include "test_paths.hpp"
+#include "text_files.hpp"
 
 namespace locoman::io {
 namespace {
 
+using locoman::testing::readFile;
+using locoman::testing::lineOf;
+
 std::string shippedPath() { return testing::sourcePath("problems/icub/retargeting.yaml"); }
-
-std::string readFile(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-int lineOf(const std::string& text, const std::string& fragment) {
-  const auto pos = text.find(fragment);
-  if (pos == std::string::npos) return -1;
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
-}
 
 class RetargetConfigTest : public ::testing::Test {
  protected:
