@@ -158,6 +158,15 @@ void addSimCommands(CLI::App& app, Job& job) {
   p->add_option("--rate", po->replay.rate, "Trajectory clock against the controller's (timing error studies)")
       ->capture_default_str()
       ->check(CLI::Range(0.5, 2.0));
+  p->add_option("--first", po->replay.first,
+                "A trajectory folder played before TRAJ (e.g. foot_spread_left before return_home_left)")
+      ->check(CLI::ExistingDirectory);
+  p->add_option("--gap", po->replay.gap, "Standing time between --first and TRAJ, s")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  p->add_option("--max-duration", po->replay.max_duration, "The run's time limit, s")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   p->add_option("--friction", po->friction, "Coulomb coefficient of the ground and the robot (0: the configuration's)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);

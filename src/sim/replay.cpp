@@ -24,6 +24,10 @@ void ReplaySettings::validate() const {
     throw std::invalid_argument("replay: ramp_in must be > 0 s, got " + std::to_string(ramp_in));
   }
   if (!(rate >= 0.5 && rate <= 2.0)) throw std::invalid_argument("replay: rate must be in [0.5, 2]");
+  nonNegative(gap, "gap");
+  if (!(max_duration > start) || !std::isfinite(max_duration)) {
+    throw std::invalid_argument("replay: max_duration must be finite and after start, got " + std::to_string(max_duration));
+  }
 }
 
 std::string ReplaySummary::text() const {
@@ -45,6 +49,7 @@ std::string ReplaySummary::text() const {
 namespace {
 
 constexpr const char* kPrimitive = "replay";
+constexpr const char* kFirst = "first";
 
 double spacing(const Eigen::Vector3d& left, const Eigen::Vector3d& right) {
   return (left.head<2>() - right.head<2>()).norm();
@@ -59,6 +64,8 @@ struct ReplaySimulation::Impl {
   std::unique_ptr<ClosedLoop> loop;
   control::OperatorInput input;
   bool triggered = false, played = false, seen_playback = false;
+  bool first_triggered = false, first_done = false, first_seen = false;
+  double first_end = -1.0;
   double playback_end = -1.0;
   double playback_com_max = 0.0;
   // Slip: per side, the sole's ground point when its contact began.
@@ -90,6 +97,7 @@ ReplaySimulation::ReplaySimulation(const model::RobotModel& model, const WalkSet
   rs.start = control::Mode::kStanding;
   control::PlaybackSettings pb;
   pb.primitives.push_back({kPrimitive, replay.trajectory});
+  if (!replay.first.empty()) pb.primitives.push_back({kFirst, replay.first});
   pb.ramp_in = replay.ramp_in;
   pb.rate = replay.rate;
   rs.playback = pb;
@@ -103,24 +111,41 @@ ReplaySimulation::~ReplaySimulation() = default;
 
 double ReplaySimulation::duration() const noexcept {
   const Impl& d = *impl_;
-  return d.r.start + d.r.ramp_in + d.trajectory_duration / d.r.rate + d.r.hold;
+  return d.r.max_duration;
 }
 
 void ReplaySimulation::run(const std::function<void(const LoopSample&)>& on_sample) {
   Impl& d = *impl_;
   const double T = duration();
-  while (d.loop->time() + 0.5 * d.dt < T) {
+  const bool chained = !d.r.first.empty();
+  auto play = [&](const char* name) {
+    control::Event e;
+    e.type = control::EventType::kPlayPrimitive;
+    e.primitive = d.loop->runtime().primitiveIndex(name);
+    (void)d.input.push(e);
+  };
+  while (d.loop->time() + 0.5 * d.dt < T && !(d.played && d.loop->time() + 0.5 * d.dt >= d.playback_end + d.r.hold)) {
     d.input.clearEvents();
-    if (!d.triggered && d.loop->time() + 0.5 * d.dt >= d.r.start) {
-      control::Event e;
-      e.type = control::EventType::kPlayPrimitive;
-      e.primitive = d.loop->runtime().primitiveIndex(kPrimitive);
-      (void)d.input.push(e);
+    const double t = d.loop->time() + 0.5 * d.dt;
+    if (chained && !d.first_triggered && t >= d.r.start) {
+      play(kFirst);
+      d.first_triggered = true;
+    }
+    if (!d.triggered && (chained ? d.first_done && t >= d.first_end + d.r.gap : t >= d.r.start)) {
+      play(kPrimitive);
       d.triggered = true;
     }
     const bool ok = d.loop->tick(d.input, nullptr);
     const LoopSample& s = d.loop->sample();
-    if (s.mode == control::Mode::kPlayback) {
+    if (chained && !d.first_done) {
+      // The first primitive: not measured.
+      if (s.mode == control::Mode::kPlayback) {
+        d.first_seen = true;
+      } else if (d.first_seen && s.mode == control::Mode::kStanding && !s.switching) {
+        d.first_done = true;
+        d.first_end = s.walk.t;
+      }
+    } else if (s.mode == control::Mode::kPlayback) {
       d.seen_playback = true;
       d.playback_com_max = std::max(d.playback_com_max, (s.walk.com - s.walk.com_ref).norm());
     } else if (d.seen_playback && !d.played && s.mode == control::Mode::kStanding) {

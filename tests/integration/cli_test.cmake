@@ -155,3 +155,15 @@ execute_process(COMMAND /usr/bin/python3 ${SOURCE_DIR}/scripts/plot_run.py ${WOR
 if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/pick_box/run.png)
   message(FATAL_ERROR "scripts/plot_run.py failed (${rc}):\n${out}${err}")
 endif()
+
+# locoman sim play: a committed trajectory replayed in closed loop (exit 0, played, the files), a missing one (2).
+run(0 sim play trajectories/icub/foot_spread_right --config problems/icub/walk.yaml --hold 0.2 --out ${WORK_DIR}/play)
+expect_contains("played: yes")
+expect_contains("final_spacing_m:")
+foreach(f sim.csv summary.txt)
+  if(NOT EXISTS ${WORK_DIR}/play/${f})
+    message(FATAL_ERROR "locoman sim play did not write ${f}")
+  endif()
+endforeach()
+run(2 sim play trajectories/icub/no_such_motion --config problems/icub/walk.yaml --out ${WORK_DIR}/play2)
+expect_contains("no_such_motion")

@@ -24,6 +24,8 @@ const io::WalkConfig& walkConfig() {
 
 struct Case {
   std::string name;
+  std::string trajectory = "trajectories/icub/foot_spread_left";
+  std::string first;  // played before, not measured
   double mass_spread = 0.0, friction = 0.0, start = 0.5, rate = 1.0;
   std::uint32_t seed = 1;
   Eigen::Vector3d com_offset = Eigen::Vector3d::Zero();
@@ -36,7 +38,8 @@ ReplaySummary replay(const Case& c) {
   s.sim.mismatch.seed = c.seed;
   s.sim.mismatch.com_offset = c.com_offset;
   ReplaySettings r;
-  r.trajectory = locoman::testing::sourcePath("trajectories/icub/foot_spread_left");
+  r.trajectory = locoman::testing::sourcePath(c.trajectory);
+  if (!c.first.empty()) r.first = locoman::testing::sourcePath(c.first);
   r.start = c.start;
   r.rate = c.rate;
   ReplaySimulation sim(*walkConfig().robot.model, s, r);
@@ -57,7 +60,9 @@ bool passes(const ReplaySummary& s, std::string* why) {
 TEST(ReplaySim, FootSpreadInClosedLoopPerturbedPlantsAndTheControlCase) {
   // Nominal.
   std::string why;
-  const ReplaySummary nominal = replay({"nominal"});
+  Case nominal_case;
+  nominal_case.name = "nominal";
+  const ReplaySummary nominal = replay(nominal_case);
   EXPECT_TRUE(passes(nominal, &why)) << why << "\n" << nominal.text();
   EXPECT_NEAR(nominal.target_spacing, 0.20, 1e-3);  // home 0.14 m + the 6 cm spread
   std::printf("[ nominal ] %s\n", why.c_str());
@@ -94,6 +99,26 @@ TEST(ReplaySim, FootSpreadInClosedLoopPerturbedPlantsAndTheControlCase) {
   EXPECT_FALSE(passes(bad, &why)) << why;
   EXPECT_TRUE(bad.fell) << why;
   std::printf("[ control ] %s\n", why.c_str());
+}
+
+TEST(ReplaySim, ReturnHomeAfterTheSpreadAndTheStandUpInClosedLoop) {
+  // return_home_left starts from the spread stance: played after foot_spread_left, it brings the feet back to the
+  // home spacing. stand_up starts 16 cm down: its ramp-in from home is a squat (lengthened by the joint-rate bound).
+  std::string why;
+  Case back;
+  back.name = "return_home_left";
+  back.trajectory = "trajectories/icub/return_home_left";
+  back.first = "trajectories/icub/foot_spread_left";
+  const ReplaySummary b = replay(back);
+  EXPECT_TRUE(passes(b, &why)) << why << "\n" << b.text();
+  EXPECT_NEAR(b.target_spacing, 0.14, 1e-3);
+  std::printf("[ return_home_left after foot_spread_left ] %s\n", why.c_str());
+  Case up;
+  up.name = "stand_up";
+  up.trajectory = "trajectories/icub/stand_up";
+  const ReplaySummary u = replay(up);
+  EXPECT_TRUE(passes(u, &why)) << why << "\n" << u.text();
+  std::printf("[ stand_up ] %s\n", why.c_str());
 }
 
 }  // namespace

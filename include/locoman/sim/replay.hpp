@@ -21,6 +21,14 @@ struct ReplaySettings {
   double ramp_in = 1.0;    ///< s, min-jerk ramp from the references in force to the trajectory's first sample
   double hold = 1.5;       ///< s standing after the playback has ended
   double rate = 1.0;       ///< the trajectory's clock against the controller's (PlaybackSettings::rate)
+  /// Optional: a trajectory played first (from `start`), the measured one `gap` seconds after the runtime has handed
+  /// back to standing; e.g. foot_spread_left before return_home_left, whose start is the spread stance.
+  std::string first;
+  double gap = 0.5;        ///< s
+  /// The run ends `hold` seconds after the measured primitive has handed back to standing (its ramp-in is longer than
+  /// ramp_in when a joint is far from the trajectory's start: PlaybackSettings::ramp_joint_rate), at the latest after
+  /// this many seconds.
+  double max_duration = 60.0;
   void validate() const;   ///< throws std::invalid_argument
 };
 
@@ -59,7 +67,7 @@ class ReplaySimulation {
   ReplaySimulation(const ReplaySimulation&) = delete;
   ReplaySimulation& operator=(const ReplaySimulation&) = delete;
 
-  /// \brief The run's length: start + ramp + trajectory / rate + hold (s).
+  /// \brief The longest the run may take (s): ReplaySettings::max_duration.
   [[nodiscard]] double duration() const noexcept;
   /// \brief Ticks until the end or a fall; calls `on_sample` after each tick when given.
   void run(const std::function<void(const LoopSample&)>& on_sample = {});
