@@ -94,7 +94,9 @@ def plot(directory, out):
     top.legend(loc="upper left", fontsize=8, ncol=3)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
+    plt.close(fig)
     print(f"wrote {out}")
+    return out
 
 
 def main():

@@ -35,3 +35,5 @@ check_notebook(walk LOCOMAN_WALK_DIR sim walk --config ${SOURCE_DIR}/problems/ic
                --commands ${WORK_DIR}/walk_cmd.csv --duration 6)
 check_notebook(retarget LOCOMAN_RETARGET_DIR sim retarget --config ${SOURCE_DIR}/problems/icub/retarget.yaml
                --recording ${SOURCE_DIR}/data/xsens_recordings/T-N)
+# The multi-mode runtime: the paper's experiment, its first 12 s (walking to the box, the stop).
+check_notebook(run LOCOMAN_RUN_DIR run ${SOURCE_DIR}/problems/icub/pick_box.yaml --duration 12)
