@@ -1,18 +1,19 @@
 # The paper's experiment in one run (`locoman run problems/icub/pick_box.yaml --out out/pick_box`): iCub walks to a
 # box from a scripted joystick, stops, spreads its feet by the pre-optimised foot_spread_left motion, switches to the
 # low-level mode, squats with the operator of the authors' own box recording (N-box), closes its hands on the box,
-# lifts it and stands holding it. (Walking on from the spread stance is refused: the gait plans its steps at its
-# lateral distance; docs/multi_mode.md.)
+# lifts it, switches to standing, brings its feet back by the pre-optimised return_home_left (the hands keep the box:
+# playback.hold_tasks) and walks 0.5 m back with it. (Walking straight from the spread stance is refused: the gait
+# plans its steps at its lateral distance; docs/multi_mode.md.)
 # Units: m, s, rad, kg, N. Every key is required unless marked optional; unknown keys are errors; paths are relative
 # to this file.
 schema_version: 1
 robot: robot.yaml
-duration: 32.0                     # s simulated
+duration: 56.8                     # s simulated
 timeline: commands/pick_box.csv    # the scripted operator: t, vx, vy, omega, event (mode:..., grip:..., stop)
 mocap:                             # the operator's stream: a recording played on the run's clock
   recording: ../../data/xsens_recordings/N-box
   take: 0
-  start: 21.0                      # s: the recording's first sample; the operator stands still for lead_in before
+  start: 23.8                      # s: the recording's first sample; the operator stands still for lead_in before
   lead_in: 3.0                     # s: the retargeter's 3 s approach ends before the operator moves
   rate: 0.5                        # the operator at half speed: at full speed the squat pitches the ZMP out of
                                    # iCub's feet (docs/multi_mode.md)
@@ -65,6 +66,12 @@ runtime:                           # include/locoman/control/runtime.hpp and set
     early_touchdown: true
   playback:                        # pre-optimised task trajectories (`locoman optimise`), by name for buttons
     ramp_in: 0.5                   # s: min-jerk from the references in force to the trajectory's first sample
+    # optional: while the operator holds the box (the grip, kept through standing), a primitive leaves the hands'
+    # targets and the arms' posture as they were (return_home_left after the pick-up keeps the box)
+    hold_tasks: [left_hand, right_hand]
+    hold_joints: [l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_prosup, l_wrist_pitch,
+                  l_wrist_yaw, r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow, r_wrist_prosup,
+                  r_wrist_pitch, r_wrist_yaw]
     primitives:
       foot_spread_left: ../../trajectories/icub/foot_spread_left
       foot_spread_right: ../../trajectories/icub/foot_spread_right
@@ -123,8 +130,8 @@ simulation:
   servo_saturation: true
   joint_damping: 0.0
   objects:                         # boxes in the world (optional); mass 0: fixed
-    - {name: stand, size: [0.1, 0.3, 0.44], mass: 0.0, position: [1.09, 0.03, 0.22]}
-    - {name: box, size: [0.08, 0.16, 0.12], mass: 0.3, position: [1.09, 0.03, 0.50]}
+    - {name: stand, size: [0.1, 0.3, 0.44], mass: 0.0, position: [1.50, 0.03, 0.22]}
+    - {name: box, size: [0.08, 0.20, 0.12], mass: 0.3, position: [1.50, 0.03, 0.50]}
   grasp_links: [l_hand, r_hand]    # the palms collide with the objects (the other links pass through them)
   grasp_effort_scale: 0.2          # the grasping arms' servos are bounded by 20 % of their effort limits
   grasp_friction: 0.6              # palm friction (DART takes the smaller coefficient of two shapes)

@@ -211,9 +211,15 @@ class PlaybackMode final : public ModeBase {
   [[nodiscard]] const std::string& name(int i) const noexcept { return names_[static_cast<std::size_t>(i)]; }
   [[nodiscard]] int active() const noexcept { return active_; }
   [[nodiscard]] const trajectory::Reference* reference() const noexcept { return ref_; }
+  /// \brief Whether the next enter() keeps the hold tasks and joints (the operator holds an object).
+  void setHolding(bool holding) noexcept { holding_next_ = holding; }
+  [[nodiscard]] bool holding() const noexcept { return holding_; }
 
  private:
   PlaybackSettings s_;
+  bool holding_next_ = false, holding_ = false;
+  std::vector<int> hold_tasks_, hold_joints_;
+  Eigen::VectorXd entry_posture_;
   std::vector<std::unique_ptr<trajectory::TrajectoryPlayer>> players_;
   std::vector<std::string> names_;
   int selected_ = -1, active_ = -1;
@@ -224,6 +230,7 @@ class PlaybackMode final : public ModeBase {
     int task = -1;
     model::FrameId frame = -1;
     bool height = false;
+    bool hold = false;  // one of hold_tasks
   };
   std::vector<FrameTask> frame_tasks_;
   bool stop_requested_ = false;

@@ -30,8 +30,14 @@ void PlaybackMode::configure(const Context& ctx, const PlaybackSettings& setting
     if (i == ctx.task_foot[0] || i == ctx.task_foot[1] || i == ctx.task_com || i == ctx.task_posture) continue;
     const wbc::TaskSettings& t = ctx.wbc.task(i);
     if (t.frame.empty() || t.type == "relative_position" || !ctx.model.hasFrame(t.frame)) continue;
-    frame_tasks_.push_back({i, ctx.model.frameId(t.frame), t.type == "height"});
+    const bool hold = std::find(settings.hold_tasks.begin(), settings.hold_tasks.end(), t.name) != settings.hold_tasks.end();
+    frame_tasks_.push_back({i, ctx.model.frameId(t.frame), t.type == "height", hold});
   }
+  for (const std::string& name : settings.hold_tasks) {
+    if (ctx.wbc.taskIndex(name) < 0) throw std::invalid_argument("playback: hold_tasks names no task '" + name + "'");
+  }
+  for (const std::string& name : settings.hold_joints) hold_joints_.push_back(ctx.model.jointIndex(name));
+  entry_posture_ = Eigen::VectorXd::Zero(ctx.model.nj());
 }
 
 bool PlaybackMode::select(int primitive) noexcept {
@@ -43,6 +49,8 @@ bool PlaybackMode::select(int primitive) noexcept {
 void PlaybackMode::enter(Context& ctx, const TaskReferences& current) noexcept {
   active_ = selected_;
   stop_requested_ = false;
+  holding_ = holding_next_;
+  if (current.posture.size() == entry_posture_.size()) entry_posture_ = current.posture;
   ref_ = nullptr;
   tick_ = 0;
   if (active_ < 0) return;
@@ -111,8 +119,12 @@ void PlaybackMode::step(Context& ctx, const OperatorInput& /*input*/, const moca
     }
   }
   out.posture = r.q.tail(ctx.model.nj());
+  if (holding_) {
+    for (const int j : hold_joints_) out.posture(j) = entry_posture_(j);
+  }
   kin_ref_.update(ctx.model, r.q, r.v);
   for (const FrameTask& f : frame_tasks_) {
+    if (holding_ && f.hold) continue;  // the hands keep the held object: their targets stay as entered
     TaskTarget& t = out.tasks[static_cast<std::size_t>(f.task)];
     const Eigen::Isometry3d T = kin_ref_.framePose(ctx.model, f.frame);
     t.position = T.translation();

@@ -139,7 +139,10 @@ struct Runtime::Impl {
     const Refusal why = check(to, primitive);
     record(to, primitive, why == Refusal::kNone, why);
     if (why != Refusal::kNone) return;
-    if (to == Mode::kPlayback) (void)playback->select(primitive);
+    if (to == Mode::kPlayback) {
+      (void)playback->select(primitive);
+      playback->setHolding(low_level != nullptr && low_level->status().holding);
+    }
     enter(to, true);
   }
 };

@@ -43,6 +43,7 @@ struct Run::Impl {
   double waist0 = 0.0;
   double back_start_x = 0.0, back_start_y = 0.0;
   bool walking_back = false;
+  bool low_level_seen = false;
 
   explicit Impl(const io::RunConfig& config) : c(config) {}
 
@@ -129,7 +130,11 @@ bool Run::tick() {
     st.max_waist_drop = std::max(st.max_waist_drop, d.waist0 - s.loop.walk.base_position.z());
     st.min_torque_margin_low_level = std::min(st.min_torque_margin_low_level, s.loop.walk.torque_margin);
   }
-  if (mode == control::Mode::kWalking && d.last_mode == control::Mode::kLowLevel) {
+  if (mode == control::Mode::kLowLevel) d.low_level_seen = true;
+  // The walk back: from the first switch to walking after the low-level mode (directly, or through standing and a
+  // primitive that returns the feet).
+  if (mode == control::Mode::kWalking && d.last_mode != control::Mode::kWalking && d.low_level_seen &&
+      !d.walking_back) {
     d.walking_back = true;
     d.back_start_x = s.loop.walk.base_position.x();
     d.back_start_y = s.loop.walk.base_position.y();

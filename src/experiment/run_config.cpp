@@ -1,5 +1,6 @@
 #include "locoman/experiment/run_config.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <stdexcept>
 
@@ -164,6 +165,16 @@ RunConfig loadRunConfig(const std::string& path) {
       if (p->has("ramp_joint_rate")) pb.ramp_joint_rate = p->positive("ramp_joint_rate");
       pb.rate = p->number("rate", 1.0);
       if (!(pb.rate >= 0.5 && pb.rate <= 2.0)) throw p->error("rate", "expected a number in [0.5, 2]");
+      if (p->has("hold_tasks")) pb.hold_tasks = p->stringList("hold_tasks");
+      if (p->has("hold_joints")) {
+        pb.hold_joints = p->stringList("hold_joints");
+        for (const std::string& j : pb.hold_joints) {
+          const auto& names = c.robot.model->jointNames();
+          if (std::find(names.begin(), names.end(), j) == names.end()) {
+            throw p->error("hold_joints", "expected joint names of the robot, got '" + j + "'");
+          }
+        }
+      }
       MapReader prims = p->map("primitives");
       for (const std::string& name : prims.keys()) pb.primitives.push_back({name, resolve(path, prims.string(name))});
       prims.finish();

@@ -158,6 +158,10 @@ struct PlaybackSettings {
   /// The trajectory's clock against the controller's (after the ramp-in): 1 plays it as optimised; 1.004 ends a 5 s
   /// motion 20 ms early (a timing error, for robustness studies); in [0.5, 2].
   double rate = 1.0;
+  /// While the operator holds an object (the low-level mode's grip, kept through standing), a primitive leaves these
+  /// tasks' targets and these joints' posture targets as they were when it began, so the hands keep the object
+  /// (e.g. return_home_left after the pick-up). Task and joint names; empty: the trajectory drives everything.
+  std::vector<std::string> hold_tasks, hold_joints;
   void validate() const;
 };
 

@@ -50,7 +50,7 @@ struct RunSummary {
   // The low-level mode.
   double max_waist_drop = 0.0;        ///< m, the largest drop of the base below its height when the mode began
   double min_torque_margin_low_level = 0.0;  ///< N m, predicted by the controller, in the low-level mode
-  double walked_back = 0.0;           ///< m, the base's travel after the last switch to walking
+  double walked_back = 0.0;           ///< m, the base's travel since the first switch to walking after the low-level mode
   [[nodiscard]] std::string text() const;  ///< the summary.txt lines (key: value)
 };
 
