@@ -22,8 +22,6 @@ mocap:                             # the operator's stream: a recording played o
 report:
   object: box                      # the scene object judged: lifted, held, hand-to-box distance
   lift_height: 0.05                # m above its start counts as lifted
-  hold_height: 0.03                # optional (m): still this high at the end counts as held (after the operator's
-                                   # stream ends the arms return home, the box squeezed between the hands)
 
 runtime:                           # include/locoman/control/runtime.hpp and settings.hpp
   start: standing

@@ -66,7 +66,9 @@ void PlaybackMode::enter(Context& ctx, const TaskReferences& current) noexcept {
     if (q_traj.rows() == ctx.q_des.size() && q_traj.cols() > 0) {
       dq = (ctx.q_des.tail(nj) - q_traj.col(0).tail(nj)).cwiseAbs().maxCoeff();
     }
-    ramp_.duration = std::isfinite(dq) ? std::max(s_.ramp_in, 1.875 * dq / s_.ramp_joint_rate) : s_.ramp_in;
+    // The same rate bound as the switches' blends (SwitchSettings::max_posture_rate) at the min-jerk's peak.
+    const double rate = ctx.settings.switching.max_posture_rate;
+    ramp_.duration = std::isfinite(dq) ? std::max(s_.ramp_in, 1.875 * dq / rate) : s_.ramp_in;
   }
   if (!players_[static_cast<std::size_t>(active_)]->start(ramp_)) active_ = -1;
   for (int side = 0; side < 2; ++side) {

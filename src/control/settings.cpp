@@ -122,7 +122,6 @@ void LowLevelSettings::validate(double controller_dt) const {
 
 void PlaybackSettings::validate() const {
   positive(ramp_in, "playback: ramp_in (s)");
-  positive(ramp_joint_rate, "playback: ramp_joint_rate (rad/s)");
   if (!(rate >= 0.5 && rate <= 2.0)) {
     throw std::invalid_argument("playback: rate must be in [0.5, 2], got " + std::to_string(rate));
   }

@@ -161,7 +161,7 @@ bool Run::tick() {
       st.max_hand_to_object = std::max(st.max_hand_to_object, s.hand_to_object);
     }
     st.lift_at_end = s.object_lift;
-    st.held_at_end = st.max_lift >= d.c.lift_height && s.object_lift >= d.c.hold_height;
+    st.held_at_end = up;
   }
   return ok;
 }

@@ -122,11 +122,6 @@ RunConfig loadRunConfig(const std::string& path) {
   if (auto rep = root.optionalMap("report")) {
     c.tracked_object = rep->string("object");
     c.lift_height = rep->number("lift_height", 0.05);
-    c.hold_height = rep->number("hold_height", c.lift_height);
-    if (!(c.hold_height > 0.0) || c.hold_height > c.lift_height) {
-      throw rep->error("hold_height", "expected a height in (0, lift_height = " + std::to_string(c.lift_height) +
-                                          "] m, got " + std::to_string(c.hold_height));
-    }
     rep->finish();
   }
 
@@ -162,7 +157,6 @@ RunConfig loadRunConfig(const std::string& path) {
     if (auto p = m.optionalMap("playback")) {
       control::PlaybackSettings pb;
       pb.ramp_in = p->positive("ramp_in");
-      if (p->has("ramp_joint_rate")) pb.ramp_joint_rate = p->positive("ramp_joint_rate");
       pb.rate = p->number("rate", 1.0);
       if (!(pb.rate >= 0.5 && pb.rate <= 2.0)) throw p->error("rate", "expected a number in [0.5, 2]");
       if (p->has("hold_tasks")) pb.hold_tasks = p->stringList("hold_tasks");

@@ -151,10 +151,9 @@ struct PrimitiveSettings {
 
 struct PlaybackSettings {
   std::vector<PrimitiveSettings> primitives;
-  double ramp_in = 0.5;  ///< s, min-jerk from the current references to the trajectory's first sample
-  /// rad/s: the ramp-in lasts longer than ramp_in when a joint would move faster than this at the min-jerk's peak
-  /// (1.875 |dq| / T): a primitive started after the low-level mode has its arms far from the trajectory's.
-  double ramp_joint_rate = 0.4;
+  /// s, min-jerk from the current references to the trajectory's first sample; longer when a joint would move faster
+  /// than SwitchSettings::max_posture_rate at the min-jerk's peak (1.875 |dq| / T), e.g. after the low-level mode
+  double ramp_in = 0.5;
   /// The trajectory's clock against the controller's (after the ramp-in): 1 plays it as optimised; 1.004 ends a 5 s
   /// motion 20 ms early (a timing error, for robustness studies); in [0.5, 2].
   double rate = 1.0;

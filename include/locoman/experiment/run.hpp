@@ -44,7 +44,7 @@ struct RunSummary {
   double max_lift = 0.0;         ///< m above its start
   bool lifted = false;           ///< max_lift >= the configuration's lift_height
   double held_time = 0.0;        ///< s it stayed at least lift_height up
-  bool held_at_end = false;      ///< lifted, and at the end still hold_height above its start
+  bool held_at_end = false;      ///< still lifted when the run ended
   double lift_at_end = 0.0;      ///< m
   double max_hand_to_object = 0.0;  ///< m, the worst grasp link's distance to its surface while it was lifted
   // The low-level mode.

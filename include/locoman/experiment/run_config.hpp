@@ -36,9 +36,6 @@ struct RunConfig {
   double duration = 0.0;               ///< s simulated
   std::string tracked_object;          ///< the scene object whose pose is logged and judged (empty: none)
   double lift_height = 0.05;           ///< m the tracked object must rise above its initial height to count lifted
-  /// m: once lifted, the object counts as held at the end while it is this far above its start (default
-  /// lift_height; lower when the arms come down with it, e.g. returning home after the operator's stream ended)
-  double hold_height = 0.05;
 };
 
 [[nodiscard]] RunConfig loadRunConfig(const std::string& path);

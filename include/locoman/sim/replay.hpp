@@ -26,7 +26,7 @@ struct ReplaySettings {
   std::string first;
   double gap = 0.5;        ///< s
   /// The run ends `hold` seconds after the measured primitive has handed back to standing (its ramp-in is longer than
-  /// ramp_in when a joint is far from the trajectory's start: PlaybackSettings::ramp_joint_rate), at the latest after
+  /// ramp_in when a joint is far from the trajectory's start: SwitchSettings::max_posture_rate), at the latest after
   /// this many seconds.
   double max_duration = 60.0;
   void validate() const;   ///< throws std::invalid_argument
