@@ -14,6 +14,15 @@ mpc:
                                   # support box of the planned footsteps (the MPC's footstep variables inside T_c),
                                   # so the tail is what the next ticks see (recursive feasibility, T-RO Prop. 5)
   beta: 1.0e4                     # footstep weight (T-RO)
+  objective: candidates           # candidates: beta ||f - f_hat||^2 to QP2's candidates (T-RO 2020) | velocity: the
+                                  # seed paper's w (v_ave - v_ref)^2 on the CoM velocity averaged over the first
+                                  # `samples` of the horizon, the footsteps free within their boxes (Humanoids 2016)
+  velocity:                       # used by objective: velocity
+    weight: 1.0e4                 # w (the seed paper's NAO value)
+    samples: 0                    # nu, the samples averaged; 0: all C of the control horizon (the seed paper's 5
+                                  # drifted sideways 0.59 m in 19 s at iCub's 0.8 s steps: the window ends before
+                                  # the footsteps act)
+    footstep_weight: 1.0e-2       # replaces beta: a regularisation towards QP2's candidates (the seed paper: none)
   max_zmp_velocity: 0.5           # m/s, for the feasibility bound on the preview (T-RO eq. 28)
   solver: active_set
   reinit_threshold: 0.02          # m, optional (0: never): when the LIP's CoM is farther than this from the

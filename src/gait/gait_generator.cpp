@@ -70,6 +70,21 @@ const char* toString(Support s) noexcept {
   return "double";
 }
 
+bool parseObjective(std::string_view text, MpcObjective& out) noexcept {
+  if (text == "candidates") {
+    out = MpcObjective::kCandidates;
+  } else if (text == "velocity") {
+    out = MpcObjective::kVelocity;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* toString(MpcObjective objective) noexcept {
+  return objective == MpcObjective::kVelocity ? "velocity" : "candidates";
+}
+
 void GaitSettings::validate() const {
   if (!(reinit_threshold >= 0.0) || !std::isfinite(reinit_threshold)) {
     throw std::invalid_argument("gait settings: reinit_threshold must be >= 0 m and finite, got " +
@@ -87,6 +102,15 @@ void GaitSettings::validate() const {
   positive(zmp_box_x, "zmp_box_x");
   positive(zmp_box_y, "zmp_box_y");
   positive(beta, "beta");
+  positive(velocity_weight, "velocity_weight");
+  positive(velocity_footstep_weight, "velocity_footstep_weight");
+  if (objective == MpcObjective::kVelocity) {
+    const long C = std::lround(control_horizon / dt);
+    if (velocity_samples < 0 || velocity_samples > C) {
+      throw std::invalid_argument("gait settings: velocity_samples must be in [0, C = " + std::to_string(C) +
+                                  "] (C = T_c / delta; 0: C), got " + std::to_string(velocity_samples));
+    }
+  }
   positive(initial_double_support, "initial_double_support");
   positive(max_zmp_velocity, "max_zmp_velocity");
   if (!(double_support_fraction > 0.0 && double_support_fraction < 1.0)) {
@@ -171,6 +195,17 @@ struct GaitGenerator::Impl {
   void setCostValues(int C, const GaitSettings& s, long k, double z0x, double z0y) noexcept;
   // Stability coefficients on the ring for tick k.
   void setStabilityValues(int C, long k, double dt) noexcept;
+  // The seed paper's velocity term (objective kVelocity): per axis v_ave = sum_a vel_r[a-1] z_{k+a} (a = 1..nu)
+  // + vel_state . (x_c, xdot_c, x_z) (the current state; its x_z term includes the -m_0 z_k / delta of the first
+  // ZMP velocity), from the exact LIP map. Two auxiliary variables hold v_ave in the heading frame (along, across),
+  // tied to the ZMP variables by two equality rows, so that the rank-one terms of the average keep the Hessian
+  // banded whatever nu is.
+  int nu = 0;
+  int vel_var = -1;  // the first auxiliary variable's index (kVelocity), after the footsteps
+  Eigen::VectorXd vel_r;
+  Eigen::Vector3d vel_state = Eigen::Vector3d::Zero();
+  qp::ConstraintTermId velocity_rows;
+  Eigen::VectorXd a_vel, b_vel;
 };
 
 void GaitGenerator::Impl::setCostValues(int C, const GaitSettings& s, long k, double z0x,
@@ -185,7 +220,12 @@ void GaitGenerator::Impl::setCostValues(int C, const GaitSettings& s, long k, do
     for (int j = 0; j + 1 < C; ++j) h[e++] = (j != newest || C == 2) ? -w : 0.0;
     if (C >= 3) h[e++] = newest != C - 1 ? -w : 0.0;
   }
-  for (int j = 0; j < 2 * F; ++j) h[e++] = 2.0 * s.beta;
+  const double wf = s.objective == MpcObjective::kVelocity ? s.velocity_footstep_weight : s.beta;
+  for (int j = 0; j < 2 * F; ++j) h[e++] = 2.0 * wf;
+  if (s.objective == MpcObjective::kVelocity) {
+    h[e++] = 2.0 * s.velocity_weight;  // the average velocity along the heading
+    h[e++] = 2.0 * s.velocity_weight;  // across it
+  }
   g.head(2 * C).setZero();
   g[oldest] = -w * z0x;
   g[C + oldest] = -w * z0y;
@@ -256,8 +296,36 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
   for (const qp::Block& blk : {fx, fy}) {
     for (const auto& e : qp::diagonalEntries(blk)) hess.push_back(e);
   }
+  const bool velocity = settings.objective == MpcObjective::kVelocity;
+  qp::Block va;
+  if (velocity) {
+    va = b.addVariables("velocity_average", 2);
+    d.vel_var = va.offset;
+    for (const auto& e : qp::diagonalEntries(va)) hess.push_back(e);
+    d.nu = settings.velocity_samples > 0 ? settings.velocity_samples : C_;
+    // v_ave = (1/nu) sum_{i=1..nu} xdot_c(i), linear in the state and the ZMP velocities u_0..u_{nu-1}
+    // (u_j = (z_{j+1} - z_j) / delta): its coefficients from the exact LIP map on unit inputs.
+    auto average = [&](LipState s0, int unit) {
+      double sum = 0.0;
+      for (int i = 0; i < d.nu; ++i) {
+        s0 = d.lip.step(s0, i == unit ? 1.0 : 0.0);
+        sum += s0.com_velocity;
+      }
+      return sum / d.nu;
+    };
+    d.vel_state = Eigen::Vector3d(average(LipState{1.0, 0.0, 0.0}, -1), average(LipState{0.0, 1.0, 0.0}, -1),
+                                  average(LipState{0.0, 0.0, 1.0}, -1));
+    Eigen::VectorXd m(d.nu + 1);
+    for (int j = 0; j < d.nu; ++j) m[j] = average(LipState{}, j);
+    m[d.nu] = 0.0;
+    // By parts: sum_j m_j (z_{j+1} - z_j) / delta = sum_{a=1..nu} (m_{a-1} - m_a) / delta z_a - m_0 z_0 / delta.
+    d.vel_r.resize(d.nu);
+    for (int a = 1; a <= d.nu; ++a) d.vel_r[a - 1] = (m[a - 1] - m[a]) / settings.dt;
+    d.vel_state[2] -= m[0] / settings.dt;
+  }
+  const int n_vars = 2 * C_ + 2 * F + (velocity ? 2 : 0);
   std::vector<int> grad;
-  for (int j = 0; j < 2 * C_ + 2 * F; ++j) grad.push_back(j);
+  for (int j = 0; j < n_vars; ++j) grad.push_back(j);
   d.cost = b.addCostTerm("zmp_velocity_and_footsteps", hess, grad);
   // ZMP rows of slot j: rows 2j (along the box) and 2j+1 (across): z_x[j], z_y[j] and the footstep
   // variables.
@@ -282,9 +350,21 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
     for (int k = 0; k < F; ++k) st.emplace_back(0, f.offset + k);  // the tail's footsteps
     d.stability_rows[axis] = b.addConstraintTerm(axis == 0 ? "stability_x" : "stability_y", 1, st);
   }
+  if (velocity) {
+    // Row r (0: along the heading, 1: across): v_r - (R(heading)' (r'z_x, r'z_y))_r = (R' c0)_r.
+    std::vector<qp::Entry> vel;
+    for (int r = 0; r < 2; ++r) {
+      for (int j = 0; j < C_; ++j) vel.emplace_back(r, zx.offset + j);
+      for (int j = 0; j < C_; ++j) vel.emplace_back(r, zy.offset + j);
+      vel.emplace_back(r, va.offset + r);
+    }
+    d.velocity_rows = b.addConstraintTerm("velocity_average", 2, vel);
+    d.a_vel = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(vel.size()));
+    d.b_vel = Eigen::VectorXd::Zero(2);
+  }
   d.mpc = b.build();
   d.h = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(hess.size()));
-  d.g = Eigen::VectorXd::Zero(2 * C_ + 2 * F);
+  d.g = Eigen::VectorXd::Zero(n_vars);
   d.a_zmp = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(zmp.size()));
   d.l_zmp = Eigen::VectorXd::Zero(2 * C_);
   d.u_zmp = Eigen::VectorXd::Zero(2 * C_);
@@ -309,6 +389,10 @@ void GaitGenerator::configure(const GaitSettings& settings, const Eigen::Vector3
                       Eigen::VectorXd::Constant(2 * C_, qp::kInf));
   d.mpc.setConstraint(d.kinematic_rows, d.a_kin, Eigen::VectorXd::Constant(2 * F, -qp::kInf),
                       Eigen::VectorXd::Constant(2 * F, qp::kInf));
+  if (velocity) {
+    for (int r = 0; r < 2; ++r) d.a_vel[r * (2 * C_ + 1) + 2 * C_] = 1.0;
+    d.mpc.setConstraint(d.velocity_rows, d.a_vel, d.b_vel, d.b_vel);
+  }
   d.solver = qp::makeSolver(settings.solver);
   qp::Settings qs;
   qs.warm_start = true;
@@ -635,13 +719,37 @@ const GaitSample& GaitGenerator::step(const CommandSchedule& commands) noexcept 
     }
   }
   d.g.setZero();
+  const double wf = s.objective == MpcObjective::kVelocity ? s.velocity_footstep_weight : s.beta;
   for (int k = 0; k < F; ++k) {
     const Eigen::Vector2d cand = d.vars[k].used ? d.vars[k].candidate : Eigen::Vector2d::Zero();
-    d.g[2 * C_ + k] = -2.0 * s.beta * cand.x();
-    d.g[2 * C_ + F + k] = -2.0 * s.beta * cand.y();
+    d.g[2 * C_ + k] = -2.0 * wf * cand.x();
+    d.g[2 * C_ + F + k] = -2.0 * wf * cand.y();
   }
   const long k_now = d.tick;
   d.setCostValues(C_, s, k_now, x_.zmp, y_.zmp);
+  if (s.objective == MpcObjective::kVelocity) {
+    // The average velocity in the heading frame (the mean yaw of the two latest footsteps), where the command is
+    // given: cost w (v_r - cmd_r)^2, rows v_r = (R' v_ave)_r.
+    const double yl = footsteps_[d.left].theta;
+    const double heading = 0.5 * (yl + wrapNear(footsteps_[d.right].theta, yl));
+    const double c = std::cos(heading), sn = std::sin(heading);
+    d.g[d.vel_var] = -2.0 * s.velocity_weight * cmd.vx;
+    d.g[d.vel_var + 1] = -2.0 * s.velocity_weight * cmd.vy;
+    const double c0x = d.vel_state.dot(Eigen::Vector3d(x_.com, x_.com_velocity, x_.zmp));
+    const double c0y = d.vel_state.dot(Eigen::Vector3d(y_.com, y_.com_velocity, y_.zmp));
+    const double rot[2][2] = {{c, sn}, {-sn, c}};  // R(heading)'
+    for (int r = 0; r < 2; ++r) {
+      const int base = r * (2 * C_ + 1);
+      d.a_vel.segment(base, 2 * C_).setZero();
+      for (int a = 1; a <= d.nu; ++a) {
+        const int p = Impl::slot(k_now + a, C_);
+        d.a_vel[base + p] = -rot[r][0] * d.vel_r[a - 1];
+        d.a_vel[base + C_ + p] = -rot[r][1] * d.vel_r[a - 1];
+      }
+      d.b_vel[r] = rot[r][0] * c0x + rot[r][1] * c0y;
+    }
+    d.mpc.setConstraint(d.velocity_rows, d.a_vel, d.b_vel, d.b_vel);
+  }
   d.mpc.beginCost();
   d.mpc.addCost(d.cost, d.h, d.g);
   // ZMP rows of sample k+i+1 (slot (k+i+1) mod C): R(theta)' (z - centre) in the box, the centre a

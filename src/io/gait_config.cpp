@@ -43,6 +43,17 @@ GaitConfig loadGaitConfig(const std::string& path) {
       throw m.error("tail", "expected truncated, periodic or anticipative, got '" + tail + "'");
     }
     s.beta = m.positive("beta");
+    const std::string objective = m.string("objective", "candidates");
+    if (!gait::parseObjective(objective, s.objective)) {
+      throw m.error("objective", "expected candidates (T-RO 2020) or velocity (Humanoids 2016), got '" + objective + "'");
+    }
+    if (auto v = m.optionalMap("velocity")) {
+      s.velocity_weight = v->positive("weight");
+      s.velocity_samples = v->integer("samples");
+      if (s.velocity_samples < 0) throw v->error("samples", "expected an integer >= 0 (0: the control horizon's C)");
+      s.velocity_footstep_weight = v->positive("footstep_weight");
+      v->finish();
+    }
     s.max_zmp_velocity = m.positive("max_zmp_velocity");
     s.solver = m.string("solver");
     s.reinit_threshold = m.number("reinit_threshold", 0.0);
@@ -167,7 +178,10 @@ std::string gaitConfigYaml(const GaitConfig& c) {
       << YAML::Key << "gravity" << YAML::Value << s.gravity << YAML::Key << "dt" << YAML::Value << s.dt << YAML::EndMap;
   out << YAML::Key << "mpc" << YAML::Value << YAML::BeginMap << YAML::Key << "control_horizon" << YAML::Value
       << s.control_horizon << YAML::Key << "tail" << YAML::Value << gait::toString(s.tail) << YAML::Key << "beta"
-      << YAML::Value << s.beta << YAML::Key << "max_zmp_velocity" << YAML::Value << s.max_zmp_velocity << YAML::Key
+      << YAML::Value << s.beta << YAML::Key << "objective" << YAML::Value << gait::toString(s.objective) << YAML::Key
+      << "velocity" << YAML::Value << YAML::BeginMap << YAML::Key << "weight" << YAML::Value << s.velocity_weight
+      << YAML::Key << "samples" << YAML::Value << s.velocity_samples << YAML::Key << "footstep_weight" << YAML::Value
+      << s.velocity_footstep_weight << YAML::EndMap << YAML::Key << "max_zmp_velocity" << YAML::Value << s.max_zmp_velocity << YAML::Key
       << "solver" << YAML::Value << s.solver << YAML::Key << "reinit_threshold" << YAML::Value << s.reinit_threshold
       << YAML::EndMap;
   out << YAML::Key << "zmp_box" << YAML::Value << YAML::BeginMap << YAML::Key << "x" << YAML::Value << s.zmp_box_x

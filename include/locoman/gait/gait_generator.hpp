@@ -30,6 +30,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "locoman/gait/footstep_planner.hpp"
@@ -41,6 +42,17 @@
 
 namespace locoman::gait {
 
+/// \brief The IS-MPC objective's footstep part.
+/// - kCandidates (T-RO 2020): beta ||f - f_hat||^2, the footsteps pulled to QP2's candidates.
+/// - kVelocity (the seed paper, Scianca et al., Humanoids 2016, Sect. V): w (v_ave - v_ref)^2 per axis, v_ave the
+///   LIP's CoM velocity averaged over the first nu samples of the horizon, v_ref the command in the world frame
+///   (rotated by the robot's heading, the mean yaw of the two latest footsteps); the footsteps are free within the
+///   kinematic box and the ZMP rows, held to the candidates only by a small regularisation (the seed paper has
+///   none; the active-set solver needs a positive definite Hessian).
+enum class MpcObjective { kCandidates, kVelocity };
+[[nodiscard]] bool parseObjective(std::string_view text, MpcObjective& out) noexcept;
+[[nodiscard]] const char* toString(MpcObjective objective) noexcept;
+
 struct GaitSettings {
   double com_height = 0.53;                 ///< h, m
   double gravity = 9.81;                    ///< m/s^2
@@ -49,7 +61,14 @@ struct GaitSettings {
   Tail tail = Tail::kAnticipative;
   double zmp_box_x = 0.06;                  ///< d_z,x, m, centred on the sole frame
   double zmp_box_y = 0.04;                  ///< d_z,y, m
-  double beta = 1e4;                        ///< weight of the footstep term
+  double beta = 1e4;                        ///< weight of the footstep term (objective kCandidates)
+  MpcObjective objective = MpcObjective::kCandidates;
+  double velocity_weight = 1e4;             ///< w, s^2/m^2 (kVelocity; the seed paper's NAO value)
+  /// nu, the samples averaged (kVelocity), <= C; 0: C, the whole control horizon. The seed paper averages the first
+  /// 5 (NAO, 0.3 s steps); at iCub's 0.8 s steps that window ends before the footsteps act, and the robot drifted
+  /// sideways by 0.59 m in 19 s of straight walking with 44 failed solves (docs/walking_envelope.md).
+  int velocity_samples = 0;
+  double velocity_footstep_weight = 1e-2;   ///< the footstep term's weight under kVelocity (replaces beta)
   double double_support_fraction = 0.4;     ///< T_ds / T_s
   double initial_double_support = 1.0;      ///< s, the first double support when starting to walk
   double swing_apex = 0.025;                ///< m

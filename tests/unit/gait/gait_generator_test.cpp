@@ -183,12 +183,149 @@ TEST(GaitGenerator, MpcQpAgreesWithIpopt) {
 // Recursive feasibility (T-RO Prop. 5): anticipative tail, T_p above the bound, 10 minutes of random command
 // changes within the robot's capacity (and a second script with a longer preview): not one infeasible QP, and the
 // CoM stays bounded with respect to the ZMP.
-void randomCommands(unsigned seed, double preview, double duration) {
+GaitSettings velocityObjective() {
+  GaitSettings s;
+  s.objective = MpcObjective::kVelocity;
+  return s;
+}
+
+// The seed paper's objective (Humanoids 2016, Sect. V) as the generator assembles it on the ring of ZMP positions:
+// for ZMP trajectories drawn at random (footsteps at zero), 1/2 x'Px + q'x must equal, up to a constant, the sum of
+// the squared ZMP velocities plus w (v_ave - v_ref)^2 per axis, v_ave the CoM velocity averaged over the first nu
+// samples of the exact LIP simulated sample by sample from the generator's state (Lip::step, not the QP's
+// coefficients), v_ref the command rotated by the heading (the mean yaw of the two latest footsteps, read from the
+// generator's footstep list), on a walk that turns.
+void checkVelocityObjective(int samples) {
+  GaitSettings s = velocityObjective();
+  s.velocity_samples = samples;
+  GaitGenerator gen;
+  gen.configure(s, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0));
+  const CommandSchedule cmd({{0.0, 0.12, 0.02, 0.15}});
+  const int C = gen.controlSamples();
+  const Lip lip(s.com_height, s.gravity, s.dt);
+  const int nu = samples > 0 ? samples : C;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal(0.0, 0.05);
+  int checked = 0;
+  for (int k = 0; k < 800; ++k) {
+    const LipState st[2] = {gen.stateX(), gen.stateY()};
+    double heading = 0.0;
+    {
+      const auto& fs = gen.footsteps();
+      int last_left = -1, last_right = -1;
+      for (int j = 0; j < static_cast<int>(fs.size()); ++j) (fs[j].side == Side::kLeft ? last_left : last_right) = j;
+      const double yl = fs[last_left].theta;
+      double yr = fs[last_right].theta;
+      while (yr - yl > M_PI) yr -= 2.0 * M_PI;
+      while (yr - yl < -M_PI) yr += 2.0 * M_PI;
+      heading = 0.5 * (yl + yr);
+    }
+    (void)gen.step(cmd);
+    if (k < 150 || k % 90 != 0) continue;  // walking, at several phases of the steps
+    const Eigen::Vector2d v_ref = Eigen::Rotation2Dd(heading) * Eigen::Vector2d(0.12, 0.02);
+    const qp::Problem& p = gen.lastProblem();
+    const Eigen::MatrixXd P = Eigen::MatrixXd(p.P).selfadjointView<Eigen::Upper>();
+    auto qpCost = [&](const Eigen::VectorXd& x) { return 0.5 * x.dot(P * x) + p.q.dot(x); };
+    auto paperCost = [&](const Eigen::VectorXd& x) {
+      double J = 0.0;
+      for (int a = 0; a < 2; ++a) {
+        LipState lst = st[a];
+        double z_prev = st[a].zmp, v_sum = 0.0;
+        for (int i = 1; i <= C; ++i) {
+          const double z = x[a * C + (k + i) % C];  // sample k+i in slot (k+i) mod C
+          const double u = (z - z_prev) / s.dt;
+          J += u * u;
+          if (i <= nu) {
+            lst = lip.step(lst, u);
+            v_sum += lst.com_velocity;
+          }
+          z_prev = z;
+        }
+        const double e = v_sum / nu - v_ref[a];
+        J += s.velocity_weight * e * e;
+      }
+      return J;
+    };
+    // The two auxiliary variables (the last ones) hold the average velocity: they follow from the last two
+    // (equality) rows.
+    const Eigen::MatrixXd A = Eigen::MatrixXd(p.A);
+    ASSERT_EQ(p.l[p.m - 1], p.u[p.m - 1]);
+    auto complete = [&](Eigen::VectorXd x) {
+      for (int r = 0; r < 2; ++r) {
+        const int row = p.m - 2 + r;
+        EXPECT_EQ(A(row, p.n - 2 + r), 1.0);
+        x[p.n - 2 + r] = 0.0;
+        x[p.n - 2 + r] = p.l[row] - A.row(row).dot(x);
+      }
+      return x;
+    };
+    const Eigen::VectorXd x0 = complete(Eigen::VectorXd::Zero(p.n));
+    const double offset = qpCost(x0) - paperCost(x0);
+    for (int trial = 0; trial < 3; ++trial) {
+      Eigen::VectorXd x = Eigen::VectorXd::Zero(p.n);
+      for (int j = 0; j < 2 * C; ++j) x[j] = normal(rng);
+      x = complete(x);
+      EXPECT_NEAR(qpCost(x) - paperCost(x), offset, 1e-7 * std::max(1.0, std::abs(paperCost(x)))) << "tick " << k;
+    }
+    // The footstep term is the regularisation: P's footstep diagonal is 2 x its weight.
+    EXPECT_NEAR(P(2 * C, 2 * C), 2.0 * s.velocity_footstep_weight, 1e-12);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 7);
+}
+
+TEST(GaitGenerator, VelocityObjectiveIsTheSeedPapersCostOnTheSimulatedLip) {
+  checkVelocityObjective(0);  // the whole control horizon (the default)
+  checkVelocityObjective(7);  // a window shorter than a step
+}
+
+// Walking with the seed paper's objective: the CoM tracks the commanded velocity through the velocity term (the
+// footsteps follow), the ZMP stays in its boxes and the footsteps in theirs (re-checked from the outputs), the
+// robot stops on a zero command. Control case: with the velocity term's weight at 1e-6 the same command is not
+// tracked (the footsteps' regularisation alone does not make the robot walk at speed).
+TEST(GaitGenerator, VelocityObjectiveWalksAtTheCommandedVelocity) {
+  const GaitSettings s = velocityObjective();
+  const CommandSchedule cmd({{0.0, 0.15, 0.0, 0.0}, {20.0, 0.0, 0.0, 0.0}});
+  const GaitRun r = simulate(cmd, 26.0, s);
+  checkZmpAndFootsteps(r, s, "velocity objective, straight");
+  const auto at = [&](const GaitRun& run, double t) { return run.samples[static_cast<size_t>(std::lround(t / s.dt)) - 1]; };
+  const double v = (at(r, 19.0).com.x() - at(r, 5.0).com.x()) / 14.0;
+  EXPECT_NEAR(v, 0.15, 0.015);
+  EXPECT_LT(r.samples.back().com_velocity.norm(), 1e-3);
+  EXPECT_EQ(r.samples.back().support, Support::kDouble);
+  checkZmpAndFootsteps(simulate(CommandSchedule({{0.0, 0.0, 0.05, 0.0}}), 20.0, s), s, "velocity objective, lateral");
+  const GaitRun turn = simulate(CommandSchedule({{0.0, 0.0, 0.0, 0.3}}), 20.0, s);
+  checkZmpAndFootsteps(turn, s, "velocity objective, turn");
+  EXPECT_GT(std::abs(turn.footsteps.back().theta), 1.0);
+
+  GaitSettings weak = s;
+  weak.velocity_weight = 1e-6;
+  const GaitRun c = simulate(cmd, 26.0, weak);
+  const double v_weak = (at(c, 19.0).com.x() - at(c, 5.0).com.x()) / 14.0;
+  EXPECT_LT(v_weak, 0.5 * 0.15) << "control case: without the velocity term the command must not be tracked";
+}
+
+TEST(GaitGenerator, VelocityObjectiveSettingsAreValidated) {
+  GaitSettings s = velocityObjective();
+  s.velocity_samples = -1;
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+  s.velocity_samples = 101;  // C = 100
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+  s.velocity_samples = 100;
+  EXPECT_NO_THROW(s.validate());
+  s.velocity_weight = -1.0;
+  EXPECT_THROW(s.validate(), std::invalid_argument);
+  MpcObjective o = MpcObjective::kCandidates;
+  EXPECT_TRUE(parseObjective("velocity", o));
+  EXPECT_EQ(o, MpcObjective::kVelocity);
+  EXPECT_FALSE(parseObjective("Velocity", o));
+}
+
+void randomCommands(unsigned seed, double preview, double duration, GaitSettings s = GaitSettings{}) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> vx(-0.1, 0.2), vy(-0.012, 0.012), w(-0.15, 0.15);
   std::vector<VelocityCommand> cmds;
   for (double t = 0.0; t < duration; t += 5.0) cmds.push_back({t, vx(rng), vy(rng), w(rng)});
-  GaitSettings s;
   s.footsteps.preview = preview;
   ASSERT_GE(s.footsteps.preview, s.previewBound());
   GaitGenerator gen;
@@ -213,6 +350,10 @@ void randomCommands(unsigned seed, double preview, double duration) {
 TEST(GaitGenerator, TenMinutesOfRandomCommandsStayFeasible) { randomCommands(2026, 1.5, 600.0); }
 
 TEST(GaitGenerator, RandomCommandsWithALongerPreviewStayFeasible) { randomCommands(7, 2.5, 150.0); }
+
+TEST(GaitGenerator, RandomCommandsStayFeasibleWithTheVelocityObjective) {
+  randomCommands(11, 1.5, 150.0, velocityObjective());
+}
 
 TEST(GaitGenerator, PreviewSatisfiesTheFeasibilityBound) {
   const GaitSettings s;
@@ -274,13 +415,15 @@ TEST(GaitGenerator, ReinitialisesTheLipFromTheMeasuredComBeyondTheThreshold) {
 
 TEST(GaitGenerator, StepAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP();
-  GaitGenerator gen;
-  gen.configure(GaitSettings{}, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0));
-  const CommandSchedule cmd({{0.0, 0.15, 0.02, 0.1}});
-  for (int k = 0; k < 300; ++k) (void)gen.step(cmd);
-  testing::ScopedAllocationCount count;
-  for (int k = 0; k < 300; ++k) (void)gen.step(cmd);
-  EXPECT_EQ(count.count(), 0u);
+  for (const GaitSettings& s : {GaitSettings{}, velocityObjective()}) {
+    GaitGenerator gen;
+    gen.configure(s, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0));
+    const CommandSchedule cmd({{0.0, 0.15, 0.02, 0.1}});
+    for (int k = 0; k < 300; ++k) (void)gen.step(cmd);
+    testing::ScopedAllocationCount count;
+    for (int k = 0; k < 300; ++k) (void)gen.step(cmd);
+    EXPECT_EQ(count.count(), 0u) << toString(s.objective);
+  }
 }
 
 }  // namespace
