@@ -76,6 +76,12 @@ pid_t spawn(const PreparedCase& c) {
     if (getppid() != parent) _exit(127);
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
+    sigset_t runner_blocked;  // the local runner blocks these to wait for them (sigtimedwait): not the job's
+    sigemptyset(&runner_blocked);
+    sigaddset(&runner_blocked, SIGCHLD);
+    sigaddset(&runner_blocked, SIGINT);
+    sigaddset(&runner_blocked, SIGTERM);
+    sigprocmask(SIG_UNBLOCK, &runner_blocked, nullptr);
     setpgid(0, 0);  // a terminal's Ctrl-C reaches the runner only; it stops the cases itself
     if (chdir(c.dir.c_str()) != 0) _exit(127);
     const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -170,11 +176,63 @@ std::vector<const PreparedCase*> pendingCases(const std::vector<PreparedCase>& c
   return todo;
 }
 
-std::string caseLine(const PreparedCase& c, int exit_code, double wall) {
+std::string caseLine(const PreparedCase& c, int exit_code, double wall, bool timed_out = false) {
   char b[160];
-  std::snprintf(b, sizeof b, "case %04d %s (exit %d) %.2f s", c.c.index, exit_code == 0 ? "ok" : "FAILED", exit_code, wall);
+  std::snprintf(b, sizeof b, "case %04d %s (exit %d%s) %.2f s", c.c.index, exit_code == 0 ? "ok" : "FAILED", exit_code,
+                timed_out ? ", killed at the timeout" : "", wall);
   return b;
 }
+
+/// Appends the runner's note to a case killed at its timeout (its stderr.log: `sweep status` shows it).
+void noteTimeout(const PreparedCase& c, double timeout_s) {
+  std::ofstream(c.dir + "/stderr.log", std::ios::app) << "locoman sweep: killed after the timeout of " << timeout_s << " s\n";
+}
+
+/// Kills a case's process and its process group (the child made itself a group leader; before it did, the pid).
+void killCase(pid_t pid) {
+  kill(-pid, SIGKILL);
+  kill(pid, SIGKILL);
+}
+
+/// Blocks SIGCHLD, SIGINT and SIGTERM for the local runner's loop, which waits for them with sigtimedwait: a child's
+/// end, an interruption and a case's deadline are then seen without a race between checking and waiting (a signal
+/// that comes in between stays pending). SIGCHLD's disposition is made the default (SIG_IGN would reap the children
+/// before waitpid could). The children unblock them (spawn). Restores the mask and disposition when done.
+class BlockedSignals {
+ public:
+  BlockedSignals() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGCHLD);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    struct sigaction sa {};
+    sa.sa_handler = SIG_DFL;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGCHLD, &sa, &old_chld_);
+    sigprocmask(SIG_BLOCK, &set_, &old_mask_);
+  }
+  ~BlockedSignals() {
+    sigprocmask(SIG_SETMASK, &old_mask_, nullptr);  // a pending SIGINT now reaches SignalGuard's handler
+    sigaction(SIGCHLD, &old_chld_, nullptr);
+  }
+  BlockedSignals(const BlockedSignals&) = delete;
+  BlockedSignals& operator=(const BlockedSignals&) = delete;
+  /// Waits for a child's end or an interruption (sets g_stop), at most `timeout_s` (< 0: no limit).
+  void wait(double timeout_s) const {
+    timespec ts{};
+    if (timeout_s >= 0) {
+      ts.tv_sec = static_cast<time_t>(timeout_s);
+      ts.tv_nsec = static_cast<long>((timeout_s - static_cast<double>(ts.tv_sec)) * 1e9);
+    }
+    const int sig = sigtimedwait(&set_, nullptr, timeout_s >= 0 ? &ts : nullptr);
+    if (sig == SIGINT || sig == SIGTERM) g_stop = 1;
+  }
+
+ private:
+  sigset_t set_{};
+  sigset_t old_mask_{};
+  struct sigaction old_chld_ {};
+};
 
 }  // namespace
 
@@ -188,7 +246,7 @@ int runCaseBlocking(const PreparedCase& c, double timeout_s) {
     if (r == pid) break;
     if (r < 0 && errno != EINTR) throw Error(std::string("waitpid failed: ") + std::strerror(errno));
     if (timeout_s > 0 && std::chrono::duration<double>(Clock::now() - t0).count() > timeout_s && !timed_out) {
-      kill(pid, SIGKILL);
+      killCase(pid);
       timed_out = true;
     }
     if (timeout_s > 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -198,7 +256,7 @@ int runCaseBlocking(const PreparedCase& c, double timeout_s) {
   st.exit_code = exitCodeOf(wstatus);
   st.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
   st.host = hostName();
-  if (timed_out) std::ofstream(c.dir + "/stderr.log", std::ios::app) << "locoman sweep: killed after the timeout of " << timeout_s << " s\n";
+  if (timed_out) noteTimeout(c, timeout_s);
   writeStatus(c.dir, st);
   return st.exit_code;
 }
@@ -213,9 +271,11 @@ RunResult runLocal(const SweepSpec& spec, const std::vector<PreparedCase>& cases
     pid_t pid;
     const PreparedCase* c;
     Clock::time_point start;
+    bool timed_out = false;  ///< killed at spec.timeout_s
   };
   std::vector<Running> running;
   SignalGuard guard;
+  const BlockedSignals waiter;
   const int total = done_ok + done_failed + static_cast<int>(todo.size());
   Progress progress(total, done_ok + done_failed, o.progress);
   std::size_t next = 0;
@@ -227,8 +287,28 @@ RunResult runLocal(const SweepSpec& spec, const std::vector<PreparedCase>& cases
       ++res.started;
     }
     int wstatus = 0;
-    const pid_t pid = waitpid(-1, &wstatus, 0);  // SIGINT interrupts it (no SA_RESTART)
-    if (pid <= 0) continue;
+    const pid_t pid = waitpid(-1, &wstatus, WNOHANG);
+    if (pid < 0) throw Error(std::string("waitpid failed: ") + std::strerror(errno));
+    if (pid == 0) {
+      // None has ended: kill the cases over their timeout, then wait for a child's end (SIGCHLD), an interruption
+      // or the next case's deadline, whichever comes first.
+      double wait_s = -1.0;
+      if (spec.timeout_s > 0) {
+        const auto now = Clock::now();
+        for (Running& r : running) {
+          if (r.timed_out) continue;
+          const double left = spec.timeout_s - std::chrono::duration<double>(now - r.start).count();
+          if (left <= 0) {
+            killCase(r.pid);
+            r.timed_out = true;
+          } else if (wait_s < 0 || left < wait_s) {
+            wait_s = left;
+          }
+        }
+      }
+      waiter.wait(wait_s);
+      continue;
+    }
     const auto it = std::find_if(running.begin(), running.end(), [&](const Running& r) { return r.pid == pid; });
     if (it == running.end()) continue;
     CaseStatus st;
@@ -236,13 +316,14 @@ RunResult runLocal(const SweepSpec& spec, const std::vector<PreparedCase>& cases
     st.exit_code = exitCodeOf(wstatus);
     st.wall_time_s = std::chrono::duration<double>(Clock::now() - it->start).count();
     st.host = hostName();
-    if (g_stop != 0 && WIFSIGNALED(wstatus)) {
+    if (g_stop != 0 && WIFSIGNALED(wstatus) && !it->timed_out) {
       // Killed by the interruption: it stays unfinished.
     } else {
+      if (it->timed_out) noteTimeout(*it->c, spec.timeout_s);
       writeStatus(it->c->dir, st);
       (st.ok() ? done_ok : done_failed)++;
     }
-    const std::string line = caseLine(*it->c, st.exit_code, st.wall_time_s);
+    const std::string line = caseLine(*it->c, st.exit_code, st.wall_time_s, it->timed_out);
     running.erase(it);
     progress.update(done_ok + done_failed, done_failed, static_cast<int>(running.size()), line);
   }

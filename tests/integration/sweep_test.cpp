@@ -5,11 +5,13 @@
 // and bad specifications are errors with sweep.yaml's line before any case runs.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -268,6 +270,56 @@ TEST_F(SweepTest, AFailingCaseIsReportedWithItsLog) {
   const Result again = sweep("run --retry-failed --no-progress");
   EXPECT_EQ(again.code, 1);
   EXPECT_NE(again.out.find("ran 1, skipped 1"), std::string::npos) << again.out;
+}
+
+// The case timeout (`timeout:` in sweep.yaml). Case 1 reads its commands from a FIFO that nobody writes to, so it
+// blocks in open() on any host, however fast; the other two are 2 s gaits (0.1-0.3 s each here, far under the
+// 5 s timeout on a 4x slower, loaded host). The blocked case is killed at the timeout and fails with SIGKILL's
+// status and the runner's note in its log; the others run to their end, ok, with their metrics; the same holds
+// for the path a Slurm task takes (`sweep task`, runCaseBlocking).
+TEST_F(SweepTest, ACaseOverTheTimeoutIsKilledAndFailsTheOthersAreUnaffected) {
+  ASSERT_EQ(mkfifo((root_ / "blocked.csv").c_str(), 0644), 0) << std::strerror(errno);
+  std::ofstream(root_ / "commands2.csv") << "t,vx,vy,omega\n0,0.05,0,0\n";
+  writeSpec("schema_version: 1\njob: gait\nconfig: " + base() + "\nflags: {duration: 2}\n"
+            "parameters:\n  - flag: commands\n    values: [../commands.csv, ../blocked.csv, ../commands2.csv]\n"
+            "metrics: [footsteps, qp_failures]\ntimeout: 5\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Result r = sweep("run --jobs 2");  // not a terminal: a progress line per finished case
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_GE(wall, 5.0);  // the runner waited for the deadline (and returned: the case did not block it)
+  EXPECT_NE(r.out.find("2 ok, 1 failed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("case 0001 FAILED (exit 137, killed at the timeout)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("killed after the timeout of 5 s"), std::string::npos) << r.out;  // status shows the log
+  const auto rows = readCsv(root_ / "out/results.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows.at(1).at("status"), "failed");
+  EXPECT_EQ(rows.at(1).at("exit_code"), std::to_string(128 + SIGKILL));
+  EXPECT_GE(std::stod(rows.at(1).at("wall_time_s")), 5.0);
+  EXPECT_EQ(rows.at(1).at("footsteps"), "");  // it never wrote a summary
+  std::set<std::string> footsteps;
+  for (const int i : {0, 2}) {
+    SCOPED_TRACE("case " + std::to_string(i));
+    EXPECT_EQ(rows.at(i).at("status"), "ok");
+    EXPECT_EQ(rows.at(i).at("exit_code"), "0");
+    EXPECT_LT(std::stod(rows.at(i).at("wall_time_s")), 5.0);
+    EXPECT_FALSE(rows.at(i).at("footsteps").empty());
+    EXPECT_EQ(rows.at(i).at("qp_failures"), "0");
+    EXPECT_EQ(readFile(root_ / "out" / rows.at(i).at("dir") / "stderr.log").find("timeout"), std::string::npos);
+    footsteps.insert(readFile(root_ / "out" / rows.at(i).at("dir") / "footsteps.csv"));
+  }
+  EXPECT_EQ(footsteps.size(), 2u);  // two different walks, both complete
+  // A killed case is finished (failed): the next run skips it.
+  const Result again = sweep("run --no-progress");
+  EXPECT_EQ(again.code, 1);
+  EXPECT_NE(again.out.find("ran 0, skipped 3"), std::string::npos) << again.out;
+  // The Slurm task's path: the same case run by `sweep task` is killed at the same timeout.
+  const fs::path blocked = root_ / "out" / rows.at(1).at("dir");
+  const Result task = sh(kCli + " sweep task --case " + blocked.string());
+  EXPECT_EQ(task.code, 1) << task.out;
+  EXPECT_NE(task.out.find("exit 137"), std::string::npos) << task.out;
+  EXPECT_NE(readFile(blocked / "status.txt").find("exit_code 137"), std::string::npos);
+  EXPECT_NE(readFile(blocked / "stderr.log").find("killed after the timeout of 5 s"), std::string::npos);
 }
 
 struct BadSpec {
