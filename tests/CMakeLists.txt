@@ -168,7 +168,7 @@ locoman_add_test(fault_test integration SOURCES integration/fault_test.cpp
                  LIBS locoman::sim locoman::io locoman::experiment locoman::mocap)
 
 # ---- sweep (issue 17): the local runner end to end on tiny gait sweeps; the Slurm backend on a real one-node Slurm ----
-locoman_add_test(sweep_test integration SOURCES integration/sweep_test.cpp LIBS locoman::sweep)
+locoman_add_test(sweep_test integration SOURCES integration/sweep_test.cpp LIBS locoman::sweep yaml-cpp)
 target_compile_definitions(sweep_test PRIVATE LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(sweep_test locoman)
 add_test(NAME sweep.slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/sweep_slurm_test.sh $<TARGET_FILE:locoman>

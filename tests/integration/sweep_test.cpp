@@ -20,6 +20,8 @@
 #include <sstream>
 #include <thread>
 
+#include <yaml-cpp/yaml.h>
+
 #include "locoman/sweep/spec.hpp"
 #include "test_paths.hpp"
 
@@ -383,6 +385,79 @@ TEST_F(SweepTest, ShippedSweepsAndEveryJobPrepare) {
     EXPECT_EQ(r.code, 0) << job << ": " << r.out;
     EXPECT_NE(readFile(root_ / "out/cases/0001/command.txt").find(job == "optimise" ? "--no-plot" : "input.yaml"), std::string::npos);
     fs::remove_all(root_ / "out");
+  }
+}
+
+// Flattens a YAML document into dotted keys (maps and sequences alike), independently of the sweep's own reader.
+void flatten(const YAML::Node& n, const std::string& prefix, std::set<std::string>& keys) {
+  if (n.IsMap()) {
+    for (const auto& kv : n) flatten(kv.second, (prefix.empty() ? "" : prefix + ".") + kv.first.as<std::string>(), keys);
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) flatten(n[i], prefix + "." + std::to_string(i), keys);
+  } else {
+    keys.insert(prefix);
+  }
+}
+
+// The metric lists of `sim walk`, `sim retarget`, `run` and `optimise` (src/sweep/jobs.cpp) against the summaries of
+// real runs of those jobs (1 s closed loops, a 21-knot foot spread without its checker, which a grid this coarse fails), through a sweep asking for every listed metric:
+// each metric the list says is always reported has a value in results.csv, and each key the real summary has is
+// in the list (always or sometimes). Not listed on purpose: the run's `switch:` lines (a log of the switches) and
+// optimise's provenance (motion, command, commit, file hashes, solver options, libraries, seat box).
+TEST_F(SweepTest, TheJobsMetricListsMatchTheirRealSummaries) {
+  struct JobCase {
+    std::string job, config, flags, parameter;
+    std::set<std::string> not_metrics;  // prefixes of keys the list leaves out on purpose
+  };
+  const std::string fs_spec = (root_ / "foot_spread.yaml").string();
+  {  // the shipped foot spread at a 0.2 s knot interval (21 knots instead of 101)
+    std::string text = readFile(sourcePath("problems/icub/motions/foot_spread_left.yaml"));
+    text = std::regex_replace(text, std::regex("\nknot_interval: 0.04"), "\nknot_interval: 0.2");
+    text = std::regex_replace(text, std::regex("\nrobot: ../robot.yaml"), "\nrobot: " + sourcePath("problems/icub/robot.yaml"));
+    std::ofstream(fs_spec) << text;
+  }
+  const std::vector<JobCase> jobs = {
+      {"sim walk", sourcePath("problems/icub/walk.yaml"),
+       "{commands: " + sourcePath("problems/icub/commands/straight.csv") + "}", "  - flag: duration\n    values: [1]\n", {}},
+      {"sim retarget", sourcePath("problems/icub/retarget.yaml"),
+       "{recording: " + sourcePath("data/xsens_recordings/N-squat") + "}", "  - flag: duration\n    values: [1]\n", {}},
+      {"run", sourcePath("problems/icub/pick_box.yaml"), "{}", "  - key: duration\n    values: [1]\n", {"switch"}},
+      {"optimise", fs_spec, "{no-check: true}", "  - key: spread_distance\n    values: [0.06]\n",
+       {"schema_version", "motion", "kind", "command", "commit", "generated_utc", "spec.", "robot.", "urdf.",
+        "home_posture.", "solver.", "explanation", "libraries.", "seat_box"}},
+  };
+  for (const JobCase& j : jobs) {
+    SCOPED_TRACE(j.job);
+    const auto& info = locoman::sweep::jobInfo(j.job);
+    std::string metrics;
+    for (const auto& m : info.metrics) metrics += (metrics.empty() ? "" : ", ") + m;
+    for (const auto& m : info.optional_metrics) metrics += ", " + m;
+    fs::remove_all(root_ / "out");
+    writeSpec("schema_version: 1\njob: " + j.job + "\nconfig: " + j.config + "\nflags: " + j.flags + "\nparameters:\n" +
+              j.parameter + "metrics: [" + metrics + "]\n");
+    const Result r = sweep("run --no-progress");
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto rows = readCsv(root_ / "out/results.csv");
+    ASSERT_EQ(rows.size(), 1u);
+    for (const auto& m : info.metrics) EXPECT_FALSE(rows[0].at(m).empty()) << "listed but not reported: " << m;
+    const fs::path dir = root_ / "out" / rows[0].at("dir");
+    std::set<std::string> real;
+    if (j.job == "optimise") {
+      flatten(YAML::LoadFile((dir / "meta.yaml").string()), "", real);
+    } else {
+      for (const auto& [k, v] : locoman::sweep::parseSummary(readFile(dir / "summary.txt"))) real.insert(k);
+    }
+    std::set<std::string> listed(info.metrics.begin(), info.metrics.end());
+    listed.insert(info.optional_metrics.begin(), info.optional_metrics.end());
+    int checked = 0;
+    for (const auto& k : real) {
+      bool skip = false;
+      for (const auto& p : j.not_metrics) skip |= k == p || (p.back() == '.' && k.rfind(p, 0) == 0);
+      if (skip) continue;
+      ++checked;
+      EXPECT_TRUE(listed.count(k) == 1) << "reported but not listed: " << k;
+    }
+    EXPECT_GE(checked, static_cast<int>(info.metrics.size()));
   }
 }
 
