@@ -87,3 +87,13 @@ target_include_directories(estimation_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${
 target_link_libraries(estimation_bench PRIVATE locoman::estimation locoman::io locoman::model dart benchmark::benchmark)
 target_compile_definitions(estimation_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 locoman_set_warnings(estimation_bench)
+
+# The sweep runner's overhead per case against spawning the same command lines directly (posix_spawn + waitpid).
+add_executable(sweep_bench sweep_bench.cpp)
+target_include_directories(sweep_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sweep_bench PRIVATE locoman::sweep benchmark::benchmark)
+target_compile_definitions(sweep_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               LOCOMAN_BINARY_DIR="${PROJECT_BINARY_DIR}"
+                                               LOCOMAN_CLI="$<TARGET_FILE:locoman>")
+add_dependencies(sweep_bench locoman)
+locoman_set_warnings(sweep_bench)
