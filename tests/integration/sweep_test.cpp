@@ -5,11 +5,13 @@
 // and bad specifications are errors with sweep.yaml's line before any case runs.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -17,6 +19,8 @@
 #include <set>
 #include <sstream>
 #include <thread>
+
+#include <yaml-cpp/yaml.h>
 
 #include "locoman/sweep/spec.hpp"
 #include "test_paths.hpp"
@@ -270,6 +274,56 @@ TEST_F(SweepTest, AFailingCaseIsReportedWithItsLog) {
   EXPECT_NE(again.out.find("ran 1, skipped 1"), std::string::npos) << again.out;
 }
 
+// The case timeout (`timeout:` in sweep.yaml). Case 1 reads its commands from a FIFO that nobody writes to, so it
+// blocks in open() on any host, however fast; the other two are 2 s gaits (0.1-0.3 s each here, far under the
+// 5 s timeout on a 4x slower, loaded host). The blocked case is killed at the timeout and fails with SIGKILL's
+// status and the runner's note in its log; the others run to their end, ok, with their metrics; the same holds
+// for the path a Slurm task takes (`sweep task`, runCaseBlocking).
+TEST_F(SweepTest, ACaseOverTheTimeoutIsKilledAndFailsTheOthersAreUnaffected) {
+  ASSERT_EQ(mkfifo((root_ / "blocked.csv").c_str(), 0644), 0) << std::strerror(errno);
+  std::ofstream(root_ / "commands2.csv") << "t,vx,vy,omega\n0,0.05,0,0\n";
+  writeSpec("schema_version: 1\njob: gait\nconfig: " + base() + "\nflags: {duration: 2}\n"
+            "parameters:\n  - flag: commands\n    values: [../commands.csv, ../blocked.csv, ../commands2.csv]\n"
+            "metrics: [footsteps, qp_failures]\ntimeout: 5\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Result r = sweep("run --jobs 2");  // not a terminal: a progress line per finished case
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_GE(wall, 5.0);  // the runner waited for the deadline (and returned: the case did not block it)
+  EXPECT_NE(r.out.find("2 ok, 1 failed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("case 0001 FAILED (exit 137, killed at the timeout)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("killed after the timeout of 5 s"), std::string::npos) << r.out;  // status shows the log
+  const auto rows = readCsv(root_ / "out/results.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows.at(1).at("status"), "failed");
+  EXPECT_EQ(rows.at(1).at("exit_code"), std::to_string(128 + SIGKILL));
+  EXPECT_GE(std::stod(rows.at(1).at("wall_time_s")), 5.0);
+  EXPECT_EQ(rows.at(1).at("footsteps"), "");  // it never wrote a summary
+  std::set<std::string> footsteps;
+  for (const int i : {0, 2}) {
+    SCOPED_TRACE("case " + std::to_string(i));
+    EXPECT_EQ(rows.at(i).at("status"), "ok");
+    EXPECT_EQ(rows.at(i).at("exit_code"), "0");
+    EXPECT_LT(std::stod(rows.at(i).at("wall_time_s")), 5.0);
+    EXPECT_FALSE(rows.at(i).at("footsteps").empty());
+    EXPECT_EQ(rows.at(i).at("qp_failures"), "0");
+    EXPECT_EQ(readFile(root_ / "out" / rows.at(i).at("dir") / "stderr.log").find("timeout"), std::string::npos);
+    footsteps.insert(readFile(root_ / "out" / rows.at(i).at("dir") / "footsteps.csv"));
+  }
+  EXPECT_EQ(footsteps.size(), 2u);  // two different walks, both complete
+  // A killed case is finished (failed): the next run skips it.
+  const Result again = sweep("run --no-progress");
+  EXPECT_EQ(again.code, 1);
+  EXPECT_NE(again.out.find("ran 0, skipped 3"), std::string::npos) << again.out;
+  // The Slurm task's path: the same case run by `sweep task` is killed at the same timeout.
+  const fs::path blocked = root_ / "out" / rows.at(1).at("dir");
+  const Result task = sh(kCli + " sweep task --case " + blocked.string());
+  EXPECT_EQ(task.code, 1) << task.out;
+  EXPECT_NE(task.out.find("exit 137"), std::string::npos) << task.out;
+  EXPECT_NE(readFile(blocked / "status.txt").find("exit_code 137"), std::string::npos);
+  EXPECT_NE(readFile(blocked / "stderr.log").find("killed after the timeout of 5 s"), std::string::npos);
+}
+
 struct BadSpec {
   const char* name;
   std::string body;     // after the header
@@ -331,6 +385,79 @@ TEST_F(SweepTest, ShippedSweepsAndEveryJobPrepare) {
     EXPECT_EQ(r.code, 0) << job << ": " << r.out;
     EXPECT_NE(readFile(root_ / "out/cases/0001/command.txt").find(job == "optimise" ? "--no-plot" : "input.yaml"), std::string::npos);
     fs::remove_all(root_ / "out");
+  }
+}
+
+// Flattens a YAML document into dotted keys (maps and sequences alike), independently of the sweep's own reader.
+void flatten(const YAML::Node& n, const std::string& prefix, std::set<std::string>& keys) {
+  if (n.IsMap()) {
+    for (const auto& kv : n) flatten(kv.second, (prefix.empty() ? "" : prefix + ".") + kv.first.as<std::string>(), keys);
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) flatten(n[i], prefix + "." + std::to_string(i), keys);
+  } else {
+    keys.insert(prefix);
+  }
+}
+
+// The metric lists of `sim walk`, `sim retarget`, `run` and `optimise` (src/sweep/jobs.cpp) against the summaries of
+// real runs of those jobs (1 s closed loops, a 21-knot foot spread without its checker, which a grid this coarse fails), through a sweep asking for every listed metric:
+// each metric the list says is always reported has a value in results.csv, and each key the real summary has is
+// in the list (always or sometimes). Not listed on purpose: the run's `switch:` lines (a log of the switches) and
+// optimise's provenance (motion, command, commit, file hashes, solver options, libraries, seat box).
+TEST_F(SweepTest, TheJobsMetricListsMatchTheirRealSummaries) {
+  struct JobCase {
+    std::string job, config, flags, parameter;
+    std::set<std::string> not_metrics;  // prefixes of keys the list leaves out on purpose
+  };
+  const std::string fs_spec = (root_ / "foot_spread.yaml").string();
+  {  // the shipped foot spread at a 0.2 s knot interval (21 knots instead of 101)
+    std::string text = readFile(sourcePath("problems/icub/motions/foot_spread_left.yaml"));
+    text = std::regex_replace(text, std::regex("\nknot_interval: 0.04"), "\nknot_interval: 0.2");
+    text = std::regex_replace(text, std::regex("\nrobot: ../robot.yaml"), "\nrobot: " + sourcePath("problems/icub/robot.yaml"));
+    std::ofstream(fs_spec) << text;
+  }
+  const std::vector<JobCase> jobs = {
+      {"sim walk", sourcePath("problems/icub/walk.yaml"),
+       "{commands: " + sourcePath("problems/icub/commands/straight.csv") + "}", "  - flag: duration\n    values: [1]\n", {}},
+      {"sim retarget", sourcePath("problems/icub/retarget.yaml"),
+       "{recording: " + sourcePath("data/xsens_recordings/N-squat") + "}", "  - flag: duration\n    values: [1]\n", {}},
+      {"run", sourcePath("problems/icub/pick_box.yaml"), "{}", "  - key: duration\n    values: [1]\n", {"switch"}},
+      {"optimise", fs_spec, "{no-check: true}", "  - key: spread_distance\n    values: [0.06]\n",
+       {"schema_version", "motion", "kind", "command", "commit", "generated_utc", "spec.", "robot.", "urdf.",
+        "home_posture.", "solver.", "explanation", "libraries.", "seat_box"}},
+  };
+  for (const JobCase& j : jobs) {
+    SCOPED_TRACE(j.job);
+    const auto& info = locoman::sweep::jobInfo(j.job);
+    std::string metrics;
+    for (const auto& m : info.metrics) metrics += (metrics.empty() ? "" : ", ") + m;
+    for (const auto& m : info.optional_metrics) metrics += ", " + m;
+    fs::remove_all(root_ / "out");
+    writeSpec("schema_version: 1\njob: " + j.job + "\nconfig: " + j.config + "\nflags: " + j.flags + "\nparameters:\n" +
+              j.parameter + "metrics: [" + metrics + "]\n");
+    const Result r = sweep("run --no-progress");
+    ASSERT_EQ(r.code, 0) << r.out;
+    const auto rows = readCsv(root_ / "out/results.csv");
+    ASSERT_EQ(rows.size(), 1u);
+    for (const auto& m : info.metrics) EXPECT_FALSE(rows[0].at(m).empty()) << "listed but not reported: " << m;
+    const fs::path dir = root_ / "out" / rows[0].at("dir");
+    std::set<std::string> real;
+    if (j.job == "optimise") {
+      flatten(YAML::LoadFile((dir / "meta.yaml").string()), "", real);
+    } else {
+      for (const auto& [k, v] : locoman::sweep::parseSummary(readFile(dir / "summary.txt"))) real.insert(k);
+    }
+    std::set<std::string> listed(info.metrics.begin(), info.metrics.end());
+    listed.insert(info.optional_metrics.begin(), info.optional_metrics.end());
+    int checked = 0;
+    for (const auto& k : real) {
+      bool skip = false;
+      for (const auto& p : j.not_metrics) skip |= k == p || (p.back() == '.' && k.rfind(p, 0) == 0);
+      if (skip) continue;
+      ++checked;
+      EXPECT_TRUE(listed.count(k) == 1) << "reported but not listed: " << k;
+    }
+    EXPECT_GE(checked, static_cast<int>(info.metrics.size()));
   }
 }
 
