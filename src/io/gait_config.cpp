@@ -5,6 +5,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <map>
+#include <mutex>
 #include <sstream>
 
 #include "io/yaml_reader.hpp"
@@ -16,6 +19,57 @@
 namespace locoman::io {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// The step envelope costs about 170 ms of CPU (a grid of leg IK solves), and a sweep reads the configuration of
+// every case before any runs (issue 17): a one-parameter sweep of an IS-MPC weight would recompute the same box per
+// case. Its result is memoised per process, keyed by everything it depends on: the texts of the robot file and the
+// URDF (hashed), the home posture and every field of the problem. A changed file, posture or field is a new key.
+std::string fileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string envelopeKey(const std::string& robot_file, const std::string& urdf_file, const Eigen::VectorXd& home,
+                        const model::StepEnvelopeProblem& p) {
+  const std::string robot_text = fileText(robot_file), urdf_text = fileText(urdf_file);
+  if (robot_text.empty() || urdf_text.empty()) return {};  // not cached
+  std::ostringstream k;
+  k.precision(17);
+  k << std::hash<std::string>{}(robot_text) << '/' << robot_text.size() << '/' << std::hash<std::string>{}(urdf_text)
+    << '/' << urdf_text.size() << '|';
+  for (Eigen::Index i = 0; i < home.size(); ++i) k << home[i] << ',';
+  k << '|' << p.left_sole << '|' << p.right_sole << '|' << p.sole.length << ',' << p.sole.width << ','
+    << p.sole.centre.x() << ',' << p.sole.centre.y() << ',' << p.sole.face_below_frame << '|' << p.theta_max << ','
+    << p.joint_limit_margin << ',' << p.foot_clearance << ',' << p.nominal_lateral << ',' << p.resolution << ','
+    << p.yaw_samples << ',' << p.max_extent << ',' << p.min_forward << '|';
+  for (const double f : p.pelvis_fractions) k << f << ',';
+  return k.str();
+}
+
+model::StepEnvelope cachedStepEnvelope(const model::RobotModel& m, const std::string& robot_file,
+                                       const Eigen::VectorXd& home, const model::StepEnvelopeProblem& p) {
+  static std::mutex mutex;
+  static std::map<std::string, model::StepEnvelope> cache;
+  const std::string key = envelopeKey(robot_file, m.urdfPath(), home, p);
+  if (!key.empty()) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  model::StepEnvelope e = model::computeStepEnvelope(m, home, p);  // throws: nothing is cached
+  if (!key.empty()) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (cache.size() >= 64) cache.clear();
+    cache.emplace(key, e);
+  }
+  return e;
+}
+
+}  // namespace
 
 GaitConfig loadGaitConfig(const std::string& path) {
   const YAML::Node node = loadYamlFile(path);
@@ -145,7 +199,7 @@ GaitConfig loadGaitConfig(const std::string& path) {
     envelope.nominal_lateral = f.lateral_distance;
     envelope.min_forward = f.cruise_velocity * f.nominal_step_duration;  // the cruise step L_bar
     try {
-      c.envelope = model::computeStepEnvelope(*robot.model, robot.description.home->q, envelope);
+      c.envelope = cachedStepEnvelope(*robot.model, c.robot_file, robot.description.home->q, envelope);
       c.envelope_problem = envelope;
     } catch (const ModelError& e) {
       throw ConfigError(path, 0, "footsteps.envelope", e.what());

@@ -7,6 +7,9 @@
 
 #include "locoman/core/error.hpp"
 #include "locoman/experiment/walk_config.hpp"
+#include "locoman/io/gait_config.hpp"
+#include "locoman/io/robot_config.hpp"
+#include "locoman/model/step_envelope.hpp"
 #include "test_paths.hpp"
 #include "text_files.hpp"
 
@@ -52,6 +55,42 @@ void expectError(const std::pair<std::string, int>& v, const std::string& key_pa
     EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
   }
   std::filesystem::remove(v.first);
+}
+
+// The kinematic box from the legs is memoised per process (a sweep reads every case's configuration before any
+// runs): a second read returns the same box, and a read whose envelope inputs differ (theta_max) returns the box of
+// a fresh computation with those inputs, not the cached one.
+TEST(GaitConfig, TheStepEnvelopeIsMemoisedOnItsInputs) {
+  const std::string ismpc = testing::sourcePath("problems/icub/ismpc.yaml");
+  const GaitConfig a = loadGaitConfig(ismpc), b = loadGaitConfig(ismpc);
+  ASSERT_TRUE(a.envelope && b.envelope);
+  EXPECT_EQ(a.envelope->x_min, b.envelope->x_min);
+  EXPECT_EQ(a.envelope->x_max, b.envelope->x_max);
+  EXPECT_EQ(a.envelope->y_min, b.envelope->y_min);
+  EXPECT_EQ(a.envelope->y_max, b.envelope->y_max);
+  EXPECT_EQ(a.envelope->inner_lateral, b.envelope->inner_lateral);
+
+  std::string text = readFile(ismpc);
+  const std::string from = "  theta_max: 0.39269908169872414";
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(), "  theta_max: 0.2");
+  text.replace(text.find("robot: robot.yaml"), 17, "robot: " + testing::sourcePath("problems/icub/robot.yaml"));
+  const auto dir = testing::binaryPath("tests/config_variants");
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/ismpc_theta.yaml";
+  std::ofstream(path) << text;
+  const GaitConfig c = loadGaitConfig(path);
+  ASSERT_TRUE(c.envelope && c.envelope_problem);
+  EXPECT_DOUBLE_EQ(c.envelope_problem->theta_max, 0.2);
+  const Robot robot = loadRobot(testing::sourcePath("problems/icub/robot.yaml"));
+  const model::StepEnvelope fresh = model::computeStepEnvelope(*robot.model, robot.description.home->q, *c.envelope_problem);
+  EXPECT_EQ(c.envelope->x_min, fresh.x_min);
+  EXPECT_EQ(c.envelope->x_max, fresh.x_max);
+  EXPECT_EQ(c.envelope->y_min, fresh.y_min);
+  EXPECT_EQ(c.envelope->y_max, fresh.y_max);
+  EXPECT_EQ(c.envelope->inner_lateral, fresh.inner_lateral);
+  EXPECT_NE(c.envelope->inner_lateral, a.envelope->inner_lateral) << "theta_max must change the box's inner bound";
+  std::filesystem::remove(path);
 }
 
 TEST(WalkConfig, ShippedFileLoads) {
