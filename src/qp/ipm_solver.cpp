@@ -72,7 +72,11 @@
 // objective and not only the residuals is accurate, the sum of the parts of the gap,
 // sum |x_j rd_j| + sum |z_i r_i| + s'z, against half the gap tolerance. Primal and dual
 // infeasibility are detected from certificates built from the dual iterates and the primal
-// directions. After setup, solve() allocates nothing.
+// directions. In the exact mode P x, A x and A'y are not recomputed each iteration but updated from the
+// accepted step (A dx and P_off dx + A'dy are the off-diagonal part of K times the KKT solution, which the
+// last solve formed), recomputed by products every 10 iterations and before any verdict (solved,
+// infeasible, the last iteration), so that the rounding drift of the updates cannot fake convergence.
+// After setup, solve() allocates nothing.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -131,6 +135,9 @@ constexpr double kMccStep = 0.1;
 constexpr double kMccGain = 0.1;
 constexpr double kMccLow = 0.1;
 constexpr double kMccHigh = 10.0;
+// P x, A x and A'y are updated from the steps and recomputed by products every kExactProductsPeriod iterations (and
+// before any verdict: solved, infeasible, the iteration limit).
+constexpr int kExactProductsPeriod = 10;
 
 // Side of a constraint: bit 1 lower finite, bit 2 upper finite; kEquality overrides.
 constexpr unsigned char kLower = 1;
@@ -168,6 +175,7 @@ class IpmSolver final : public Solver {
     dbzl_.swap(sav_dbzl_);
     dbsu_.swap(sav_dbsu_);
     dbzu_.swap(sav_dbzu_);
+    kv_.swap(sav_kv_);  // the products of the direction, for the update of P x, A x and A'y
   }
   Status iterate(Clock::time_point t0, int& it, bool& stalled) noexcept;
   // Dual regularisation of the sides of inequalities: delta in the regularised mode, none in the
@@ -178,7 +186,10 @@ class IpmSolver final : public Solver {
   double solveKkt(Eigen::VectorXd& rhs_sol, bool predictor = false) noexcept;
   // res = b - K v (K the factorised matrix), the off-diagonal part of K v into kv_; returns |res|_inf.
   double kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& res) noexcept;
-  void residuals() noexcept;
+  // exact: P x, A x and A'y by products (else, when valid, as updated by the last step; see iterate()).
+  void residuals(bool exact) noexcept;
+  // P x, A x and A'y += the accepted step's products (A dx and P dx + A'dy from the KKT solve's kv_).
+  void updateProducts(double ap, double ad) noexcept;
   void direction(bool corrector, double sigma_mu) noexcept;
   bool converged() noexcept;
   bool primalInfeasible() noexcept;
@@ -215,6 +226,13 @@ class IpmSolver final : public Solver {
   // solveKkt() returned when kv_valid_ (recover() takes A dx and P dx + A' dy from it); the diagonal of K and of P.
   Eigen::VectorXd kv_, kdiag_, pdiag_;
   bool kv_valid_ = false;
+  Eigen::VectorXd sav_kv_;  // kv_ of the saved direction (centrality correctors)
+  // Px_, Ax_, Aty_ hold the products of the current iterate (products_valid_), computed by a pass over P and A
+  // (products_exact_) or updated from the steps since (updates_since_exact_ of them). Free rows have no entries in K,
+  // so their A x is not in kv_: with free rows the products are always recomputed.
+  bool products_valid_ = false, products_exact_ = false;
+  int updates_since_exact_ = 0;
+  int num_free_rows_ = 0;
   // Regularised mode: the solves refine to kRefineTolTight (else kRefineTolReg), see the header comment.
   bool tight_refinement_ = false;
   bool cor_dirty_ = false;  // cor_* hold targets of centrality correctors
@@ -384,7 +402,7 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
                   &cor_sl_, &cor_su_, &sav_dy_, &sav_dsl_, &sav_dzl_, &sav_dsu_, &sav_dzu_}) {
     vec(*v, m_);
   }
-  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_, &kv_, &kdiag_}) vec(*v, nk_);
+  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_, &kv_, &sav_kv_, &kdiag_}) vec(*v, nk_);
   vec(pdiag_, n_);
   for (auto* v : {&inv_cD_, &xl_un_, &xu_un_}) vec(*v, n_);
   for (auto* v : {&inv_E_, &l_un_, &u_un_}) vec(*v, m_);
@@ -423,6 +441,8 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
   q_ = p.q;
   objective_constant_ = p.c;
   num_sides_ = 0;
+  num_free_rows_ = 0;
+  products_valid_ = false;
   for (int i = 0; i < m_; ++i) {
     const double lo = p.l[i], hi = p.u[i];
     if (std::isnan(lo) || std::isnan(hi) || lo > hi || lo == kInf || hi == -kInf) return false;
@@ -436,6 +456,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
       if (hi < kInf) t |= kUpper;
     }
     row_type_[i] = t;
+    if (t == 0) ++num_free_rows_;
     num_sides_ += (t & kLower ? 1 : 0) + (t & kUpper ? 1 : 0);
   }
   for (int j = 0; j < n_; ++j) {
@@ -807,11 +828,12 @@ void IpmSolver::initialPoint() noexcept {
   }
 }
 
-void IpmSolver::residuals() noexcept {
+void IpmSolver::residuals(bool exact) noexcept {
   // Four passes: the row multipliers; the products P x, A x and A'y (one pass over each column of
   // P and A); every measure of the rows; every measure of the columns and boxes with the parts of
   // the objective. The unscaled measures multiply by reciprocals kept from loadAndScale() (no
-  // division in these passes).
+  // division in these passes). The first two only when the products are not known from the last step (see
+  // iterate()): the row pass then forms the row multipliers.
   const double* Pv = P_.valuePtr();
   const double* Av = A_.valuePtr();
   const int* Pp = P_.outerIndexPtr();
@@ -821,29 +843,35 @@ void IpmSolver::residuals() noexcept {
   const unsigned char* rt = row_type_.data();
   const unsigned char* bt = box_type_.data();
   // Full row multipliers into work_m_, box multipliers into work_n_.
-  for (int i = 0; i < m_; ++i) work_m_[i] = rt[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
-  Px_.setZero();
-  Ax_.setZero();
-  for (int j = 0; j < n_; ++j) {
-    const double xj = x_[j];
-    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
-      const int i = Pi[k];
-      Px_[i] += Pv[k] * xj;
-      if (i != j) Px_[j] += Pv[k] * x_[i];
+  const bool products = exact || !products_valid_ || num_free_rows_ > 0;
+  if (products) {
+    for (int i = 0; i < m_; ++i) work_m_[i] = rt[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
+    Px_.setZero();
+    Ax_.setZero();
+    for (int j = 0; j < n_; ++j) {
+      const double xj = x_[j];
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+        const int i = Pi[k];
+        Px_[i] += Pv[k] * xj;
+        if (i != j) Px_[j] += Pv[k] * x_[i];
+      }
+      double aty = 0.0;
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+        const int i = Ai[k];
+        Ax_[i] += Av[k] * xj;
+        aty += Av[k] * work_m_[i];
+      }
+      Aty_[j] = aty;
     }
-    double aty = 0.0;
-    for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
-      const int i = Ai[k];
-      Ax_[i] += Av[k] * xj;
-      aty += Av[k] * work_m_[i];
-    }
-    Aty_[j] = aty;
+    products_valid_ = products_exact_ = true;
+    updates_since_exact_ = 0;
   }
   // Rows. Primal measures unscaled: (Ax)_i / E_i against l, u.
   double sz = 0.0, prim = 0.0, support = 0.0, yrp = 0.0, ax_norm = 0.0, bound_norm = 0.0;
   for (int i = 0; i < m_; ++i) {
     const unsigned char t = rt[i];
     const double axs = Ax_[i];
+    if (!products) work_m_[i] = t == kEquality ? y_[i] : zu_[i] - zl_[i];
     const double ax = axs * inv_E_[i];
     ax_norm = std::max(ax_norm, std::abs(ax));
     if (t == kEquality) {
@@ -1196,6 +1224,42 @@ void IpmSolver::stepLengths(double& ap, double& ad) const noexcept {
   ad = b;
 }
 
+// The products of the next iterate from those of this one and the accepted direction's kv_ (the off-diagonal part
+// of K times [dx; dy], kktResidual()): A dx = kv_ of the rows, P_off dx + A'dy = kv_ of the columns (dy the KKT
+// unknown of a row: its multiplier step, zu - zl for an inequality), P_off dx from one pass over P. An LP has no P
+// (its explicit zeros give 0 exactly) and separate step lengths for x and the multipliers.
+void IpmSolver::updateProducts(double ap, double ad) noexcept {
+  const double* kv = kv_.data();
+  for (int i = 0; i < m_; ++i) Ax_[i] += ap * kv[n_ + i];
+  if (is_lp_) {
+    for (int j = 0; j < n_; ++j) Aty_[j] += ad * kv[j];
+  } else {
+    // P_off dx into work_n_, column by column from the upper triangle: column j is the first to touch entry j.
+    const double* Pv = P_.valuePtr();
+    const int* Pp = P_.outerIndexPtr();
+    const int* Pi = P_.innerIndexPtr();
+    const double* dx = dx_.data();
+    double* pdx = work_n_.data();
+    for (int j = 0; j < n_; ++j) {
+      const double dxj = dx[j];
+      double s = 0.0;
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+        const int i = Pi[k];
+        if (i == j) continue;
+        pdx[i] += Pv[k] * dxj;
+        s += Pv[k] * dx[i];
+      }
+      pdx[j] = s;
+    }
+    for (int j = 0; j < n_; ++j) {
+      Px_[j] += ap * (pdx[j] + pdiag_[j] * dx[j]);
+      Aty_[j] += ad * (kv[j] - pdx[j]);
+    }
+  }
+  products_exact_ = false;
+  ++updates_since_exact_;
+}
+
 // Mean complementarity s'z / (number of sides) after steps ap (slacks) and ad (multipliers).
 double IpmSolver::muAfter(double ap, double ad) const noexcept {
   double sz = 0.0;
@@ -1268,7 +1332,7 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
   double mu_prev = 0.0;
   retried_factorisations_ = 0;
   for (;; ++it) {
-    residuals();
+    residuals(updates_since_exact_ >= kExactProductsPeriod);
     if (settings_.verbose) {
       std::printf(
           "ipm %3d  obj %+.8e  prim %.2e  dual %.2e  gap %.2e  mu %.2e  rho %.0e  delta %.0e\n", it,
@@ -1279,11 +1343,23 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       stalled = true;
       break;
     }
-    if (converged()) {
+    // Solved or infeasible only on the products of the iterate itself, not on updated ones (whose rounding drift
+    // could fake either).
+    bool solved = converged();
+    if (solved && !products_exact_) {
+      residuals(true);
+      solved = converged();
+    }
+    if (solved) {
       status = Status::kSolved;
       break;
     }
-    if (it > first && primalInfeasible()) {
+    bool infeasible = it > first && primalInfeasible();
+    if (infeasible && !products_exact_) {
+      residuals(true);
+      infeasible = primalInfeasible();
+    }
+    if (infeasible) {
       status = Status::kPrimalInfeasible;
       break;
     }
@@ -1377,6 +1453,14 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
           n_ > 0 ? x_[jmax] : 0.0);
     }
     mu_prev = mu_;
+    // The products of the next iterate from this step (exact mode only): in the regularised mode of the LP-derived
+    // problems the iterates follow rounding-level differences far (QADLITTL 10 -> 181 iterations at 1e-6,
+    // QSC205 15 -> 23, QSCAGR25 24 -> 44 at 1e-8, with a drift of 1e-15 relative), in the exact mode they do not.
+    if (products_valid_ && num_free_rows_ == 0 && !regularised_) {
+      updateProducts(ap, ad);
+    } else {
+      products_valid_ = false;
+    }
     // The step: one pass over the rows and one over the columns.
     for (int i = 0; i < m_; ++i) {
       sl_[i] += ap * dsl_[i];
@@ -1414,6 +1498,7 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
     const bool go_on = mode == 1 && regularised_ && std::isfinite(mu_) && std::isfinite(prim_res_) &&
                        std::isfinite(dual_res_);
     if (!go_on) initialPoint();
+    products_valid_ = false;  // a new start or mode: the products by a pass over P and A
     iterating_ = true;
     tight_refinement_ = false;
     if (regularised_) {
@@ -1427,6 +1512,7 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
     status = iterate(t0, it, stalled);
     if (!stalled || it >= settings_.max_iterations) break;
   }
+  if (products_valid_ && !products_exact_) residuals(true);  // the reported measures from the products themselves
   if (status == Status::kMaxIterations || status == Status::kTimeLimit) {
     const double k = 1e3;
     if (prim_res_ <= k * (settings_.eps_abs + settings_.eps_rel * prim_scale_) &&
