@@ -277,6 +277,7 @@ class IpmSolver final : public Solver {
   double xrd_ = 0.0,
          yrp_ = 0.0;  // sum |x_j rd_j| and sum |multiplier * primal residual| (unscaled)
   double prim_scale_ = 0.0, dual_scale_ = 0.0, gap_scale_ = 0.0;
+  double support_ = 0.0;  // the support function of the multipliers (scaled; residuals())
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -944,6 +945,7 @@ void IpmSolver::residuals(bool exact) noexcept {
     yrp += std::abs(bzl_[j] * rbsl_[j]) + std::abs(bzu_[j] * rbsu_[j]);
   }
   mu_ = num_sides_ > 0 ? sz / num_sides_ : 0.0;
+  support_ = support;
   compl_ = sz / c_;  // unscaled s'z
   prim_res_ = prim;
   prim_scale_ = std::max({ax_norm, bound_norm, has_box_ ? x_norm : 0.0});
@@ -975,7 +977,8 @@ bool IpmSolver::converged() noexcept {
 
 bool IpmSolver::primalInfeasible() noexcept {
   // Certificate: multipliers (y, w) with A'y + w = 0 and a negative support function, relative to
-  // their size.
+  // their size. The support function's sign from residuals() first: when it is not negative, no pass here.
+  if (!(support_ < 0.0)) return false;
   double ynorm = 0.0;
   for (int i = 0; i < m_; ++i) ynorm = std::max(ynorm, std::abs(work_m_[i] * E_[i]));
   for (int j = 0; j < n_; ++j) ynorm = std::max(ynorm, std::abs(work_n_[j] / D_[j]));
