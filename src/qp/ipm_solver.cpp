@@ -186,6 +186,8 @@ class IpmSolver final : public Solver {
   double solveKkt(Eigen::VectorXd& rhs_sol, bool predictor = false) noexcept;
   // res = b - K v (K the factorised matrix), the off-diagonal part of K v into kv_; returns |res|_inf.
   double kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& res) noexcept;
+  // The off-diagonal part of K v only, into kv_ (the first pass of kktResidual()).
+  void kktOffDiagonal(const Eigen::VectorXd& v) noexcept;
   // exact: P x, A x and A'y by products (else, when valid, as updated by the last step; see iterate()).
   void residuals(bool exact) noexcept;
   // P x, A x and A'y += the accepted step's products (A dx and P dx + A'dy from the KKT solve's kv_).
@@ -658,8 +660,24 @@ void IpmSolver::scalings() noexcept {
 
 double IpmSolver::kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& res) noexcept {
   // K (the factorised, regularised matrix) stored as its upper triangle, the diagonal last in each column. The
-  // off-diagonal part goes to kv_ (see recover()). Column j is the first to touch kv_[j] (the columns before it hold
-  // rows < j only), so kv_ needs no zeroing. One pass then gives res = b - (kv + diag v) and its infinity norm.
+  // off-diagonal part goes to kv_ (see recover()). One pass then gives res = b - (kv + diag v) and its infinity norm.
+  kktOffDiagonal(v);
+  const double* vp = v.data();
+  const double* kv = kv_.data();
+  const double* kd = kdiag_.data();
+  const double* bp = b.data();
+  double* rp = res.data();
+  double norm = 0.0;
+  for (int j = 0; j < nk_; ++j) {
+    const double r = bp[j] - (kv[j] + kd[j] * vp[j]);
+    rp[j] = r;
+    norm = std::max(norm, std::abs(r));
+  }
+  return norm;
+}
+
+void IpmSolver::kktOffDiagonal(const Eigen::VectorXd& v) noexcept {
+  // Column j is the first to touch kv_[j] (the columns before it hold rows < j only), so kv_ needs no zeroing.
   const int* Kp = Kp_.data();
   const int* Ki = Ki_.data();
   const double* Kx = Kx_.data();
@@ -676,29 +694,22 @@ double IpmSolver::kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b
     }
     kv[j] = s;
   }
-  const double* kd = kdiag_.data();
-  const double* bp = b.data();
-  double* rp = res.data();
-  double norm = 0.0;
-  for (int j = 0; j < nk_; ++j) {
-    const double r = bp[j] - (kv[j] + kd[j] * vp[j]);
-    rp[j] = r;
-    norm = std::max(norm, std::abs(r));
-  }
-  return norm;
 }
 
 double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
   // Solve, refine against the factorised (regularised) matrix. Returns the residual of the returned solution
   // relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
+  kv_valid_ = false;
+  if (!predictor && solve_trusted_) {  // unchecked: recover() forms the products
+    ldl_.solve(b.data());
+    return 0.0;
+  }
   tmp_nk_ = b;  // the right-hand side
   ldl_.solve(b.data());
-  kv_valid_ = false;
   const double tol =
       regularised_ || !iterating_
           ? (regularised_ && iterating_ && !tight_refinement_ ? kRefineTolReg : kRefineTolTight)
           : std::max(kRefineTolTight, std::min(kRefineTolExact, kRefineTolMu * mu_));
-  if (!predictor && solve_trusted_) return 0.0;
   kv_valid_ = true;  // the last kktResidual() below is of the returned solution
   if (predictor) solve_trusted_ = !regularised_;
   const double bnorm = tmp_nk_.lpNorm<Eigen::Infinity>();
@@ -1115,7 +1126,7 @@ void IpmSolver::writeOutput(Status status, int iterations) noexcept {
 void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
   // An unchecked solve: the product with K here. (Taking kv = b - diag(K) sol from the KKT equations instead saved
   // 1 % of LISWET1's instructions and lost QFFFFF80 at 1e-8.)
-  if (!kv_valid_) kktResidual(rhs_, tmp_nk_, res_);
+  if (!kv_valid_) kktOffDiagonal(rhs_);
   // A dx, and (P + rho I) dx + A' dy in the regularised mode; the exact mode takes the steps of the unregularised
   // system. Both from the off-diagonal part of K times the solution (free rows have no entries in K, their dy = 0).
   const double rho = regularised_ ? rho_ : 0.0;
