@@ -280,6 +280,8 @@ class IpmSolver final : public Solver {
          yrp_ = 0.0;  // sum |x_j rd_j| and sum |multiplier * primal residual| (unscaled)
   double prim_scale_ = 0.0, dual_scale_ = 0.0, gap_scale_ = 0.0;
   double support_ = 0.0;  // the support function of the multipliers (scaled; residuals())
+  // Constant parts of the residuals' scales (loadAndScale()): max |q_j| / (c D_j), max |l_i| / E_i of the equalities.
+  double q_norm_ = 0.0, eq_bound_norm_ = 0.0;
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -564,15 +566,26 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     if (xl_[j] > -kInf) xl_[j] /= D_[j];
     if (xu_[j] < kInf) xu_[j] /= D_[j];
   }
+  eq_bound_norm_ = 0.0;
   for (int i = 0; i < m_; ++i) {
     inv_E_[i] = 1.0 / E_[i];
     l_un_[i] = l_[i] / E_[i];
     u_un_[i] = u_[i] / E_[i];
+    if (row_type_[i] == kEquality) eq_bound_norm_ = std::max(eq_bound_norm_, std::abs(l_un_[i]));
   }
+  q_norm_ = 0.0;
   for (int j = 0; j < n_; ++j) {
     inv_cD_[j] = 1.0 / (c_ * D_[j]);
     xl_un_[j] = D_[j] * xl_[j];
     xu_un_[j] = D_[j] * xu_[j];
+    q_norm_ = std::max(q_norm_, std::abs(q_[j]) * inv_cD_[j]);
+  }
+  // The steps of absent sides stay 0 (recover() does not write them): zero every direction once per solve, since
+  // the constraint types may differ from the last solve's.
+  for (auto* v : {&dsl_, &dzl_, &dsu_, &dzu_, &aff_dsl_, &aff_dzl_, &aff_dsu_, &aff_dzu_, &sav_dsl_, &sav_dzl_,
+                  &sav_dsu_, &sav_dzu_, &dbsl_, &dbzl_, &dbsu_, &dbzu_, &aff_dbsl_, &aff_dbzl_, &aff_dbsu_, &aff_dbzu_,
+                  &sav_dbsl_, &sav_dbzl_, &sav_dbsu_, &sav_dbzu_, &dy_, &sav_dy_}) {
+    v->setZero();
   }
   // The constant part of the KKT values: P and A (free rows contribute nothing).
   std::fill(Kx_base_.begin(), Kx_base_.end(), 0.0);
@@ -879,7 +892,7 @@ void IpmSolver::residuals(bool exact) noexcept {
     updates_since_exact_ = 0;
   }
   // Rows. Primal measures unscaled: (Ax)_i / E_i against l, u.
-  double sz = 0.0, prim = 0.0, support = 0.0, yrp = 0.0, ax_norm = 0.0, bound_norm = 0.0;
+  double sz = 0.0, prim = 0.0, support = 0.0, yrp = 0.0, ax_norm = 0.0;
   for (int i = 0; i < m_; ++i) {
     const unsigned char t = rt[i];
     const double axs = Ax_[i];
@@ -890,7 +903,6 @@ void IpmSolver::residuals(bool exact) noexcept {
       re_[i] = axs - l_[i];
       rsl_[i] = rsu_[i] = 0.0;
       prim = std::max(prim, std::abs(ax - l_un_[i]));
-      bound_norm = std::max(bound_norm, std::abs(l_un_[i]));
       support += l_[i] * y_[i];
       yrp += std::abs(y_[i] * re_[i]);
       continue;
@@ -913,7 +925,7 @@ void IpmSolver::residuals(bool exact) noexcept {
   // Columns: the dual residual rd = P x + q + A'y + w, its unscaled measures (1/c) D^-1 rd, and the
   // box sides (unscaled: D_j x_j against xl, xu).
   // The objective's parts x'Px, q'x and sum |x_j rd_j| in the same pass.
-  double x_norm = 0.0, dual = 0.0, px = 0.0, qn = 0.0, aty = 0.0, wn = 0.0;
+  double x_norm = 0.0, dual = 0.0, px = 0.0, aty = 0.0, wn = 0.0;
   double xPx = 0.0, qx = 0.0, xrd = 0.0;
   for (int j = 0; j < n_; ++j) {
     const unsigned char t = bt[j];
@@ -928,7 +940,6 @@ void IpmSolver::residuals(bool exact) noexcept {
     const double sc = inv_cD_[j];
     dual = std::max(dual, std::abs(r) * sc);
     px = std::max(px, std::abs(Px_[j]) * sc);
-    qn = std::max(qn, std::abs(q_[j]) * sc);
     aty = std::max(aty, std::abs(Aty_[j]) * sc);
     wn = std::max(wn, std::abs(w) * sc);
     const double xun = D_[j] * xj;
@@ -959,9 +970,9 @@ void IpmSolver::residuals(bool exact) noexcept {
   support_ = support;
   compl_ = sz / c_;  // unscaled s'z
   prim_res_ = prim;
-  prim_scale_ = std::max({ax_norm, bound_norm, has_box_ ? x_norm : 0.0});
+  prim_scale_ = std::max({ax_norm, eq_bound_norm_, has_box_ ? x_norm : 0.0});
   dual_res_ = dual;
-  dual_scale_ = std::max({px, qn, aty, wn});
+  dual_scale_ = std::max({px, q_norm_, aty, wn});
   // Objectives (unscaled): f = (1/2 x'Px + q'x)/c, g = (-1/2 x'Px - b'y - sum beta z)/c.
   const double f = (0.5 * xPx + qx) / c_;
   const double g = (-0.5 * xPx - support) / c_;
@@ -1159,12 +1170,12 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
   };
   for (int i = 0; i < m_; ++i) {
     const unsigned char t = row_type_[i];
-    if (t == kEquality || t == 0) {
-      dy_[i] = t == kEquality ? rhs_[n_ + i] : 0.0;
-      dsu_[i] = dzu_[i] = dsl_[i] = dzl_[i] = 0.0;
+    // The steps of absent sides are 0 already (loadAndScale()), and dy_ of an inequality or a free row.
+    if (t == kEquality) {
+      dy_[i] = rhs_[n_ + i];
       continue;
     }
-    dy_[i] = 0.0;
+    if (t == 0) continue;
     const double rcu = (t & kUpper) ? complementarity(su_[i], zu_[i], aff_dsu_[i], aff_dzu_[i],
                                                       cor_su_[i], corrector, sigma_mu)
                                     : 0.0;
@@ -1173,20 +1184,16 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
                                     : 0.0;
     split(t, rhs_[n_ + i], kv_[n_ + i], su_[i], zu_[i], rsu_[i], rcu, sl_[i], zl_[i], rsl_[i], rcl,
           dzu_[i], dzl_[i]);
-    dsu_[i] = (t & kUpper) ? (-rcu - su_[i] * dzu_[i]) / zu_[i] : 0.0;
-    dsl_[i] = (t & kLower) ? (-rcl - sl_[i] * dzl_[i]) / zl_[i] : 0.0;
+    if (t & kUpper) dsu_[i] = (-rcu - su_[i] * dzu_[i]) / zu_[i];
+    if (t & kLower) dsl_[i] = (-rcl - sl_[i] * dzl_[i]) / zl_[i];
   }
   for (int j = 0; j < n_; ++j) {
     const unsigned char t = box_type_[j];
     dx_[j] = rhs_[j];
-    if (t == 0) {
-      dbsu_[j] = dbzu_[j] = dbsl_[j] = dbzl_[j] = 0.0;
-      continue;
-    }
+    if (t == 0) continue;
     const double dw = -rd_[j] - (kv_[j] + (pdiag_[j] + rho) * dx_[j]);  // stationarity: (P + rho I) dx + A'dy + dw = -rd
     if (t == kEquality) {  // the free multiplier of a fixed variable lives in bzu_
       dbzu_[j] = dw;
-      dbsu_[j] = dbsl_[j] = dbzl_[j] = 0.0;
       continue;
     }
     const double rcu = (t & kUpper) ? complementarity(bsu_[j], bzu_[j], aff_dbsu_[j], aff_dbzu_[j],
@@ -1197,8 +1204,8 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
                                     : 0.0;
     split(t, dw, dx_[j], bsu_[j], bzu_[j], rbsu_[j], rcu, bsl_[j], bzl_[j], rbsl_[j], rcl, dbzu_[j],
           dbzl_[j]);
-    dbsu_[j] = (t & kUpper) ? (-rcu - bsu_[j] * dbzu_[j]) / bzu_[j] : 0.0;
-    dbsl_[j] = (t & kLower) ? (-rcl - bsl_[j] * dbzl_[j]) / bzl_[j] : 0.0;
+    if (t & kUpper) dbsu_[j] = (-rcu - bsu_[j] * dbzu_[j]) / bzu_[j];
+    if (t & kLower) dbsl_[j] = (-rcl - bsl_[j] * dbzl_[j]) / bzl_[j];
   }
 }
 
