@@ -235,6 +235,9 @@ class IpmSolver final : public Solver {
   bool products_valid_ = false, products_exact_ = false;
   int updates_since_exact_ = 0;
   int num_free_rows_ = 0;
+  // Some variable has a finite bound (else the box passes are skipped: a problem may carry bounds that are all
+  // infinite, as the LISWET files).
+  bool box_sides_ = false;
   // Regularised mode: the solves refine to kRefineTolTight (else kRefineTolReg), see the header comment.
   bool tight_refinement_ = false;
   bool cor_dirty_ = false;  // cor_* hold targets of centrality correctors
@@ -447,6 +450,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
   objective_constant_ = p.c;
   num_sides_ = 0;
   num_free_rows_ = 0;
+  box_sides_ = false;
   products_valid_ = false;
   for (int i = 0; i < m_; ++i) {
     const double lo = p.l[i], hi = p.u[i];
@@ -480,6 +484,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
       xu_[j] = kInf;
     }
     box_type_[j] = t;
+    if (t != 0) box_sides_ = true;
     num_sides_ += (t & kLower ? 1 : 0) + (t & kUpper ? 1 : 0);
   }
 
@@ -1072,7 +1077,10 @@ bool IpmSolver::dualInfeasible() noexcept {
 // Rows: upper side c = a, lower side c = -a; box sides c = +-e_j. Scalings come from scalings().
 void IpmSolver::direction(bool corrector, double sigma_mu) noexcept {
   const double ds = sideDelta();
-  for (int j = 0; j < n_; ++j) {
+  if (!box_sides_) {
+    for (int j = 0; j < n_; ++j) rhs_[j] = -rd_[j];
+  }
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
     double v = 0.0;
     if (box_type_[j] == kEquality) v = -rbsl_[j] / delta_;  // dx_j - delta dw_j = -(x_j - xl_j)
     if (box_type_[j] & kUpper) {
@@ -1236,7 +1244,7 @@ void IpmSolver::stepLengths(double& ap, double& ad) const noexcept {
     if (t & kLower) side(sl_[i], dsl_[i], zl_[i], dzl_[i]);
     if (t & kUpper) side(su_[i], dsu_[i], zu_[i], dzu_[i]);
   }
-  for (int j = 0; j < n_; ++j) {
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {  // no finite bound: no column has a side
     const unsigned char t = box_type_[j];
     if (t & kLower) side(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
     if (t & kUpper) side(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
@@ -1288,7 +1296,7 @@ double IpmSolver::muAfter(double ap, double ad) const noexcept {
     if (row_type_[i] & kLower) sz += (sl_[i] + ap * dsl_[i]) * (zl_[i] + ad * dzl_[i]);
     if (row_type_[i] & kUpper) sz += (su_[i] + ap * dsu_[i]) * (zu_[i] + ad * dzu_[i]);
   }
-  for (int j = 0; j < n_; ++j) {
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
     if (box_type_[j] & kLower) sz += (bsl_[j] + ap * dbsl_[j]) * (bzl_[j] + ad * dbzl_[j]);
     if (box_type_[j] & kUpper) sz += (bsu_[j] + ap * dbsu_[j]) * (bzu_[j] + ad * dbzu_[j]);
   }
@@ -1320,7 +1328,7 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
       if (row_type_[i] & kLower) cor_sl_[i] += target(sl_[i], dsl_[i], zl_[i], dzl_[i]);
       if (row_type_[i] & kUpper) cor_su_[i] += target(su_[i], dsu_[i], zu_[i], dzu_[i]);
     }
-    for (int j = 0; j < n_; ++j) {
+    for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
       if (box_type_[j] & kLower) cor_bsl_[j] += target(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
       if (box_type_[j] & kUpper) cor_bsu_[j] += target(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
     }
@@ -1490,7 +1498,10 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       zl_[i] += ad * dzl_[i];
       zu_[i] += ad * dzu_[i];
     }
-    for (int j = 0; j < n_; ++j) {
+    if (!box_sides_) {  // the box slacks and multipliers have zero steps
+      for (int j = 0; j < n_; ++j) x_[j] += ap * dx_[j];
+    }
+    for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
       x_[j] += ap * dx_[j];
       bsl_[j] += ap * dbsl_[j];
       bsu_[j] += ap * dbsu_[j];
