@@ -653,7 +653,7 @@ void IpmSolver::raiseRegularisation() noexcept {
 // entry bounded by 1/delta.
 void IpmSolver::scalings() noexcept {
   const double ds = sideDelta();
-  for (int j = 0; j < n_; ++j) {
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {  // else W_box = 0 throughout (initialPoint())
     const unsigned char t = box_type_[j];
     double W = 0.0;
     if (t == kEquality) W = 1.0 / delta_;
@@ -1195,7 +1195,10 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
     if (t & kUpper) dsu_[i] = (-rcu - su_[i] * dzu_[i]) / zu_[i];
     if (t & kLower) dsl_[i] = (-rcl - sl_[i] * dzl_[i]) / zl_[i];
   }
-  for (int j = 0; j < n_; ++j) {
+  if (!box_sides_) {
+    for (int j = 0; j < n_; ++j) dx_[j] = rhs_[j];
+  }
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
     const unsigned char t = box_type_[j];
     dx_[j] = rhs_[j];
     if (t == 0) continue;
