@@ -949,6 +949,7 @@ void IpmSolver::residuals(bool exact) noexcept {
     wn = std::max(wn, std::abs(w) * sc);
     const double xun = D_[j] * xj;
     x_norm = std::max(x_norm, std::abs(xun));
+    if (!box_sides_) continue;  // no box side: nothing below adds or is read (direction() and recover() skip them)
     if (t == kEquality) {
       rbsl_[j] = xj - xl_[j];
       rbsu_[j] = 0.0;
