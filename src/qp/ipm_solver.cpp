@@ -72,7 +72,11 @@
 // objective and not only the residuals is accurate, the sum of the parts of the gap,
 // sum |x_j rd_j| + sum |z_i r_i| + s'z, against half the gap tolerance. Primal and dual
 // infeasibility are detected from certificates built from the dual iterates and the primal
-// directions. After setup, solve() allocates nothing.
+// directions. In the exact mode P x, A x and A'y are not recomputed each iteration but updated from the
+// accepted step (A dx and P_off dx + A'dy are the off-diagonal part of K times the KKT solution, which the
+// last solve formed), recomputed by products every 10 iterations and before any verdict (solved,
+// infeasible, the last iteration), so that the rounding drift of the updates cannot fake convergence.
+// After setup, solve() allocates nothing.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -131,6 +135,9 @@ constexpr double kMccStep = 0.1;
 constexpr double kMccGain = 0.1;
 constexpr double kMccLow = 0.1;
 constexpr double kMccHigh = 10.0;
+// P x, A x and A'y are updated from the steps and recomputed by products every kExactProductsPeriod iterations (and
+// before any verdict: solved, infeasible, the iteration limit).
+constexpr int kExactProductsPeriod = 10;
 
 // Side of a constraint: bit 1 lower finite, bit 2 upper finite; kEquality overrides.
 constexpr unsigned char kLower = 1;
@@ -168,6 +175,7 @@ class IpmSolver final : public Solver {
     dbzl_.swap(sav_dbzl_);
     dbsu_.swap(sav_dbsu_);
     dbzu_.swap(sav_dbzu_);
+    kv_.swap(sav_kv_);  // the products of the direction, for the update of P x, A x and A'y
   }
   Status iterate(Clock::time_point t0, int& it, bool& stalled) noexcept;
   // Dual regularisation of the sides of inequalities: delta in the regularised mode, none in the
@@ -178,7 +186,12 @@ class IpmSolver final : public Solver {
   double solveKkt(Eigen::VectorXd& rhs_sol, bool predictor = false) noexcept;
   // res = b - K v (K the factorised matrix), the off-diagonal part of K v into kv_; returns |res|_inf.
   double kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& res) noexcept;
-  void residuals() noexcept;
+  // The off-diagonal part of K v only, into kv_ (the first pass of kktResidual()).
+  void kktOffDiagonal(const Eigen::VectorXd& v) noexcept;
+  // exact: P x, A x and A'y by products (else, when valid, as updated by the last step; see iterate()).
+  void residuals(bool exact) noexcept;
+  // P x, A x and A'y += the accepted step's products (A dx and P dx + A'dy from the KKT solve's kv_).
+  void updateProducts(double ap, double ad) noexcept;
   void direction(bool corrector, double sigma_mu) noexcept;
   bool converged() noexcept;
   bool primalInfeasible() noexcept;
@@ -215,6 +228,16 @@ class IpmSolver final : public Solver {
   // solveKkt() returned when kv_valid_ (recover() takes A dx and P dx + A' dy from it); the diagonal of K and of P.
   Eigen::VectorXd kv_, kdiag_, pdiag_;
   bool kv_valid_ = false;
+  Eigen::VectorXd sav_kv_;  // kv_ of the saved direction (centrality correctors)
+  // Px_, Ax_, Aty_ hold the products of the current iterate (products_valid_), computed by a pass over P and A
+  // (products_exact_) or updated from the steps since (updates_since_exact_ of them). Free rows have no entries in K,
+  // so their A x is not in kv_: with free rows the products are always recomputed.
+  bool products_valid_ = false, products_exact_ = false;
+  int updates_since_exact_ = 0;
+  int num_free_rows_ = 0;
+  // Some variable has a finite bound (else the box passes are skipped: a problem may carry bounds that are all
+  // infinite, as the LISWET files).
+  bool box_sides_ = false;
   // Regularised mode: the solves refine to kRefineTolTight (else kRefineTolReg), see the header comment.
   bool tight_refinement_ = false;
   bool cor_dirty_ = false;  // cor_* hold targets of centrality correctors
@@ -259,6 +282,9 @@ class IpmSolver final : public Solver {
   double xrd_ = 0.0,
          yrp_ = 0.0;  // sum |x_j rd_j| and sum |multiplier * primal residual| (unscaled)
   double prim_scale_ = 0.0, dual_scale_ = 0.0, gap_scale_ = 0.0;
+  double support_ = 0.0;  // the support function of the multipliers (scaled; residuals())
+  // Constant parts of the residuals' scales (loadAndScale()): max |q_j| / (c D_j), max |l_i| / E_i of the equalities.
+  double q_norm_ = 0.0, eq_bound_norm_ = 0.0;
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -384,7 +410,7 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
                   &cor_sl_, &cor_su_, &sav_dy_, &sav_dsl_, &sav_dzl_, &sav_dsu_, &sav_dzu_}) {
     vec(*v, m_);
   }
-  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_, &kv_, &kdiag_}) vec(*v, nk_);
+  for (auto* v : {&rhs_, &sol_, &res_, &tmp_nk_, &kv_, &sav_kv_, &kdiag_}) vec(*v, nk_);
   vec(pdiag_, n_);
   for (auto* v : {&inv_cD_, &xl_un_, &xu_un_}) vec(*v, n_);
   for (auto* v : {&inv_E_, &l_un_, &u_un_}) vec(*v, m_);
@@ -423,6 +449,9 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
   q_ = p.q;
   objective_constant_ = p.c;
   num_sides_ = 0;
+  num_free_rows_ = 0;
+  box_sides_ = false;
+  products_valid_ = false;
   for (int i = 0; i < m_; ++i) {
     const double lo = p.l[i], hi = p.u[i];
     if (std::isnan(lo) || std::isnan(hi) || lo > hi || lo == kInf || hi == -kInf) return false;
@@ -436,6 +465,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
       if (hi < kInf) t |= kUpper;
     }
     row_type_[i] = t;
+    if (t == 0) ++num_free_rows_;
     num_sides_ += (t & kLower ? 1 : 0) + (t & kUpper ? 1 : 0);
   }
   for (int j = 0; j < n_; ++j) {
@@ -454,6 +484,7 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
       xu_[j] = kInf;
     }
     box_type_[j] = t;
+    if (t != 0) box_sides_ = true;
     num_sides_ += (t & kLower ? 1 : 0) + (t & kUpper ? 1 : 0);
   }
 
@@ -540,15 +571,26 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     if (xl_[j] > -kInf) xl_[j] /= D_[j];
     if (xu_[j] < kInf) xu_[j] /= D_[j];
   }
+  eq_bound_norm_ = 0.0;
   for (int i = 0; i < m_; ++i) {
     inv_E_[i] = 1.0 / E_[i];
     l_un_[i] = l_[i] / E_[i];
     u_un_[i] = u_[i] / E_[i];
+    if (row_type_[i] == kEquality) eq_bound_norm_ = std::max(eq_bound_norm_, std::abs(l_un_[i]));
   }
+  q_norm_ = 0.0;
   for (int j = 0; j < n_; ++j) {
     inv_cD_[j] = 1.0 / (c_ * D_[j]);
     xl_un_[j] = D_[j] * xl_[j];
     xu_un_[j] = D_[j] * xu_[j];
+    q_norm_ = std::max(q_norm_, std::abs(q_[j]) * inv_cD_[j]);
+  }
+  // The steps of absent sides stay 0 (recover() does not write them): zero every direction once per solve, since
+  // the constraint types may differ from the last solve's.
+  for (auto* v : {&dsl_, &dzl_, &dsu_, &dzu_, &aff_dsl_, &aff_dzl_, &aff_dsu_, &aff_dzu_, &sav_dsl_, &sav_dzl_,
+                  &sav_dsu_, &sav_dzu_, &dbsl_, &dbzl_, &dbsu_, &dbzu_, &aff_dbsl_, &aff_dbzl_, &aff_dbsu_, &aff_dbzu_,
+                  &sav_dbsl_, &sav_dbzl_, &sav_dbsu_, &sav_dbzu_, &dy_, &sav_dy_}) {
+    v->setZero();
   }
   // The constant part of the KKT values: P and A (free rows contribute nothing).
   std::fill(Kx_base_.begin(), Kx_base_.end(), 0.0);
@@ -611,7 +653,7 @@ void IpmSolver::raiseRegularisation() noexcept {
 // entry bounded by 1/delta.
 void IpmSolver::scalings() noexcept {
   const double ds = sideDelta();
-  for (int j = 0; j < n_; ++j) {
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {  // else W_box = 0 throughout (initialPoint())
     const unsigned char t = box_type_[j];
     double W = 0.0;
     if (t == kEquality) W = 1.0 / delta_;
@@ -636,8 +678,24 @@ void IpmSolver::scalings() noexcept {
 
 double IpmSolver::kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& res) noexcept {
   // K (the factorised, regularised matrix) stored as its upper triangle, the diagonal last in each column. The
-  // off-diagonal part goes to kv_ (see recover()). Column j is the first to touch kv_[j] (the columns before it hold
-  // rows < j only), so kv_ needs no zeroing. One pass then gives res = b - (kv + diag v) and its infinity norm.
+  // off-diagonal part goes to kv_ (see recover()). One pass then gives res = b - (kv + diag v) and its infinity norm.
+  kktOffDiagonal(v);
+  const double* vp = v.data();
+  const double* kv = kv_.data();
+  const double* kd = kdiag_.data();
+  const double* bp = b.data();
+  double* rp = res.data();
+  double norm = 0.0;
+  for (int j = 0; j < nk_; ++j) {
+    const double r = bp[j] - (kv[j] + kd[j] * vp[j]);
+    rp[j] = r;
+    norm = std::max(norm, std::abs(r));
+  }
+  return norm;
+}
+
+void IpmSolver::kktOffDiagonal(const Eigen::VectorXd& v) noexcept {
+  // Column j is the first to touch kv_[j] (the columns before it hold rows < j only), so kv_ needs no zeroing.
   const int* Kp = Kp_.data();
   const int* Ki = Ki_.data();
   const double* Kx = Kx_.data();
@@ -654,29 +712,22 @@ double IpmSolver::kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b
     }
     kv[j] = s;
   }
-  const double* kd = kdiag_.data();
-  const double* bp = b.data();
-  double* rp = res.data();
-  double norm = 0.0;
-  for (int j = 0; j < nk_; ++j) {
-    const double r = bp[j] - (kv[j] + kd[j] * vp[j]);
-    rp[j] = r;
-    norm = std::max(norm, std::abs(r));
-  }
-  return norm;
 }
 
 double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
   // Solve, refine against the factorised (regularised) matrix. Returns the residual of the returned solution
   // relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
+  kv_valid_ = false;
+  if (!predictor && solve_trusted_) {  // unchecked: recover() forms the products
+    ldl_.solve(b.data());
+    return 0.0;
+  }
   tmp_nk_ = b;  // the right-hand side
   ldl_.solve(b.data());
-  kv_valid_ = false;
   const double tol =
       regularised_ || !iterating_
           ? (regularised_ && iterating_ && !tight_refinement_ ? kRefineTolReg : kRefineTolTight)
           : std::max(kRefineTolTight, std::min(kRefineTolExact, kRefineTolMu * mu_));
-  if (!predictor && solve_trusted_) return 0.0;
   kv_valid_ = true;  // the last kktResidual() below is of the returned solution
   if (predictor) solve_trusted_ = !regularised_;
   const double bnorm = tmp_nk_.lpNorm<Eigen::Infinity>();
@@ -807,11 +858,12 @@ void IpmSolver::initialPoint() noexcept {
   }
 }
 
-void IpmSolver::residuals() noexcept {
+void IpmSolver::residuals(bool exact) noexcept {
   // Four passes: the row multipliers; the products P x, A x and A'y (one pass over each column of
   // P and A); every measure of the rows; every measure of the columns and boxes with the parts of
   // the objective. The unscaled measures multiply by reciprocals kept from loadAndScale() (no
-  // division in these passes).
+  // division in these passes). The first two only when the products are not known from the last step (see
+  // iterate()): the row pass then forms the row multipliers.
   const double* Pv = P_.valuePtr();
   const double* Av = A_.valuePtr();
   const int* Pp = P_.outerIndexPtr();
@@ -821,36 +873,41 @@ void IpmSolver::residuals() noexcept {
   const unsigned char* rt = row_type_.data();
   const unsigned char* bt = box_type_.data();
   // Full row multipliers into work_m_, box multipliers into work_n_.
-  for (int i = 0; i < m_; ++i) work_m_[i] = rt[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
-  Px_.setZero();
-  Ax_.setZero();
-  for (int j = 0; j < n_; ++j) {
-    const double xj = x_[j];
-    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
-      const int i = Pi[k];
-      Px_[i] += Pv[k] * xj;
-      if (i != j) Px_[j] += Pv[k] * x_[i];
+  const bool products = exact || !products_valid_ || num_free_rows_ > 0;
+  if (products) {
+    for (int i = 0; i < m_; ++i) work_m_[i] = rt[i] == kEquality ? y_[i] : zu_[i] - zl_[i];
+    Px_.setZero();
+    Ax_.setZero();
+    for (int j = 0; j < n_; ++j) {
+      const double xj = x_[j];
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+        const int i = Pi[k];
+        Px_[i] += Pv[k] * xj;
+        if (i != j) Px_[j] += Pv[k] * x_[i];
+      }
+      double aty = 0.0;
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+        const int i = Ai[k];
+        Ax_[i] += Av[k] * xj;
+        aty += Av[k] * work_m_[i];
+      }
+      Aty_[j] = aty;
     }
-    double aty = 0.0;
-    for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
-      const int i = Ai[k];
-      Ax_[i] += Av[k] * xj;
-      aty += Av[k] * work_m_[i];
-    }
-    Aty_[j] = aty;
+    products_valid_ = products_exact_ = true;
+    updates_since_exact_ = 0;
   }
   // Rows. Primal measures unscaled: (Ax)_i / E_i against l, u.
-  double sz = 0.0, prim = 0.0, support = 0.0, yrp = 0.0, ax_norm = 0.0, bound_norm = 0.0;
+  double sz = 0.0, prim = 0.0, support = 0.0, yrp = 0.0, ax_norm = 0.0;
   for (int i = 0; i < m_; ++i) {
     const unsigned char t = rt[i];
     const double axs = Ax_[i];
+    if (!products) work_m_[i] = t == kEquality ? y_[i] : zu_[i] - zl_[i];
     const double ax = axs * inv_E_[i];
     ax_norm = std::max(ax_norm, std::abs(ax));
     if (t == kEquality) {
       re_[i] = axs - l_[i];
       rsl_[i] = rsu_[i] = 0.0;
       prim = std::max(prim, std::abs(ax - l_un_[i]));
-      bound_norm = std::max(bound_norm, std::abs(l_un_[i]));
       support += l_[i] * y_[i];
       yrp += std::abs(y_[i] * re_[i]);
       continue;
@@ -873,7 +930,7 @@ void IpmSolver::residuals() noexcept {
   // Columns: the dual residual rd = P x + q + A'y + w, its unscaled measures (1/c) D^-1 rd, and the
   // box sides (unscaled: D_j x_j against xl, xu).
   // The objective's parts x'Px, q'x and sum |x_j rd_j| in the same pass.
-  double x_norm = 0.0, dual = 0.0, px = 0.0, qn = 0.0, aty = 0.0, wn = 0.0;
+  double x_norm = 0.0, dual = 0.0, px = 0.0, aty = 0.0, wn = 0.0;
   double xPx = 0.0, qx = 0.0, xrd = 0.0;
   for (int j = 0; j < n_; ++j) {
     const unsigned char t = bt[j];
@@ -888,11 +945,11 @@ void IpmSolver::residuals() noexcept {
     const double sc = inv_cD_[j];
     dual = std::max(dual, std::abs(r) * sc);
     px = std::max(px, std::abs(Px_[j]) * sc);
-    qn = std::max(qn, std::abs(q_[j]) * sc);
     aty = std::max(aty, std::abs(Aty_[j]) * sc);
     wn = std::max(wn, std::abs(w) * sc);
     const double xun = D_[j] * xj;
     x_norm = std::max(x_norm, std::abs(xun));
+    if (!box_sides_) continue;  // no box side: nothing below adds or is read (direction() and recover() skip them)
     if (t == kEquality) {
       rbsl_[j] = xj - xl_[j];
       rbsu_[j] = 0.0;
@@ -916,11 +973,12 @@ void IpmSolver::residuals() noexcept {
     yrp += std::abs(bzl_[j] * rbsl_[j]) + std::abs(bzu_[j] * rbsu_[j]);
   }
   mu_ = num_sides_ > 0 ? sz / num_sides_ : 0.0;
+  support_ = support;
   compl_ = sz / c_;  // unscaled s'z
   prim_res_ = prim;
-  prim_scale_ = std::max({ax_norm, bound_norm, has_box_ ? x_norm : 0.0});
+  prim_scale_ = std::max({ax_norm, eq_bound_norm_, has_box_ ? x_norm : 0.0});
   dual_res_ = dual;
-  dual_scale_ = std::max({px, qn, aty, wn});
+  dual_scale_ = std::max({px, q_norm_, aty, wn});
   // Objectives (unscaled): f = (1/2 x'Px + q'x)/c, g = (-1/2 x'Px - b'y - sum beta z)/c.
   const double f = (0.5 * xPx + qx) / c_;
   const double g = (-0.5 * xPx - support) / c_;
@@ -947,7 +1005,8 @@ bool IpmSolver::converged() noexcept {
 
 bool IpmSolver::primalInfeasible() noexcept {
   // Certificate: multipliers (y, w) with A'y + w = 0 and a negative support function, relative to
-  // their size.
+  // their size. The support function's sign from residuals() first: when it is not negative, no pass here.
+  if (!(support_ < 0.0)) return false;
   double ynorm = 0.0;
   for (int i = 0; i < m_; ++i) ynorm = std::max(ynorm, std::abs(work_m_[i] * E_[i]));
   for (int j = 0; j < n_; ++j) ynorm = std::max(ynorm, std::abs(work_n_[j] / D_[j]));
@@ -1019,7 +1078,10 @@ bool IpmSolver::dualInfeasible() noexcept {
 // Rows: upper side c = a, lower side c = -a; box sides c = +-e_j. Scalings come from scalings().
 void IpmSolver::direction(bool corrector, double sigma_mu) noexcept {
   const double ds = sideDelta();
-  for (int j = 0; j < n_; ++j) {
+  if (!box_sides_) {
+    for (int j = 0; j < n_; ++j) rhs_[j] = -rd_[j];
+  }
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
     double v = 0.0;
     if (box_type_[j] == kEquality) v = -rbsl_[j] / delta_;  // dx_j - delta dw_j = -(x_j - xl_j)
     if (box_type_[j] & kUpper) {
@@ -1084,7 +1146,7 @@ void IpmSolver::writeOutput(Status status, int iterations) noexcept {
 void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
   // An unchecked solve: the product with K here. (Taking kv = b - diag(K) sol from the KKT equations instead saved
   // 1 % of LISWET1's instructions and lost QFFFFF80 at 1e-8.)
-  if (!kv_valid_) kktResidual(rhs_, tmp_nk_, res_);
+  if (!kv_valid_) kktOffDiagonal(rhs_);
   // A dx, and (P + rho I) dx + A' dy in the regularised mode; the exact mode takes the steps of the unregularised
   // system. Both from the off-diagonal part of K times the solution (free rows have no entries in K, their dy = 0).
   const double rho = regularised_ ? rho_ : 0.0;
@@ -1117,12 +1179,12 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
   };
   for (int i = 0; i < m_; ++i) {
     const unsigned char t = row_type_[i];
-    if (t == kEquality || t == 0) {
-      dy_[i] = t == kEquality ? rhs_[n_ + i] : 0.0;
-      dsu_[i] = dzu_[i] = dsl_[i] = dzl_[i] = 0.0;
+    // The steps of absent sides are 0 already (loadAndScale()), and dy_ of an inequality or a free row.
+    if (t == kEquality) {
+      dy_[i] = rhs_[n_ + i];
       continue;
     }
-    dy_[i] = 0.0;
+    if (t == 0) continue;
     const double rcu = (t & kUpper) ? complementarity(su_[i], zu_[i], aff_dsu_[i], aff_dzu_[i],
                                                       cor_su_[i], corrector, sigma_mu)
                                     : 0.0;
@@ -1131,20 +1193,19 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
                                     : 0.0;
     split(t, rhs_[n_ + i], kv_[n_ + i], su_[i], zu_[i], rsu_[i], rcu, sl_[i], zl_[i], rsl_[i], rcl,
           dzu_[i], dzl_[i]);
-    dsu_[i] = (t & kUpper) ? (-rcu - su_[i] * dzu_[i]) / zu_[i] : 0.0;
-    dsl_[i] = (t & kLower) ? (-rcl - sl_[i] * dzl_[i]) / zl_[i] : 0.0;
+    if (t & kUpper) dsu_[i] = (-rcu - su_[i] * dzu_[i]) / zu_[i];
+    if (t & kLower) dsl_[i] = (-rcl - sl_[i] * dzl_[i]) / zl_[i];
   }
-  for (int j = 0; j < n_; ++j) {
+  if (!box_sides_) {
+    for (int j = 0; j < n_; ++j) dx_[j] = rhs_[j];
+  }
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
     const unsigned char t = box_type_[j];
     dx_[j] = rhs_[j];
-    if (t == 0) {
-      dbsu_[j] = dbzu_[j] = dbsl_[j] = dbzl_[j] = 0.0;
-      continue;
-    }
+    if (t == 0) continue;
     const double dw = -rd_[j] - (kv_[j] + (pdiag_[j] + rho) * dx_[j]);  // stationarity: (P + rho I) dx + A'dy + dw = -rd
     if (t == kEquality) {  // the free multiplier of a fixed variable lives in bzu_
       dbzu_[j] = dw;
-      dbsu_[j] = dbsl_[j] = dbzl_[j] = 0.0;
       continue;
     }
     const double rcu = (t & kUpper) ? complementarity(bsu_[j], bzu_[j], aff_dbsu_[j], aff_dbzu_[j],
@@ -1155,8 +1216,8 @@ void IpmSolver::recover(bool corrector, double sigma_mu) noexcept {
                                     : 0.0;
     split(t, dw, dx_[j], bsu_[j], bzu_[j], rbsu_[j], rcu, bsl_[j], bzl_[j], rbsl_[j], rcl, dbzu_[j],
           dbzl_[j]);
-    dbsu_[j] = (t & kUpper) ? (-rcu - bsu_[j] * dbzu_[j]) / bzu_[j] : 0.0;
-    dbsl_[j] = (t & kLower) ? (-rcl - bsl_[j] * dbzl_[j]) / bzl_[j] : 0.0;
+    if (t & kUpper) dbsu_[j] = (-rcu - bsu_[j] * dbzu_[j]) / bzu_[j];
+    if (t & kLower) dbsl_[j] = (-rcl - bsl_[j] * dbzl_[j]) / bzl_[j];
   }
 }
 
@@ -1187,13 +1248,49 @@ void IpmSolver::stepLengths(double& ap, double& ad) const noexcept {
     if (t & kLower) side(sl_[i], dsl_[i], zl_[i], dzl_[i]);
     if (t & kUpper) side(su_[i], dsu_[i], zu_[i], dzu_[i]);
   }
-  for (int j = 0; j < n_; ++j) {
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {  // no finite bound: no column has a side
     const unsigned char t = box_type_[j];
     if (t & kLower) side(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
     if (t & kUpper) side(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
   }
   ap = a;
   ad = b;
+}
+
+// The products of the next iterate from those of this one and the accepted direction's kv_ (the off-diagonal part
+// of K times [dx; dy], kktResidual()): A dx = kv_ of the rows, P_off dx + A'dy = kv_ of the columns (dy the KKT
+// unknown of a row: its multiplier step, zu - zl for an inequality), P_off dx from one pass over P. An LP has no P
+// (its explicit zeros give 0 exactly) and separate step lengths for x and the multipliers.
+void IpmSolver::updateProducts(double ap, double ad) noexcept {
+  const double* kv = kv_.data();
+  for (int i = 0; i < m_; ++i) Ax_[i] += ap * kv[n_ + i];
+  if (is_lp_) {
+    for (int j = 0; j < n_; ++j) Aty_[j] += ad * kv[j];
+  } else {
+    // P_off dx into work_n_, column by column from the upper triangle: column j is the first to touch entry j.
+    const double* Pv = P_.valuePtr();
+    const int* Pp = P_.outerIndexPtr();
+    const int* Pi = P_.innerIndexPtr();
+    const double* dx = dx_.data();
+    double* pdx = work_n_.data();
+    for (int j = 0; j < n_; ++j) {
+      const double dxj = dx[j];
+      double s = 0.0;
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+        const int i = Pi[k];
+        if (i == j) continue;
+        pdx[i] += Pv[k] * dxj;
+        s += Pv[k] * dx[i];
+      }
+      pdx[j] = s;
+    }
+    for (int j = 0; j < n_; ++j) {
+      Px_[j] += ap * (pdx[j] + pdiag_[j] * dx[j]);
+      Aty_[j] += ad * (kv[j] - pdx[j]);
+    }
+  }
+  products_exact_ = false;
+  ++updates_since_exact_;
 }
 
 // Mean complementarity s'z / (number of sides) after steps ap (slacks) and ad (multipliers).
@@ -1203,7 +1300,7 @@ double IpmSolver::muAfter(double ap, double ad) const noexcept {
     if (row_type_[i] & kLower) sz += (sl_[i] + ap * dsl_[i]) * (zl_[i] + ad * dzl_[i]);
     if (row_type_[i] & kUpper) sz += (su_[i] + ap * dsu_[i]) * (zu_[i] + ad * dzu_[i]);
   }
-  for (int j = 0; j < n_; ++j) {
+  for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
     if (box_type_[j] & kLower) sz += (bsl_[j] + ap * dbsl_[j]) * (bzl_[j] + ad * dbzl_[j]);
     if (box_type_[j] & kUpper) sz += (bsu_[j] + ap * dbsu_[j]) * (bzu_[j] + ad * dbzu_[j]);
   }
@@ -1235,7 +1332,7 @@ void IpmSolver::centralityCorrectors(double sigma_mu, double& ap, double& ad) no
       if (row_type_[i] & kLower) cor_sl_[i] += target(sl_[i], dsl_[i], zl_[i], dzl_[i]);
       if (row_type_[i] & kUpper) cor_su_[i] += target(su_[i], dsu_[i], zu_[i], dzu_[i]);
     }
-    for (int j = 0; j < n_; ++j) {
+    for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
       if (box_type_[j] & kLower) cor_bsl_[j] += target(bsl_[j], dbsl_[j], bzl_[j], dbzl_[j]);
       if (box_type_[j] & kUpper) cor_bsu_[j] += target(bsu_[j], dbsu_[j], bzu_[j], dbzu_[j]);
     }
@@ -1268,7 +1365,7 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
   double mu_prev = 0.0;
   retried_factorisations_ = 0;
   for (;; ++it) {
-    residuals();
+    residuals(updates_since_exact_ >= kExactProductsPeriod);
     if (settings_.verbose) {
       std::printf(
           "ipm %3d  obj %+.8e  prim %.2e  dual %.2e  gap %.2e  mu %.2e  rho %.0e  delta %.0e\n", it,
@@ -1279,11 +1376,23 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       stalled = true;
       break;
     }
-    if (converged()) {
+    // Solved or infeasible only on the products of the iterate itself, not on updated ones (whose rounding drift
+    // could fake either).
+    bool solved = converged();
+    if (solved && !products_exact_) {
+      residuals(true);
+      solved = converged();
+    }
+    if (solved) {
       status = Status::kSolved;
       break;
     }
-    if (it > first && primalInfeasible()) {
+    bool infeasible = it > first && primalInfeasible();
+    if (infeasible && !products_exact_) {
+      residuals(true);
+      infeasible = primalInfeasible();
+    }
+    if (infeasible) {
       status = Status::kPrimalInfeasible;
       break;
     }
@@ -1377,6 +1486,14 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
           n_ > 0 ? x_[jmax] : 0.0);
     }
     mu_prev = mu_;
+    // The products of the next iterate from this step (exact mode only): in the regularised mode of the LP-derived
+    // problems the iterates follow rounding-level differences far (QADLITTL 10 -> 181 iterations at 1e-6,
+    // QSC205 15 -> 23, QSCAGR25 24 -> 44 at 1e-8, with a drift of 1e-15 relative), in the exact mode they do not.
+    if (products_valid_ && num_free_rows_ == 0 && !regularised_) {
+      updateProducts(ap, ad);
+    } else {
+      products_valid_ = false;
+    }
     // The step: one pass over the rows and one over the columns.
     for (int i = 0; i < m_; ++i) {
       sl_[i] += ap * dsl_[i];
@@ -1385,7 +1502,10 @@ Status IpmSolver::iterate(Clock::time_point t0, int& it, bool& stalled) noexcept
       zl_[i] += ad * dzl_[i];
       zu_[i] += ad * dzu_[i];
     }
-    for (int j = 0; j < n_; ++j) {
+    if (!box_sides_) {  // the box slacks and multipliers have zero steps
+      for (int j = 0; j < n_; ++j) x_[j] += ap * dx_[j];
+    }
+    for (int j = 0; j < (box_sides_ ? n_ : 0); ++j) {
       x_[j] += ap * dx_[j];
       bsl_[j] += ap * dbsl_[j];
       bsu_[j] += ap * dbsu_[j];
@@ -1414,6 +1534,7 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
     const bool go_on = mode == 1 && regularised_ && std::isfinite(mu_) && std::isfinite(prim_res_) &&
                        std::isfinite(dual_res_);
     if (!go_on) initialPoint();
+    products_valid_ = false;  // a new start or mode: the products by a pass over P and A
     iterating_ = true;
     tight_refinement_ = false;
     if (regularised_) {
@@ -1427,6 +1548,7 @@ Status IpmSolver::solve(const Problem& problem) noexcept {
     status = iterate(t0, it, stalled);
     if (!stalled || it >= settings_.max_iterations) break;
   }
+  if (products_valid_ && !products_exact_) residuals(true);  // the reported measures from the products themselves
   if (status == Status::kMaxIterations || status == Status::kTimeLimit) {
     const double k = 1e3;
     if (prim_res_ <= k * (settings_.eps_abs + settings_.eps_rel * prim_scale_) &&
