@@ -2,11 +2,11 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Shared test helpers (malloc counting, data paths).
-add_library(locoman_testing STATIC support/alloc_counter.cpp)
+add_library(locoman_testing STATIC support/alloc_counter.cpp support/test_paths.cpp)
 target_include_directories(locoman_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(locoman_testing PUBLIC GTest::gtest)
-target_compile_definitions(locoman_testing PUBLIC LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                                  LOCOMAN_BINARY_DIR="${PROJECT_BINARY_DIR}")
+target_compile_definitions(locoman_testing PRIVATE LOCOMAN_TESTING_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                   LOCOMAN_TESTING_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
 # Every unit and rt test executable (the sanitiser preset builds only these: issue 20).
 add_custom_target(locoman_unit_rt_tests)

@@ -7,6 +7,7 @@
 #include "locoman/experiment/walk_config.hpp"
 #include "locoman/trajectory/player.hpp"
 #include "locoman/wbc/whole_body_controller.hpp"
+#include "test_paths.hpp"
 
 namespace locoman {
 namespace {

@@ -11,6 +11,7 @@
 #include "locoman/offline/optimiser.hpp"
 #include "locoman/trajectory/trajectory.hpp"
 #include "locoman/verify/trajectory_checker.hpp"
+#include "test_paths.hpp"
 
 namespace locoman {
 namespace {

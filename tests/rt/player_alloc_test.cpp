@@ -6,6 +6,7 @@
 
 #include "alloc_counter.hpp"
 #include "locoman/trajectory/player.hpp"
+#include "test_paths.hpp"
 
 namespace locoman::trajectory {
 namespace {

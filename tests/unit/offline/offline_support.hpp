@@ -6,6 +6,7 @@
 #include <string>
 
 #include "locoman/io/motion_config.hpp"
+#include "test_paths.hpp"
 
 namespace locoman::testing {
 

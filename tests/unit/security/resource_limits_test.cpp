@@ -26,6 +26,7 @@
 #include "locoman/model/robot_model.hpp"
 #include "locoman/qp/qps_reader.hpp"
 #include "locoman/trajectory/trajectory.hpp"
+#include "test_paths.hpp"
 
 namespace locoman {
 namespace {

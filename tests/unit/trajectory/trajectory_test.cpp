@@ -12,6 +12,7 @@
 #include "locoman/trajectory/player.hpp"
 #include "locoman/trajectory/spline.hpp"
 #include "locoman/trajectory/trajectory.hpp"
+#include "test_paths.hpp"
 
 namespace locoman::trajectory {
 namespace {
