@@ -51,6 +51,15 @@ limb_ratios:                       # robot / human limb lengths (the authors' do
   hands: 0.509                     # shoulder -> hand
   feet: 0.485                      # hip -> foot
   base_z: 0.457                    # world -> waist height
+chain_origin: limb_root            # optional (default limb_root): the authors' chains, hands from the shoulders, feet
+                                   # from the hips, head from the waist; the robot's shoulders and hips follow the
+                                   # joint targets (forward kinematics). waist: every vector from the waist (the
+                                   # earlier definition; its ratios mix the trunk's motion into the limbs')
+limb_roots:                        # with limb_root: the robot frames at the limbs' roots (fixed to chest and pelvis)
+  left_arm: l_shoulder_1           # shoulder pitch joint
+  right_arm: r_shoulder_1
+  left_leg: l_hip_2                # on the hip pitch and roll axes
+  right_leg: r_hip_2
 safety:
   limit_margin: 0.0174533          # rad (1 degree, the authors' offset) inside the URDF limits
   spike_threshold: 0.5             # rad per sample (walking-teleoperation)

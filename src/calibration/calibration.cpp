@@ -30,9 +30,10 @@ constexpr int kBootstrapIterations = 30;
 double seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
 constexpr size_t seg(Segment s) { return static_cast<size_t>(s); }
-constexpr std::array<Segment, 7> kUsedSegments = {Segment::kPelvis,    Segment::kL5,       Segment::kHead,
-                                                  Segment::kLeftHand,  Segment::kRightHand, Segment::kLeftFoot,
-                                                  Segment::kRightFoot};
+constexpr std::array<Segment, 11> kUsedSegments = {
+    Segment::kPelvis,   Segment::kL5,        Segment::kHead,         Segment::kLeftHand,
+    Segment::kRightHand, Segment::kLeftFoot, Segment::kRightFoot,    Segment::kLeftUpperArm,
+    Segment::kRightUpperArm, Segment::kLeftUpperLeg, Segment::kRightUpperLeg};
 
 bool sampleValid(const mocap::HumanSample& s) {
   if (!s.has_joint_angles || !s.has_segment_poses || !std::isfinite(s.t)) return false;
@@ -93,11 +94,12 @@ void checkStreams(const std::vector<mocap::HumanSample>& samples) {
   }
 }
 
-// The frames stage R and the tracking error compare (the waist; head, hands, soles) and the soles' ground points at
-// the home posture (the retargeter's input); `data` is left at the home posture.
+// The frames stage R and the tracking error compare (the waist; head, hands, soles; the chains' roots) and the soles'
+// ground points at the home posture (the retargeter's input); `data` is left at the home posture.
 struct RigFrames {
   model::FrameId waist = -1;
-  std::array<model::FrameId, 5> end{};  // head, left hand, right hand, left sole, right sole
+  std::array<model::FrameId, 5> end{};   // head, left hand, right hand, left sole, right sole
+  std::array<model::FrameId, 5> root{};  // the retargeted vectors' robot roots (the waist, or shoulders and hips)
   std::array<Eigen::Vector2d, 2> home_soles;
 };
 
@@ -107,6 +109,12 @@ RigFrames rigFrames(const CalibrationRobot& robot, model::KinematicsData& data) 
   r.waist = m.frameId(robot.frames.waist);
   r.end = {m.frameId(robot.frames.head), m.frameId(robot.frames.left_hand), m.frameId(robot.frames.right_hand),
            m.frameId(robot.frames.left_sole), m.frameId(robot.frames.right_sole)};
+  r.root.fill(r.waist);
+  if (robot.retarget.chain_origin == retarget::ChainOrigin::kLimbRoot) {
+    const auto& lr = robot.retarget.limb_roots;
+    r.root = {r.waist, m.frameId(lr.left_arm), m.frameId(lr.right_arm), m.frameId(lr.left_leg),
+              m.frameId(lr.right_leg)};
+  }
   data.update(m, robot.q_home, Eigen::VectorXd::Zero(m.nv()));
   r.home_soles[0] = data.framePose(m, r.end[3]).translation().head<2>();
   r.home_soles[1] = data.framePose(m, r.end[4]).translation().head<2>();
@@ -229,7 +237,7 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
   rin.right_sole = rig.home_soles[1];
 
   Eigen::VectorXd q = robot.q_home;
-  Eigen::MatrixXd Jw(6, model.nv()), Jf(6, model.nv());
+  Eigen::MatrixXd Jw(6, model.nv()), Jf(6, model.nv()), Jr(6, model.nv());
   const auto& limits = model.limits();
   const double margin = robot.retarget.safety.limit_margin;
   std::vector<bool> mapped(static_cast<size_t>(nj), false);
@@ -244,14 +252,16 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
     const Eigen::Vector3d pw = data.framePose(model, f_waist).translation();
     std::array<Eigen::Vector3d, 5> p{};
     for (size_t i = 0; i < 5; ++i) p[i] = data.framePose(model, f_end[i]).translation();
-    for (size_t i = 0; i < 5; ++i) d_robot[i] = p[i] - pw;
+    // The chain's own vector: from its root (the waist for the head; the shoulder or hip with limb roots).
+    for (size_t i = 0; i < 5; ++i) d_robot[i] = p[i] - data.framePose(model, rig.root[i]).translation();
     const bool left_lower = p[3].z() <= p[4].z();
     d_robot[5] = Eigen::Vector3d(pw.z() - (left_lower ? p[3].z() : p[4].z()), 0.0, 0.0);
     if (!jac) return;
     data.frameJacobian(model, f_waist, Jw);
     for (size_t i = 0; i < 5; ++i) {
       data.frameJacobian(model, f_end[i], Jf);
-      j_robot[i] = (Jf.topRows<3>() - Jw.topRows<3>()).rightCols(nj);
+      data.frameJacobian(model, rig.root[i], Jr);
+      j_robot[i] = (Jf.topRows<3>() - Jr.topRows<3>()).rightCols(nj);
       if (i == (left_lower ? 3u : 4u)) {
         j_robot[5] = (Jw.row(2) - Jf.row(2)).rightCols(nj);
       }
@@ -328,8 +338,8 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
       throw std::invalid_argument("calibration: the retargeter could not latch the operator's heading at the "
                                   "reference pose (the feet coincide in the ground plane)");
     }
-    human_ref = {rout.head, rout.left_hand, rout.right_hand, rout.left_foot, rout.right_foot};
-    base_ref = rout.base_height;
+    human_ref = retargeter.humanDeltas();  // zero at the latch
+    base_ref = retargeter.humanBaseDelta();
     robotSide(rout.q, false);
     robot_ref = d_robot;
   }
@@ -408,8 +418,9 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
       continue;
     }
     robotSide(rout.q, settings.joint_offsets);
-    const std::array<Eigen::Vector3d, 5> h = {rout.head, rout.left_hand, rout.right_hand, rout.left_foot,
-                                              rout.right_foot};
+    // The human side: the unscaled deltas of the chains' own vectors, which the ratios scale (the Cartesian targets
+    // add the robot's trunk part to them, which the robot side's vectors from the roots leave out).
+    const std::array<Eigen::Vector3d, 5>& h = retargeter.humanDeltas();
     const long w = static_cast<long>(std::floor(t / dt_frame));
     if (w != window) {
       flush();
@@ -425,7 +436,7 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
       r_win[c].push_back(d_robot[c] - robot_ref[c]);
       if (settings.joint_offsets) j_sum[c] += j_robot[c];
     }
-    h_win[5].push_back(Eigen::Vector3d(rout.base_height - base_ref, 0.0, 0.0));
+    h_win[5].push_back(Eigen::Vector3d(retargeter.humanBaseDelta() - base_ref, 0.0, 0.0));
     r_win[5].push_back(d_robot[5] - robot_ref[5]);
     for (size_t c = 0; c < static_cast<size_t>(kNumChains); ++c) raw_human[c].push_back(h_win[c].back());
     raw_t.push_back(t);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <stdexcept>
+#include <utility>
 
 #include "io/yaml_reader.hpp"
 #include "locoman/core/strings.hpp"
@@ -141,6 +142,28 @@ RetargetConfig loadRetargetConfig(const std::string& path, const model::RobotMod
     MapReader r = root.map("limb_ratios");
     readLimbRatios(r, path, c);
     r.finish();
+  }
+  if (root.has("chain_origin")) {
+    const std::string origin = root.string("chain_origin");
+    if (!retarget::parseChainOrigin(origin, s.chain_origin)) {
+      throw root.error("chain_origin", "expected limb_root (hands from the shoulders, feet from the hips) or waist, "
+                                       "got '" + origin + "'");
+    }
+  }
+  if (s.chain_origin == retarget::ChainOrigin::kLimbRoot) {
+    MapReader r = root.map("limb_roots");
+    for (const auto& [key, frame] : {std::pair<const char*, std::string*>{"left_arm", &s.limb_roots.left_arm},
+                                     {"right_arm", &s.limb_roots.right_arm},
+                                     {"left_leg", &s.limb_roots.left_leg},
+                                     {"right_leg", &s.limb_roots.right_leg}}) {
+      *frame = r.string(key);
+      if (!model.hasFrame(*frame)) {
+        throw r.error(key, "unknown robot frame '" + *frame + "' (the robot frame at the root of this limb)");
+      }
+    }
+    r.finish();
+  } else if (root.has("limb_roots")) {
+    throw root.error("limb_roots", "limb_roots is read only with chain_origin: limb_root (it is waist)");
   }
   {
     MapReader f = root.map("safety");

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 #include <stdexcept>
+#include <utility>
 
 namespace locoman::retarget {
 namespace {
@@ -17,11 +18,24 @@ const Eigen::Vector3d& segment(const mocap::HumanSample& s, Segment seg) noexcep
 constexpr std::array<Segment, 5> kVecSegments = {Segment::kHead, Segment::kLeftHand, Segment::kRightHand,
                                                  Segment::kLeftFoot, Segment::kRightFoot};
 
-bool segmentsFinite(const mocap::HumanSample& s) noexcept {
+// The human roots of the vectors with ChainOrigin::kLimbRoot (the authors'): head from the waist, hands from the
+// shoulder joints (the upper arms' origins), feet from the hip joints (the upper legs' origins).
+constexpr int kWaistRoot = mocap::kNumSegments;
+constexpr std::array<int, 5> kLimbRootSegments = {kWaistRoot, static_cast<int>(Segment::kLeftUpperArm),
+                                                  static_cast<int>(Segment::kRightUpperArm),
+                                                  static_cast<int>(Segment::kLeftUpperLeg),
+                                                  static_cast<int>(Segment::kRightUpperLeg)};
+
+constexpr std::array<int, 5> kWaistRoots = {kWaistRoot, kWaistRoot, kWaistRoot, kWaistRoot, kWaistRoot};
+
+bool segmentsFinite(const mocap::HumanSample& s, const std::array<int, 5>& roots) noexcept {
   if (!s.has_segment_poses) return false;
   if (!segment(s, Segment::kPelvis).allFinite() || !segment(s, Segment::kL5).allFinite()) return false;
   for (const Segment seg : kVecSegments) {
     if (!segment(s, seg).allFinite()) return false;
+  }
+  for (const int r : roots) {
+    if (r != kWaistRoot && !s.segment_position[static_cast<size_t>(r)].allFinite()) return false;
   }
   return true;
 }
@@ -47,6 +61,27 @@ bool parseJointMode(const std::string& name, JointMode& out) noexcept {
     out = JointMode::kAbsolute;
   } else if (name == "hybrid") {
     out = JointMode::kHybrid;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* toString(ChainOrigin o) noexcept {
+  switch (o) {
+    case ChainOrigin::kLimbRoot:
+      return "limb_root";
+    case ChainOrigin::kWaist:
+      return "waist";
+  }
+  return "unknown";
+}
+
+bool parseChainOrigin(const std::string& name, ChainOrigin& out) noexcept {
+  if (name == "limb_root") {
+    out = ChainOrigin::kLimbRoot;
+  } else if (name == "waist") {
+    out = ChainOrigin::kWaist;
   } else {
     return false;
   }
@@ -95,6 +130,17 @@ void RetargetSettings::validate() const {
   positive(safety.approach_duration, "safety.approach_duration");
   check(com_velocity_filter >= 0.0 && std::isfinite(com_velocity_filter), "com_velocity_filter",
         "a finite number >= 0", com_velocity_filter);
+  if (chain_origin == ChainOrigin::kLimbRoot) {
+    for (const auto& [field, frame] : {std::pair<const char*, const std::string*>{"left_arm", &limb_roots.left_arm},
+                                       {"right_arm", &limb_roots.right_arm},
+                                       {"left_leg", &limb_roots.left_leg},
+                                       {"right_leg", &limb_roots.right_leg}}) {
+      if (frame->empty()) {
+        throw std::invalid_argument(std::string("retarget settings: limb_roots.") + field +
+                                    ": expected a robot frame name (chain_origin limb_root), got ''");
+      }
+    }
+  }
   std::set<std::string> seen;
   for (const auto& e : joint_map.entries) {
     if (!seen.insert(e.robot_joint).second) {
@@ -196,6 +242,28 @@ void Retargeter::configure(const RetargetSettings& settings, const model::RobotM
   home_vec_[kRightHand] = position(frames.right_hand) - waist;
   home_vec_[kLeftFoot] = lsole - waist;
   home_vec_[kRightFoot] = rsole - waist;
+  // Chain roots and the trunk part's kinematics.
+  trunk_part_ = settings.chain_origin == ChainOrigin::kLimbRoot;
+  human_root_.fill(kWaistRoot);
+  robot_root_.fill(-1);
+  for (auto& h : home_root_) h.setZero();
+  model_ = nullptr;
+  if (trunk_part_) {
+    human_root_ = kLimbRootSegments;
+    const std::array<const std::string*, kNumVec> roots = {nullptr, &settings.limb_roots.left_arm,
+                                                            &settings.limb_roots.right_arm,
+                                                            &settings.limb_roots.left_leg,
+                                                            &settings.limb_roots.right_leg};
+    for (size_t i = 1; i < kNumVec; ++i) {
+      robot_root_[i] = model.frameId(*roots[i]);  // throws UnknownNameError
+      home_root_[i] = position(*roots[i]) - waist;
+    }
+    model_ = &model;
+    kin_ = model::KinematicsData(model);
+    q_fk_ = q_home;
+    v_fk_ = Eigen::VectorXd::Zero(model.nv());
+    waist_frame_ = model.frameId(frames.waist);
+  }
   home_base_height_ = waist.z() - 0.5 * (lsole.z() + rsole.z());
   if (!comGroundOffset(data.com().head<2>(), lsole.head<2>(), rsole.head<2>(), home_com_offset_)) {
     throw std::invalid_argument("retargeter: the home posture's soles coincide");
@@ -239,7 +307,9 @@ bool Retargeter::reset(const Eigen::Ref<const Eigen::VectorXd>& q_current) noexc
   cartesian_latched_ = false;
   has_cartesian_ = false;
   for (auto& d : delta_) d.setZero();
+  for (auto& d : human_delta_) d.setZero();
   base_delta_ = 0.0;
+  human_base_delta_ = 0.0;
   has_com_ = false;
   com_offset_ = home_com_offset_;
   com_velocity_.setZero();
@@ -306,8 +376,11 @@ void Retargeter::useSample(double t, const mocap::HumanSample& s) noexcept {
   latched_ = true;
 
   // Cartesian deltas.
-  if (segmentsFinite(s)) {
+  if (segmentsFinite(s, human_root_)) {
     const Eigen::Vector3d waist = 0.5 * (segment(s, Segment::kPelvis) + segment(s, Segment::kL5));
+    auto root = [&](size_t i) -> Eigen::Vector3d {
+      return human_root_[i] == kWaistRoot ? waist : s.segment_position[static_cast<size_t>(human_root_[i])];
+    };
     if (!cartesian_latched_) {
       const Eigen::Vector2d d = (segment(s, Segment::kRightFoot) - segment(s, Segment::kLeftFoot)).head<2>();
       const double len = d.norm();
@@ -316,21 +389,35 @@ void Retargeter::useSample(double t, const mocap::HumanSample& s) noexcept {
         heading_R_.row(0) << -d.y() / len, d.x() / len, 0.0;  // forward
         heading_R_.row(1) << -d.x() / len, -d.y() / len, 0.0;  // left
         heading_R_(2, 2) = 1.0;
-        for (size_t i = 0; i < kNumVec; ++i) human0_vec_[i] = segment(s, kVecSegments[i]) - waist;
+        for (size_t i = 0; i < kNumVec; ++i) human0_vec_[i] = segment(s, kVecSegments[i]) - root(i);
         human0_waist_z_ = waist.z();
         cartesian_latched_ = true;
       }
     }
     if (cartesian_latched_) {
-      for (size_t i = 0; i < kNumVec; ++i) {
-        delta_[i].noalias() = ratio_[i] * (heading_R_ * (segment(s, kVecSegments[i]) - waist - human0_vec_[i]));
+      // The trunk part: where the joint targets put the robot's limb roots relative to its waist (base at home).
+      if (trunk_part_) {
+        q_fk_.tail(nj_) = target_;
+        kin_.update(*model_, q_fk_, v_fk_);
+        const Eigen::Vector3d pw = kin_.framePose(*model_, waist_frame_).translation();
+        for (size_t i = 1; i < kNumVec; ++i) {
+          delta_[i] = kin_.framePose(*model_, robot_root_[i]).translation() - pw - home_root_[i];
+        }
+        delta_[kHead].setZero();
+      } else {
+        for (auto& d : delta_) d.setZero();
       }
-      base_delta_ = settings_.ratios.pelvis_height * (waist.z() - human0_waist_z_);
+      for (size_t i = 0; i < kNumVec; ++i) {
+        human_delta_[i].noalias() = heading_R_ * (segment(s, kVecSegments[i]) - root(i) - human0_vec_[i]);
+        delta_[i] += ratio_[i] * human_delta_[i];
+      }
+      human_base_delta_ = waist.z() - human0_waist_z_;
+      base_delta_ = settings_.ratios.pelvis_height * human_base_delta_;
       has_cartesian_ = true;
     }
   }
   // CoM ground offset.
-  if (s.has_com && segmentsFinite(s)) {
+  if (s.has_com && segmentsFinite(s, kWaistRoots)) {
     Eigen::Vector2d off;
     if (comGroundOffset(s.com.head<2>(), segment(s, Segment::kLeftFoot).head<2>(),
                         segment(s, Segment::kRightFoot).head<2>(), off)) {

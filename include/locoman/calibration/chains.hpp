@@ -3,14 +3,15 @@
 /// \brief The six chains whose limb-length ratios the Cartesian retargeting uses (retarget::LimbRatios), with the
 /// human and robot points that define them.
 ///
-/// | chain | retargeted vector (human, MVN segments) | robot vector (RobotFrames) |
+/// | chain | retargeted vector (human, MVN segments) | robot vector (RobotFrames, RetargetSettings::limb_roots) |
 /// |---|---|---|
 /// | head | waist -> Head | waist -> head |
-/// | left_arm, right_arm | waist -> Left/RightHand | waist -> left/right_hand |
-/// | left_leg, right_leg | waist -> Left/RightFoot | waist -> left/right_sole |
+/// | left_arm, right_arm | Left/RightUpperArm (shoulder joint) -> Left/RightHand | limb_roots.*_arm -> left/right_hand |
+/// | left_leg, right_leg | Left/RightUpperLeg (hip joint) -> Left/RightFoot | limb_roots.*_leg -> left/right_sole |
 /// | pelvis_height | waist height (world z) | waist height above the lower sole |
 ///
-/// with the human waist = (Pelvis + L5) / 2 (the authors' definition) and the robot waist = RobotFrames::waist.
+/// with the human waist = (Pelvis + L5) / 2 (the authors' definition) and the robot waist = RobotFrames::waist. With
+/// `chain_origin: waist` (retargeter.hpp) the arm and leg vectors start at the waist on both sides instead.
 
 #include <array>
 #include <string_view>

@@ -15,12 +15,19 @@
 /// joined at `recovery_rate`), and clamping into the joint limits shrunk by `limit_margin` (counted).
 ///
 /// ## Cartesian targets
-/// Human vectors from the waist w = (Pelvis + L5) / 2 to Head, LeftHand, RightHand, LeftFoot, RightFoot; their
-/// deltas from the first valid sample (with segment poses) after reset(), expressed in the operator's heading frame (x forward = perpendicular to
-/// the line from the left to the right foot at the first sample, z up), are scaled by the limb ratios and added to
-/// the robot's home-posture vectors from its waist frame to its head, hand and sole frames (world axes of the
-/// home posture, whose feet face +x). The waist height delta, scaled by `base_z`, is added to the home waist
-/// height.
+/// Each retargeted vector runs from its chain's root to its end, as in the authors' retargeting
+/// (inria-larsen/icub-teleoperation, retargetingThread.cpp): head from the waist w = (Pelvis + L5) / 2, hands from the
+/// shoulders (MVN's Left/RightUpperArm origins), feet from the hips (Left/RightUpperLeg origins). The human vectors'
+/// deltas from the first valid sample (with segment poses) after reset(), expressed in the operator's heading frame
+/// (x forward = perpendicular to the line from the left to the right foot at the first sample, z up), are scaled by
+/// the limb ratios. The targets stay relative to the robot's waist frame (world axes of the home posture, whose feet
+/// face +x):
+///     target_c = home(waist -> end_c) + [FK(q)(waist -> root_c) - home(waist -> root_c)] + s_c Delta d_H(root_c -> end_c)
+/// where the bracket, the trunk part, is the forward kinematics (base at the home posture) of the joint targets q
+/// sent with it, `limb_roots` the robot's root frames: the robot's shoulders go where its torso joints put them, and
+/// target_c - FK(q)(waist -> end_c) is the chain's own disagreement (see docs/calibration.md for why the trunk part is
+/// not a scaled human delta). `chain_origin: waist` keeps the earlier definition (every vector from the waist, no
+/// trunk part). The waist height delta, scaled by `base_z`, is added to the home waist height.
 ///
 /// ## CoM ground reference
 /// With the human feet pL, pR and CoM c projected on the ground, d = pR - pL and n = (-d_y, d_x) / |d| (forward):
@@ -60,13 +67,31 @@ enum class JointMode { kDelta, kAbsolute, kHybrid };
 /// \brief Robot / human limb-length ratios, one per retargeted chain, left and right apart. Defaults: the authors'
 /// (doc/limbRatio.txt of their code: waist->head, shoulder->hand, hip->foot, world->waist height, from one static
 /// measurement of one operator). `locoman calibrate` estimates them per operator (include/locoman/calibration/).
+/// The vectors are those of ChainOrigin::kLimbRoot; with kWaist every vector starts at the waist.
 struct LimbRatios {
   double head = 0.545;           ///< waist -> head vector
-  double left_arm = 0.509;       ///< waist -> left hand vector
-  double right_arm = 0.509;      ///< waist -> right hand vector
-  double left_leg = 0.485;       ///< waist -> left foot (sole) vector
-  double right_leg = 0.485;      ///< waist -> right foot (sole) vector
+  double left_arm = 0.509;       ///< left shoulder -> left hand vector
+  double right_arm = 0.509;      ///< right shoulder -> right hand vector
+  double left_leg = 0.485;       ///< left hip -> left foot (sole) vector
+  double right_leg = 0.485;      ///< right hip -> right foot (sole) vector
   double pelvis_height = 0.457;  ///< waist height
+};
+
+/// \brief Where the retargeted hand and foot vectors start: kLimbRoot (the authors': shoulders and hips, the head
+/// from the waist) or kWaist (every vector from the waist; locoman's earlier definition).
+enum class ChainOrigin { kLimbRoot, kWaist };
+/// \brief "limb_root", "waist".
+[[nodiscard]] const char* toString(ChainOrigin o) noexcept;
+[[nodiscard]] bool parseChainOrigin(const std::string& name, ChainOrigin& out) noexcept;
+
+/// \brief The robot frames at the roots of the limbs (ChainOrigin::kLimbRoot): frames fixed to the chest at the
+/// shoulders and to the pelvis at the hips. Defaults: iCub's shoulder-pitch and hip-roll link frames (the hip's
+/// lies on both hip axes).
+struct LimbRoots {
+  std::string left_arm = "l_shoulder_1";
+  std::string right_arm = "r_shoulder_1";
+  std::string left_leg = "l_hip_2";
+  std::string right_leg = "r_hip_2";
 };
 
 struct SafetySettings {
@@ -86,6 +111,8 @@ struct RetargetSettings {
   std::vector<std::string> absolute_joints = {"l_wrist_prosup", "l_wrist_pitch", "l_wrist_yaw",
                                               "r_wrist_prosup", "r_wrist_pitch", "r_wrist_yaw"};
   LimbRatios ratios;
+  ChainOrigin chain_origin = ChainOrigin::kLimbRoot;
+  LimbRoots limb_roots;  ///< read with kLimbRoot only
   SafetySettings safety;
   double com_velocity_filter = 0.05;  ///< s, first-order filter time constant (0: none)
   /// \brief Throws std::invalid_argument naming the field, the expected and the actual value.
@@ -148,7 +175,9 @@ class Retargeter {
  public:
   /// \brief Resolves the map against the model, and computes the home references from `q_home` (nq): home joint
   /// posture, frame vectors from the waist, waist height above the soles, home CoM offset. Throws
-  /// std::invalid_argument (bad settings, duplicated joints, q_home size) or UnknownNameError (names).
+  /// std::invalid_argument (bad settings, duplicated joints, q_home size) or UnknownNameError (names). With
+  /// ChainOrigin::kLimbRoot the retargeter keeps a pointer to `model` (the trunk part's forward kinematics): the
+  /// model must outlive the retargeter.
   void configure(const RetargetSettings& settings, const model::RobotModel& model,
                  const model::RobotFrames& frames, const Eigen::VectorXd& q_home);
 
@@ -172,6 +201,10 @@ class Retargeter {
   [[nodiscard]] double homeSoleDistance() const noexcept { return home_sole_distance_; }
   /// \brief The home waist height above the soles (m): RetargetOutput::base_height without a retargeted change.
   [[nodiscard]] double homeBaseHeight() const noexcept { return home_base_height_; }
+  /// \brief The last sample's unscaled human deltas Delta d_H(root_c -> end_c) (m, heading frame), in the order head,
+  /// left hand, right hand, left foot, right foot, and of the waist height (m): what the ratios scale (calibration).
+  [[nodiscard]] const std::array<Eigen::Vector3d, 5>& humanDeltas() const noexcept { return human_delta_; }
+  [[nodiscard]] double humanBaseDelta() const noexcept { return human_base_delta_; }
 
  private:
   struct Entry {
@@ -194,6 +227,15 @@ class Retargeter {
   std::array<Eigen::Vector3d, kNumVec> home_vec_{};
   std::array<double, kNumVec> ratio_{};
   double home_base_height_ = 0.0;
+  // Chain roots: human segment per vector (kNumSegments: the waist), robot frame (-1: the waist, no trunk part).
+  std::array<int, kNumVec> human_root_{};
+  std::array<model::FrameId, kNumVec> robot_root_{};
+  std::array<Eigen::Vector3d, kNumVec> home_root_{};  // home waist -> root
+  const model::RobotModel* model_ = nullptr;          // the trunk part's forward kinematics (kLimbRoot)
+  model::KinematicsData kin_;
+  Eigen::VectorXd q_fk_, v_fk_;  // nq (base at home), nv (zero)
+  model::FrameId waist_frame_ = -1;
+  bool trunk_part_ = false;
   Eigen::Vector2d home_com_offset_ = Eigen::Vector2d::Zero();
   double home_sole_distance_ = 0.0;
 
@@ -219,8 +261,10 @@ class Retargeter {
   Eigen::Matrix3d heading_R_ = Eigen::Matrix3d::Identity();  // heading frame <- mocap world
   std::array<Eigen::Vector3d, kNumVec> human0_vec_{};
   double human0_waist_z_ = 0.0;
-  std::array<Eigen::Vector3d, kNumVec> delta_{};  // scaled, robot axes
+  std::array<Eigen::Vector3d, kNumVec> delta_{};  // trunk part + scaled human delta, robot axes
+  std::array<Eigen::Vector3d, kNumVec> human_delta_{};  // unscaled, heading frame
   double base_delta_ = 0.0;
+  double human_base_delta_ = 0.0;
   bool has_cartesian_ = false;
 
   bool has_com_ = false;

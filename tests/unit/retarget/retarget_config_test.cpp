@@ -86,6 +86,9 @@ TEST_F(RetargetConfigTest, ShippedFileIsTheAuthorsMap) {
   EXPECT_DOUBLE_EQ(c.settings.ratios.pelvis_height, 0.457);
   EXPECT_DOUBLE_EQ(c.settings.ratios.left_arm, 0.509);
   EXPECT_DOUBLE_EQ(c.settings.ratios.right_leg, 0.485);
+  EXPECT_EQ(c.settings.chain_origin, retarget::ChainOrigin::kLimbRoot);
+  EXPECT_EQ(c.settings.limb_roots.right_arm, "r_shoulder_1");
+  EXPECT_EQ(c.settings.limb_roots.left_leg, "l_hip_2");
   EXPECT_DOUBLE_EQ(c.settings.safety.spike_threshold, 0.5);
   EXPECT_EQ(c.settings.absolute_joints.size(), 6u);
 }
@@ -114,6 +117,15 @@ TEST_F(RetargetConfigTest, BadComponentModeAndNumbers) {
   expectError(p, line, "safety.timeout", "expected a number, got 'soon'");
   p = variant("hold", "spike_max_hold: 10", "spike_max_hold: 2.5", &line);
   expectError(p, line, "safety.spike_max_hold", "expected an integer");
+  p = variant("origin", "chain_origin: limb_root ", "chain_origin: shoulders ", &line);
+  expectError(p, line, "chain_origin", "expected limb_root (hands from the shoulders, feet from the hips) or waist, "
+                                       "got 'shoulders'");
+  p = variant("root_frame", "  left_leg: l_hip_2 ", "  left_leg: l_hip_9 ", &line);
+  expectError(p, line, "limb_roots.left_leg", "unknown robot frame 'l_hip_9'");
+  p = variant("roots_with_waist", "chain_origin: limb_root ", "chain_origin: waist ", &line);
+  expectError(p, lineOf(readFile(p), "  left_arm: l_shoulder_1"), "limb_roots", "read only with chain_origin: limb_root");
+  p = variant("roots_missing", "  right_arm: r_shoulder_1", "  # right_arm: r_shoulder_1", &line);
+  expectError(p, lineOf(readFile(p), "limb_roots:"), "limb_roots.right_arm", "missing required key");
 }
 
 TEST_F(RetargetConfigTest, UnknownAndMissingKeys) {

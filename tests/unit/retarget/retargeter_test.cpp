@@ -4,10 +4,13 @@
 
 #include <cmath>
 #include <random>
+#include <string>
+#include <utility>
 
 #include "locoman/core/error.hpp"
 #include "locoman/io/retarget_config.hpp"
 #include "locoman/io/robot_config.hpp"
+#include "locoman/model/robot_model.hpp"
 #include "locoman/retarget/retargeter.hpp"
 #include "test_paths.hpp"
 
@@ -35,6 +38,10 @@ mocap::HumanSample standing() {
   seg(s, Segment::kRightHand) = {0.0, -0.2, 0.9};
   seg(s, Segment::kLeftFoot) = {0.0, 0.15, 0.1};
   seg(s, Segment::kRightFoot) = {0.0, -0.15, 0.1};
+  seg(s, Segment::kLeftUpperArm) = {0.0, 0.2, 1.45};  // shoulder joints
+  seg(s, Segment::kRightUpperArm) = {0.0, -0.2, 1.45};
+  seg(s, Segment::kLeftUpperLeg) = {0.0, 0.1, 0.95};  // hip joints
+  seg(s, Segment::kRightUpperLeg) = {0.0, -0.1, 0.95};
   s.has_com = true;
   s.com = {0.02, 0.0, 1.0};
   return s;
@@ -347,14 +354,77 @@ TEST_F(RetargeterTest, CartesianDeltasAreScaledAndExpressedInTheOperatorsHeading
   mocap::HumanSample m = s;
   seg(m, Segment::kHead).y() += 0.1;
   seg(m, Segment::kLeftHand).z() += 0.2;
-  for (Segment g : {Segment::kPelvis, Segment::kL5, Segment::kHead, Segment::kLeftHand}) seg(m, g).z() -= 0.2;
+  for (Segment g : {Segment::kPelvis, Segment::kL5, Segment::kHead, Segment::kLeftHand, Segment::kLeftUpperArm,
+                    Segment::kRightUpperArm, Segment::kLeftUpperLeg, Segment::kRightUpperLeg}) {
+    seg(m, g).z() -= 0.2;
+  }
   for (t = 0.01; t < 3.5; t += 0.01) r.step(input(t, &m), out);
   ASSERT_TRUE(out.has_cartesian);
   EXPECT_NEAR((out.head - (head0 + Eigen::Vector3d(0.545 * 0.1, 0.0, 0.0))).norm(), 0.0, 1e-12);
   EXPECT_NEAR((out.left_hand - (lhand0 + Eigen::Vector3d(0.0, 0.0, 0.509 * 0.2))).norm(), 0.0, 1e-12);
-  // The feet did not move, the waist went down 0.2: the feet rise by 0.2 relative to the waist.
+  // The feet did not move, the hips went down 0.2 with the waist: the feet rise by 0.2 relative to the hips.
   EXPECT_NEAR((out.left_foot - (lfoot0 + Eigen::Vector3d(0.0, 0.0, 0.485 * 0.2))).norm(), 0.0, 1e-12);
   EXPECT_NEAR(out.base_height, base0 - 0.457 * 0.2, 1e-12);
+}
+
+// The authors' chains (chain_origin limb_root): a hand's delta is scaled from the shoulder, and the trunk part is the
+// forward kinematics of the joint targets (recomputed here from the output joints, independently of the retargeter's
+// own kinematics); with chain_origin waist the same motion moves the hand target by the scaled waist->hand delta.
+TEST_F(RetargeterTest, HandTargetsFollowTheShoulderWhereTheJointTargetsPutIt) {
+  const model::RobotModel& model = *robot_->model;
+  const auto& frames = robot_->description.frames;
+  const Eigen::VectorXd& q_home = robot_->description.home->q;
+  model::KinematicsData data(model);
+  const Eigen::VectorXd v0 = Eigen::VectorXd::Zero(model.nv());
+  auto vectors = [&](const Eigen::VectorXd& qj, const std::string& root) {
+    Eigen::VectorXd q = q_home;
+    q.tail(model.nj()) = qj;
+    data.update(model, q, v0);
+    const Eigen::Vector3d pw = data.framePose(model, model.frameId(frames.waist)).translation();
+    return std::pair<Eigen::Vector3d, Eigen::Vector3d>(
+        data.framePose(model, model.frameId(root)).translation() - pw,
+        data.framePose(model, model.frameId(frames.left_hand)).translation() - pw);
+  };
+  const mocap::HumanSample s = standing();
+  // The operator bends forward by 0.3 rad in the lumbar joints (torso_pitch) and leans the shoulder and hand 0.1 m
+  // forward (+x): the shoulder -> hand vector stays, the waist -> hand vector moves.
+  mocap::HumanSample m = s;
+  angle(m, Joint::kL4L3).z() = 0.1;
+  angle(m, Joint::kL1T12).z() = 0.1;
+  angle(m, Joint::kT9T8).z() = 0.1;
+  seg(m, Segment::kLeftUpperArm).x() += 0.1;
+  seg(m, Segment::kLeftHand).x() += 0.1;
+  for (const ChainOrigin origin : {ChainOrigin::kLimbRoot, ChainOrigin::kWaist}) {
+    SCOPED_TRACE(toString(origin));
+    RetargetSettings st = config_->settings;
+    st.chain_origin = origin;
+    Retargeter r = make(st);
+    auto out = r.makeOutput();
+    r.step(input(0.0, &s), out);
+    const Eigen::Vector3d hand0 = out.left_hand;
+    EXPECT_NEAR((hand0 - vectors(r.homePosture(), "l_shoulder_1").second).norm(), 0.0, 1e-12);
+    for (double t = 0.01; t < 3.5; t += 0.01) r.step(input(t, &m), out);
+    ASSERT_EQ(out.state, RetargetState::kTracking);
+    EXPECT_NEAR(out.q[joint("torso_pitch")] - r.homePosture()[joint("torso_pitch")], 0.3, 1e-12);
+    if (origin == ChainOrigin::kLimbRoot) {
+      const Eigen::Vector3d trunk =
+          vectors(out.q, "l_shoulder_1").first - vectors(r.homePosture(), "l_shoulder_1").first;
+      EXPECT_GT(trunk.norm(), 0.02);  // the torso's pitch moves the robot's shoulder
+      EXPECT_NEAR((out.left_hand - (hand0 + trunk)).norm(), 0.0, 1e-12);
+      EXPECT_NEAR(r.humanDeltas()[1].norm(), 0.0, 1e-12);  // shoulder -> hand did not change
+    } else {
+      EXPECT_NEAR((out.left_hand - (hand0 + Eigen::Vector3d(0.509 * 0.1, 0.0, 0.0))).norm(), 0.0, 1e-12);
+      EXPECT_NEAR((r.humanDeltas()[1] - Eigen::Vector3d(0.1, 0.0, 0.0)).norm(), 0.0, 1e-12);
+    }
+    // The head is scaled from the waist either way (it did not move), the feet's roots are fixed to the pelvis.
+    EXPECT_NEAR(r.humanDeltas()[0].norm(), 0.0, 1e-12);
+  }
+  // An unknown root frame is an error naming it.
+  RetargetSettings st = config_->settings;
+  st.limb_roots.left_arm = "l_shoulderr_1";
+  EXPECT_THROW(make(st), locoman::UnknownNameError);
+  st.limb_roots.left_arm.clear();
+  EXPECT_THROW(make(st), std::invalid_argument);
 }
 
 TEST_F(RetargeterTest, CoMReferenceIsTheHumanOffsetBetweenTheRobotFeet) {
