@@ -43,14 +43,6 @@ joint_map:
   r_knee: "-jRightKnee.z"                                  # -47
   r_ankle_pitch: "-jRightAnkle.z"                          # -50
   r_ankle_roll: "+jRightAnkle.x"                           # +48
-limb_ratios:                       # robot / human limb lengths (the authors' doc/limbRatio.txt); or the six chains
-                                   # {head, left_arm, right_arm, left_leg, right_leg, pelvis_height}; or an operator
-                                   # file of `locoman calibrate`: {operator: operators/NAME.yaml, unidentified:
-                                   # error | static | typed, typed: {...}} (README, operator calibration)
-  head: 0.545                      # waist -> head
-  hands: 0.509                     # shoulder -> hand
-  feet: 0.485                      # hip -> foot
-  base_z: 0.457                    # world -> waist height
 chain_origin: limb_root            # optional (default limb_root): the authors' chains, hands from the shoulders, feet
                                    # from the hips, head from the waist; the robot's shoulders and hips follow the
                                    # joint targets (forward kinematics). waist: every vector from the waist (the
@@ -60,6 +52,14 @@ limb_roots:                        # with limb_root: the robot frames at the lim
   right_arm: r_shoulder_1
   left_leg: l_hip_2                # on the hip pitch and roll axes
   right_leg: r_hip_2
+limb_ratios:                       # robot / human limb lengths (the authors' doc/limbRatio.txt); or the six chains
+                                   # {head, left_arm, right_arm, left_leg, right_leg, pelvis_height}; or an operator
+                                   # file of `locoman calibrate`: {operator: operators/NAME.yaml, unidentified:
+                                   # error | static | typed, typed: {...}} (README, operator calibration)
+  head: 0.545                      # waist -> head
+  hands: 0.509                     # shoulder -> hand
+  feet: 0.485                      # hip -> foot
+  base_z: 0.457                    # world -> waist height
 safety:
   limit_margin: 0.0174533          # rad (1 degree, the authors' offset) inside the URDF limits
   spike_threshold: 0.5             # rad per sample (walking-teleoperation)
