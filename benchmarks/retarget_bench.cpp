@@ -44,9 +44,10 @@ struct Pipeline {
   retarget::Retargeter retargeter;
   stabilizer::ComStabilizer stabilizer;
   std::vector<mocap::HumanSample> stream = syntheticStream(4000);
-  Pipeline() {
-    const auto config =
+  explicit Pipeline(retarget::ChainOrigin origin) {
+    auto config =
         io::loadRetargetConfig(std::string(LOCOMAN_SOURCE_DIR) + "/problems/icub/retargeting.yaml", *robot.model);
+    config.settings.chain_origin = origin;
     retargeter.configure(config.settings, *robot.model, robot.description.frames, robot.description.home->q);
     stabilizer::StabilizerSettings s;
     s.dt = 0.01;
@@ -54,8 +55,9 @@ struct Pipeline {
   }
 };
 
+// Arg 0: the shipped chain_origin limb_root (the trunk part's forward kinematics per sample); 1: waist (none).
 void BM_RetargetAndStabilise(benchmark::State& state) {
-  Pipeline p;
+  Pipeline p(state.range(0) == 0 ? retarget::ChainOrigin::kLimbRoot : retarget::ChainOrigin::kWaist);
   auto out = p.retargeter.makeOutput();
   retarget::RetargetInput in;
   in.left_sole = {0.0, 0.07};
@@ -94,7 +96,7 @@ void BM_RetargetAndStabilise(benchmark::State& state) {
   dart.report(state, rec.median());
   state.counters["fallbacks"] = fallbacks;
 }
-BENCHMARK(BM_RetargetAndStabilise)->Iterations(20000);
+BENCHMARK(BM_RetargetAndStabilise)->Arg(0)->Arg(1)->Iterations(20000);
 
 void BM_StabiliserOnly(benchmark::State& state) {
   stabilizer::ComStabilizer st;
