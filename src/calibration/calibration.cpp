@@ -201,6 +201,7 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
                                 " entries or is not finite, expected nq = " + std::to_string(model.nq()));
   }
   ChainSeries out;
+  out.chain_origin = robot.retarget.chain_origin;
   out.joint_names = model.jointNames();
   out.samples_total = static_cast<int>(samples.size());
   if (samples.empty()) throw std::invalid_argument("calibration: the recording has no samples");

@@ -12,6 +12,7 @@ OperatorFile makeOperatorFile(const CalibrationResult& result, const std::string
   f.recording = recording;
   f.take = take;
   f.data_hash = data_hash;
+  f.chain_origin = retarget::toString(result.series.chain_origin);
   f.commit = buildCommit();
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   std::tm tm{};

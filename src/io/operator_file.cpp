@@ -82,6 +82,7 @@ void writeOperatorFile(const std::string& path, const calibration::OperatorFile&
   out << YAML::Key << "take" << YAML::Value << f.take;
   out << YAML::Key << "date" << YAML::Value << f.date;
   out << YAML::Key << "loss" << YAML::Value << f.loss;
+  out << YAML::Key << "chain_origin" << YAML::Value << f.chain_origin;
   out << YAML::Key << "ratios" << YAML::Value << YAML::BeginMap;
   for (const Chain c : kChains) {
     const calibration::OperatorRatio& r = f[c];
@@ -152,6 +153,12 @@ calibration::OperatorFile readOperatorFile(const std::string& path) {
   f.loss = root.string("loss");
   calibration::Loss loss;
   if (!calibration::parseLoss(f.loss, loss)) throw root.error("loss", "expected cauchy, huber or least_squares, got '" + f.loss + "'");
+  // Optional: files written before it scaled the waist -> hand and waist -> foot vectors.
+  f.chain_origin = root.string("chain_origin", "waist");
+  retarget::ChainOrigin origin;
+  if (!retarget::parseChainOrigin(f.chain_origin, origin)) {
+    throw root.error("chain_origin", "expected limb_root or waist, got '" + f.chain_origin + "'");
+  }
   {
     MapReader ratios = root.map("ratios");
     for (const Chain c : kChains) {

@@ -67,6 +67,12 @@ void readLimbRatios(MapReader& r, const std::string& path, RetargetConfig& c) {
     throw r.error("operator", "operator file '" + op_path + "' does not exist (write it with `locoman calibrate`)");
   }
   const calibration::OperatorFile f = readOperatorFile(op_path);
+  if (f.chain_origin != retarget::toString(c.settings.chain_origin)) {
+    throw r.error("operator", "operator file '" + op_path + "' was calibrated with chain_origin " + f.chain_origin +
+                                  ", this retargeting uses " + retarget::toString(c.settings.chain_origin) +
+                                  " (the ratios scale different vectors): recalibrate, or set chain_origin: " +
+                                  f.chain_origin);
+  }
   for (const calibration::Chain ch : calibration::kChains) {
     const calibration::OperatorRatio& o = f[ch];
     const auto k = static_cast<size_t>(calibration::index(ch));
@@ -138,11 +144,6 @@ RetargetConfig loadRetargetConfig(const std::string& path, const model::RobotMod
       throw root.elementError("hybrid_absolute_joints", i, "'" + name + "': " + hint);
     }
   }
-  {
-    MapReader r = root.map("limb_ratios");
-    readLimbRatios(r, path, c);
-    r.finish();
-  }
   if (root.has("chain_origin")) {
     const std::string origin = root.string("chain_origin");
     if (!retarget::parseChainOrigin(origin, s.chain_origin)) {
@@ -164,6 +165,11 @@ RetargetConfig loadRetargetConfig(const std::string& path, const model::RobotMod
     r.finish();
   } else if (root.has("limb_roots")) {
     throw root.error("limb_roots", "limb_roots is read only with chain_origin: limb_root (it is waist)");
+  }
+  {
+    MapReader r = root.map("limb_ratios");
+    readLimbRatios(r, path, c);
+    r.finish();
   }
   {
     MapReader f = root.map("safety");

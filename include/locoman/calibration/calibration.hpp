@@ -132,6 +132,7 @@ struct CalibrationRobot {
 
 /// \brief Stage R's data, one entry per frame (window).
 struct ChainSeries {
+  retarget::ChainOrigin chain_origin = retarget::ChainOrigin::kLimbRoot;  ///< the retargeting's: the vectors
   std::vector<double> t;  ///< s since the latch sample, mean of the window's sample times
   /// Delta d_H,c and Delta d_R,c (m); the pelvis height in component 0.
   std::array<std::vector<Eigen::Vector3d>, kNumChains> human;

@@ -37,6 +37,9 @@ struct OperatorFile {
   std::string commit;          ///< buildCommit()
   std::string date;            ///< UTC, ISO 8601
   std::string loss;            ///< toString(Loss)
+  /// retarget::toString(ChainOrigin): the vectors the ratios scale (a file without the key: "waist", the only
+  /// definition before it was written)
+  std::string chain_origin = "limb_root";
   std::array<OperatorRatio, kNumChains> ratios{};
   Eigen::Matrix<double, kNumChains, kNumChains> correlation =
       Eigen::Matrix<double, kNumChains, kNumChains>::Identity();  ///< analytic

@@ -77,6 +77,7 @@ TEST(OperatorFile, WrittenFileReadsBackExactly) {
   const OperatorFile g = io::readOperatorFile(p);
   EXPECT_EQ(g.name, "alice");
   EXPECT_EQ(g.data_hash, f.data_hash);
+  EXPECT_EQ(g.chain_origin, "limb_root");
   for (int c = 0; c < kNumChains; ++c) {
     const auto k = static_cast<size_t>(c);
     EXPECT_NEAR(g.ratios[k].value, f.ratios[k].value, 1e-6);
@@ -122,6 +123,11 @@ TEST(OperatorFile, MistakesNameFileLineAndKey) {
   expectError(p, lineOf(readFile(p), "frames_use: 3"), "frames_use", "unknown key");
   p = variant("schema", "schema_version: 1", "schema_version: 2");
   expectError(p, lineOf(readFile(p), "schema_version"), "schema_version", "unsupported schema version 2");
+  p = variant("origin", "chain_origin: limb_root", "chain_origin: shoulder");
+  expectError(p, lineOf(readFile(p), "chain_origin:"), "chain_origin", "expected limb_root or waist, got 'shoulder'");
+  // A file without the key was written before it: its ratios scale the waist vectors.
+  p = variant("no_origin", "chain_origin: limb_root\n", "");
+  EXPECT_EQ(io::readOperatorFile(p).chain_origin, "waist");
 }
 
 // ---- the retargeting configuration naming an operator file ----
@@ -180,6 +186,13 @@ TEST(RetargetingConfig, OperatorFileTypedFormsAndErrors) {
   expectError(p, lineOf(readFile(p), "  unidentified:"), "limb_ratios.unidentified", "expected error, static or typed", true);
   p = retargetingWith("missing", "limb_ratios:\n  operator: nobody.yaml\n");
   expectError(p, lineOf(readFile(p), "  operator:"), "limb_ratios.operator", "does not exist", true);
+  // Ratios calibrated for other vectors: a file of chain_origin waist under the shipped limb_root retargeting.
+  OperatorFile w = sample();
+  w.chain_origin = "waist";
+  io::writeOperatorFile(dir() + "/walt.yaml", w);
+  p = retargetingWith("origin", "limb_ratios: {operator: walt.yaml, unidentified: static}\n");
+  expectError(p, lineOf(readFile(p), "limb_ratios:"), "limb_ratios.operator",
+              "was calibrated with chain_origin waist, this retargeting uses limb_root", true);
 }
 
 TEST(CalibrationConfig, ShippedFileAndMistakes) {
