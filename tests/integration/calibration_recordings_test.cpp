@@ -3,12 +3,17 @@
 // the authors' published range; the retargeting with the calibrated operator file (the chains the recording does
 // not identify keep the typed ratios) tracks at least as well as with the typed ratios: the hand and head
 // Cartesian targets against the forward kinematics of the joint targets over the recording (trackingError()).
+// The authors' published range 0.43-0.55 (their chains: hands from the shoulders, feet from the hips) is asserted
+// where it holds on the fitted ratios: the arms of the two takes that move them from an N-pose latch (N-box,
+// Nupperbody: 0.475-0.535; refused there by sigma 0.021-0.038 > 0.02, the takes are 7-17 s). The identified ratios are
+// the heads' (N-shift, Ntorso, N-box), at 0.22-0.28: asserted at that level (docs/calibration.md says why).
 // The table printed here is the one in docs/calibration.md.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 #include "../unit/calibration/calibration_fixture.hpp"
 #include "locoman/calibration/operator_file.hpp"
@@ -63,6 +68,18 @@ TEST(CalibrationRecordings, CalibratedFileTracksAtLeastAsWellAsTheTypedRatios) {
     EXPECT_EQ(typed.ticks, cal.ticks);
     EXPECT_LE(cal.rms[0], typed.rms[0] + 1e-4) << "head";
     EXPECT_LE(cal.handsRms(), typed.handsRms() + 1e-4) << "hands";
+    if (std::string(name) == "N-box" || std::string(name) == "Nupperbody") {
+      for (const Chain c : {Chain::kLeftArm, Chain::kRightArm}) {
+        EXPECT_GE(r[c].value, 0.43) << name << " " << calibration::name(c);
+        EXPECT_LE(r[c].value, 0.55) << name << " " << calibration::name(c);
+      }
+    }
+    for (const Chain c : kChains) {
+      if (!r[c].identified) continue;
+      EXPECT_EQ(c, Chain::kHead) << name << ": " << calibration::name(c) << " identified (measured: heads only)";
+      EXPECT_GE(r[c].value, 0.20) << name;
+      EXPECT_LE(r[c].value, 0.30) << name;
+    }
     std::printf("%-11s |", name);
     for (const Chain c : kChains) std::printf(" %.3f%s", r[c].value, r[c].identified ? "*" : " ");
     std::printf(" | %.2f / %.2f -> %.2f / %.2f\n", 100 * typed.rms[0], 100 * typed.handsRms(), 100 * cal.rms[0],

@@ -4,22 +4,24 @@
 // drift, dropouts). Per seed the truth s* is Stage R on the same samples without the corruption (the dropped
 // samples missing too: the ratio depends on the poses the fit sees, the plan's definition), with the same prior.
 //
-// Issue 15's pass criteria and where they hold (100 seeds; docs/calibration.md has the table, the decomposition of
-// the causes and the reasons):
+// Issue 15's pass criteria and where they hold (100 seeds, the authors' chains: hands from the shoulders, feet from
+// the hips, chain_origin limb_root; docs/calibration.md has the table, the decomposition of the causes and the
+// reasons):
 // - mean bias <= 0.005 per ratio and subject: arms and pelvis height (the issue's number is asserted); head within
-//   0.0076 and legs within 0.0072 (1.55 m subject) fail it: noise under the Cauchy loss (noise alone: head -0.005,
+//   0.0076 and legs within 0.0082 (1.55 m subject) fail it: noise under the Cauchy loss (noise alone: head -0.005,
 //   right leg -0.005 on 30 seeds; the errors-in-variables correction removes the least-squares attenuation, not the
-//   robust weights' correlation with the noise). The measured levels are asserted with a margin (0.010, 0.009);
-// - 90-98 % of the true values within 2 sigma: head (92 %) and pelvis height (96 %) hold and are asserted at the
-//   issue's numbers; the legs (89 %, 84 %) and the arms (100 %, 99 %) fail it; sigma_emp / sigma in [0.7, 1.4]
-//   holds for the pelvis height only (0.99). The arms' sigma is conservative (the chi-square scaling counts the
-//   smooth disagreement of the two retargetings as noise: with noise alone the arms' ratio is 0.2), the legs' and
-//   the head's optimistic (the screened outlier samples, 2 % of the fit's poses, are in the truth's fit: a pose
-//   distribution effect the analytic covariance cannot see; without outliers the head's and left leg's ratio is
-//   1.0-1.1). Asserted at the measured levels with a margin;
+//   robust weights' correlation with the noise). The measured levels are asserted with a margin (0.010);
+// - 90-98 % of the true values within 2 sigma: head (92 %), left leg (93 %) and pelvis height (96 %) hold and are
+//   asserted at the issue's numbers; the right leg (83 %) and the arms (100 %) fail it; sigma_emp / sigma in
+//   [0.7, 1.4] holds for the pelvis height only (0.99). The arms' sigma is conservative (ratio 0.37-0.43: the
+//   chi-square scaling counts the smooth disagreement of the two retargetings, 3-4 cm for the hands from the
+//   shoulders, as noise: with noise alone the arms' ratio is 0.2), the legs' and the head's optimistic (1.6-1.8: the
+//   screened outlier samples, 2 % of the fit's poses, are in the truth's fit: a pose distribution effect the
+//   analytic covariance cannot see; without outliers the head's and left leg's ratio is 1.0-1.1). Asserted at the
+//   measured levels with a margin;
 // - the Cauchy loss's outlier-induced error at most half the least-squares one: the head (0.013 against 0.053);
-//   elsewhere both are small (< 0.01: the 10 cm bursts are within the Cauchy scale of chains whose residual scale
-//   is the 4-5 cm disagreement) and Cauchy's is not worse than 2.5 x least squares' (the pelvis height: 0.004
+//   elsewhere both are small (< 0.012: the 10 cm bursts are within the Cauchy scale of chains whose residual scale
+//   is the 3-4 cm disagreement) and Cauchy's is not worse than 2.5 x least squares' (the pelvis height: 0.004
 //   against 0.002);
 // - Stage H recovers the true segment lengths within 1 mm (noise-free; within 3 mm with the corruption).
 #include <gtest/gtest.h>
@@ -193,7 +195,7 @@ void stageH() {
 void meanBias() {
   // The issue's 0.005 for the arms and the pelvis height; the measured level with a margin for the head and the legs
   // (file comment).
-  const std::array<double, kNumChains> bound = {0.010, 0.005, 0.005, 0.009, 0.009, 0.005};
+  const std::array<double, kNumChains> bound = {0.010, 0.005, 0.005, 0.010, 0.010, 0.005};
   for (int c = 0; c < kNumChains; ++c) {
     for (int sub = 0; sub < 3; ++sub) {
       EXPECT_LE(std::abs(MC::bias(c, sub)), bound[static_cast<size_t>(c)])
@@ -203,9 +205,9 @@ void meanBias() {
 }
 
 void coverageAndSigma() {
-  // The issue's 90-98 % for the head and the pelvis height, its [0.7, 1.4] for the pelvis height; the others at
-  // their measured levels (file comment).
-  for (const Chain ch : {Chain::kHead, Chain::kPelvisHeight}) {
+  // The issue's 90-98 % for the head, the left leg and the pelvis height, its [0.7, 1.4] for the pelvis height; the
+  // others at their measured levels (file comment).
+  for (const Chain ch : {Chain::kHead, Chain::kLeftLeg, Chain::kPelvisHeight}) {
     EXPECT_GE(MC::coverage(index(ch)), 0.90) << name(ch);
     EXPECT_LE(MC::coverage(index(ch)), 0.98) << name(ch);
   }
