@@ -9,9 +9,10 @@
 /// and safety layer, ratios 1) from the latch sample `first_sample` (the N-pose; the retargeting latches the
 /// operator's reference there), preceded by the mean of the samples of the first `latch_window` seconds as the
 /// reference pose (a single sample's noise would be a constant error in every delta). Per sample: the unscaled
-/// human deltas Delta d_H,c (retargeter axes: the heading frame of the latch, see retargeter.hpp) and the joint
-/// targets q(t); the robot chain vectors d_R,c(q(t)) by forward kinematics with the base at the home posture,
-/// Delta d_R,c = d_R,c(q(t)) - d_R,c(q(t0)). Samples without finite segment poses or joint angles, samples
+/// human deltas Delta d_H,c of each chain's own vector (Retargeter::humanDeltas(): root -> end, the roots per the
+/// retargeting's chain_origin, see chains.hpp; retargeter axes: the heading frame of the latch) and the joint
+/// targets q(t); the robot chain vectors d_R,c(q(t)) = FK root_c -> end_c with the base at the home posture,
+/// Delta d_R,c = d_R,c(q(t)) - d_R,c(q(t0)) (the Cartesian target's trunk part cancels against the FK of the root). Samples without finite segment poses or joint angles, samples
 /// identical to the previous one (a frozen stream) and samples breaking the body's rigidity (Stage H) are left
 /// out. Both sides are the componentwise median over windows of 1 / frame_rate s (robust decimation to ~10 Hz).
 
