@@ -43,6 +43,15 @@ joint_map:
   r_knee: "-jRightKnee.z"                                  # -47
   r_ankle_pitch: "-jRightAnkle.z"                          # -50
   r_ankle_roll: "+jRightAnkle.x"                           # +48
+chain_origin: limb_root            # optional (default limb_root): the authors' chains, hands from the shoulders, feet
+                                   # from the hips, head from the waist; the robot's shoulders and hips follow the
+                                   # joint targets (forward kinematics). waist: every vector from the waist (the
+                                   # earlier definition; its ratios mix the trunk's motion into the limbs')
+limb_roots:                        # with limb_root: the robot frames at the limbs' roots (fixed to chest and pelvis)
+  left_arm: l_shoulder_1           # shoulder pitch joint
+  right_arm: r_shoulder_1
+  left_leg: l_hip_2                # on the hip pitch and roll axes
+  right_leg: r_hip_2
 limb_ratios:                       # robot / human limb lengths (the authors' doc/limbRatio.txt); or the six chains
                                    # {head, left_arm, right_arm, left_leg, right_leg, pelvis_height}; or an operator
                                    # file of `locoman calibrate`: {operator: operators/NAME.yaml, unidentified:

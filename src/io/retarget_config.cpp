@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <stdexcept>
+#include <utility>
 
 #include "io/yaml_reader.hpp"
 #include "locoman/core/strings.hpp"
@@ -66,6 +67,12 @@ void readLimbRatios(MapReader& r, const std::string& path, RetargetConfig& c) {
     throw r.error("operator", "operator file '" + op_path + "' does not exist (write it with `locoman calibrate`)");
   }
   const calibration::OperatorFile f = readOperatorFile(op_path);
+  if (f.chain_origin != retarget::toString(c.settings.chain_origin)) {
+    throw r.error("operator", "operator file '" + op_path + "' was calibrated with chain_origin " + f.chain_origin +
+                                  ", this retargeting uses " + retarget::toString(c.settings.chain_origin) +
+                                  " (the ratios scale different vectors): recalibrate, or set chain_origin: " +
+                                  f.chain_origin);
+  }
   for (const calibration::Chain ch : calibration::kChains) {
     const calibration::OperatorRatio& o = f[ch];
     const auto k = static_cast<size_t>(calibration::index(ch));
@@ -136,6 +143,28 @@ RetargetConfig loadRetargetConfig(const std::string& path, const model::RobotMod
                                                                             closestName(name, robot_joints) + "'?";
       throw root.elementError("hybrid_absolute_joints", i, "'" + name + "': " + hint);
     }
+  }
+  if (root.has("chain_origin")) {
+    const std::string origin = root.string("chain_origin");
+    if (!retarget::parseChainOrigin(origin, s.chain_origin)) {
+      throw root.error("chain_origin", "expected limb_root (hands from the shoulders, feet from the hips) or waist, "
+                                       "got '" + origin + "'");
+    }
+  }
+  if (s.chain_origin == retarget::ChainOrigin::kLimbRoot) {
+    MapReader r = root.map("limb_roots");
+    for (const auto& [key, frame] : {std::pair<const char*, std::string*>{"left_arm", &s.limb_roots.left_arm},
+                                     {"right_arm", &s.limb_roots.right_arm},
+                                     {"left_leg", &s.limb_roots.left_leg},
+                                     {"right_leg", &s.limb_roots.right_leg}}) {
+      *frame = r.string(key);
+      if (!model.hasFrame(*frame)) {
+        throw r.error(key, "unknown robot frame '" + *frame + "' (the robot frame at the root of this limb)");
+      }
+    }
+    r.finish();
+  } else if (root.has("limb_roots")) {
+    throw root.error("limb_roots", "limb_roots is read only with chain_origin: limb_root (it is waist)");
   }
   {
     MapReader r = root.map("limb_ratios");
