@@ -78,8 +78,13 @@ estimation:                       # optional: simulated sensors and the floating
   enabled: true                   # sample the sensors from DART after every physics step and run the estimator
   feedback: false                 # true: the controllers read the estimate (base from the EKF, joints from the
                                   # encoders, contacts from the F/T sensors); false: DART's exact state (the default:
-                                  # on the estimate the state-feedback walks fail, docs/estimation.md). The estimate
-                                  # is logged either way. Defaults (iCub's sensors, sources in docs/estimation.md):
+                                  # on the estimate the walks saturate joints, docs/estimation.md). The estimate is
+                                  # logged either way.
+  compensate_latency: true        # optional: with feedback, the estimate carried from its IMU sample (9 ms old at a
+                                  # tick) to the newest encoder sample (1 ms old); false: the walks fall
+  joint_filter: 0.05              # optional, s: with compensate_latency, the joints the controllers read: the velocity
+                                  # command integrated, pulled to the encoders with this time constant (0: encoders)
+                                  # Defaults (iCub's sensors, sources in docs/estimation.md):
   # sensors:
   #   seed: 1
   #   encoders: {period: 0.001, latency: 0.001, resolution: 0.0015339808, velocity_window: 0.01}

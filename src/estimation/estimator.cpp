@@ -1,5 +1,6 @@
 #include "locoman/estimation/estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -55,7 +56,7 @@ void EstimatorSettings::validate() const {
 }
 
 FloatingBaseEstimator::FloatingBaseEstimator(const model::RobotModel& model, const EstimatorSettings& settings)
-    : model_(model), s_(settings), kin_(model.createData()) {
+    : model_(model), s_(settings), kin_(model.createData()), kin_now_(model.createData()) {
   s_.validate();
   sole_[0] = model.frameId(s_.left_sole);
   sole_[1] = model.frameId(s_.right_sole);
@@ -65,6 +66,9 @@ FloatingBaseEstimator::FloatingBaseEstimator(const model::RobotModel& model, con
   q_ = Eigen::VectorXd::Zero(model.nq());
   q_[6] = 1.0;
   v_ = Eigen::VectorXd::Zero(model.nv());
+  q_now_ = q_;
+  v_now_ = v_;
+  q_kin_now_ = q_kin_;
   initCovariance();
 }
 
@@ -107,6 +111,8 @@ void FloatingBaseEstimator::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
   last_t_ = 0.0;
   q_ = q;
   v_ = v;
+  q_now_ = q;
+  v_now_ = v;
   com_.setZero();
   com_velocity_.setZero();
   q_kin_.tail(model_.nj()) = q.tail(model_.nj());
@@ -132,6 +138,7 @@ void FloatingBaseEstimator::predict(const Eigen::Vector3d& f, const Eigen::Vecto
   F.block<3, 3>(PHI, PHI) = dR.transpose();
   F.block<3, 3>(PHI, BW) = -dt * Eigen::Matrix3d::Identity();
   // State.
+  accel_ = a;
   r_ += vel_ * dt + 0.5 * dt * dt * a;
   vel_ += a * dt;
   C_ = C_ * dR;
@@ -220,6 +227,41 @@ void FloatingBaseEstimator::outputs(const EncoderSample& enc) noexcept {
   const Eigen::Vector3d c_b = kin_.com();
   com_ = r_ + C_ * c_b;
   com_velocity_ = vel_ + (C_ * omega_).cross(C_ * c_b) + C_ * kin_.comVelocity();
+}
+
+void FloatingBaseEstimator::propagate(const EncoderSample& enc) noexcept {
+  const int nj = model_.nj();
+  q_now_ = q_;
+  v_now_ = v_;
+  if (enc.q.size() != nj || enc.qdot.size() != nj || !enc.q.allFinite() || !enc.qdot.allFinite() ||
+      !std::isfinite(enc.t)) {
+    return;
+  }
+  // The gap, bounded: an encoder sample older than the filter's state (or one far newer) is not extrapolated.
+  const double gap = started_ ? std::clamp(enc.t - last_t_, 0.0, 0.05) : 0.0;
+  const Eigen::Matrix3d C = C_ * expSO3(omega_ * gap);
+  // The velocity carried by the last prediction's acceleration (the IMU's own forward prediction).
+  q_kin_now_.tail(nj) = enc.q;
+  kin_now_.update(model_, q_kin_now_, v_kin_);
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (int side = 0; side < 2; ++side) {
+    if (!contact_[side] || !s_.use_kinematics) continue;
+    r += p_[side] - C * kin_now_.framePose(model_, sole_[side]).translation();
+    ++n;
+  }
+  r = n > 0 ? Eigen::Vector3d(r / n) : Eigen::Vector3d(r_ + vel_ * gap);
+  if (!r.allFinite() || !C.allFinite()) return;
+  q_now_.head<3>() = r;
+  const Eigen::Quaterniond Q(C);
+  q_now_[3] = Q.x();
+  q_now_[4] = Q.y();
+  q_now_[5] = Q.z();
+  q_now_[6] = Q.w();
+  q_now_.tail(nj) = enc.q;
+  v_now_.segment<3>(3) = C * omega_;
+  v_now_.head<3>() = vel_ + accel_ * gap;
+  v_now_.tail(nj) = enc.qdot;
 }
 
 EstimatorStatus FloatingBaseEstimator::step(const ImuSample& imu, const EncoderSample& enc,

@@ -94,6 +94,11 @@ void readEstimationKeys(std::optional<MapReader> m, sim::LoopEstimationSettings&
   if (!m) return;
   e.enabled = m->boolean("enabled", e.enabled);
   e.feedback = m->boolean("feedback", e.feedback);
+  e.compensate_latency = m->boolean("compensate_latency", e.compensate_latency);
+  e.joint_filter = m->number("joint_filter", e.joint_filter);
+  if (!(e.joint_filter >= 0.0 && e.joint_filter <= 10.0)) {
+    throw m->error("joint_filter", "must be in [0, 10] s, got " + std::to_string(e.joint_filter));
+  }
   auto vec3 = [](MapReader& r, const std::string& key, Eigen::Vector3d& out) {
     if (!r.has(key)) return;
     const std::vector<double> v = r.numberList(key, 3);

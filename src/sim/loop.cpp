@@ -145,6 +145,10 @@ struct ClosedLoop::Impl {
   detail::LoopMonitor monitor;
   Disturbances faults;  // the loop's counts (input lost, non-finite commands)
   std::unique_ptr<EstimationHook> est;  // nullptr: estimation off
+  // With the estimate: the joints' observer (LoopEstimationSettings::joint_filter) and the last velocity command.
+  Eigen::VectorXd qdot_prev;
+  estimation::EncoderSample observed;
+  bool have_observed = false;
 
   Impl(const model::RobotModel& m, const control::RuntimeSettings& r, const LoopSettings& l)
       : model(m), rs(r), ls(l), kin(m.createData()) {}
@@ -158,6 +162,29 @@ struct ClosedLoop::Impl {
       measured.v = est->estimator.v();
       measured.foot_contact[0] = est->estimator.contact(0);
       measured.foot_contact[1] = est->estimator.contact(1);
+      if (ls.estimation.compensate_latency && est->sensors.hasSamples()) {
+        // Carried from the filter's time (the IMU sample's, 9 ms old at a tick with the default IMU) to the newest
+        // encoder sample's (1 ms old): a controller that differentiates or servoes to a stale, inconsistent base
+        // and joint state falls (docs/estimation.md).
+        const estimation::EncoderSample& enc = est->sensors.encoders();
+        const double tau = ls.estimation.joint_filter;
+        if (tau > 0.0 && have_observed && enc.q.allFinite()) {
+          // The joints' observer: the last velocity command integrated over the tick, pulled towards the encoders
+          // with time constant tau. The encoders' quantum (1.5 mrad) changes the measured relative pose of the two
+          // stance feet from tick to tick; the contact task's feedback turns each change into opposed sole
+          // velocities of the closed chain (internal force up to 160 N in double support, joints at their bound).
+          observed.q += rs.wbc.dt * qdot_prev;
+          observed.q += std::min(1.0, rs.wbc.dt / tau) * (enc.q - observed.q);
+        } else if (enc.q.allFinite()) {
+          observed.q = enc.q;
+          have_observed = true;
+        }
+        observed.t = enc.t;
+        observed.qdot = enc.qdot;
+        est->estimator.propagate(observed);
+        measured.q = est->estimator.qNow();
+        measured.v = est->estimator.vNow();
+      }
       return;
     }
     measured.q = q;
@@ -208,6 +235,9 @@ ClosedLoop::ClosedLoop(const model::RobotModel& model, const control::RuntimeSet
   }
   d.measured.q = d.q;
   d.measured.v = d.v;
+  d.qdot_prev = Eigen::VectorXd::Zero(model.nj());
+  d.observed.q = Eigen::VectorXd::Zero(model.nj());
+  d.observed.qdot = Eigen::VectorXd::Zero(model.nj());
   d.readState();
   d.runtime->reset(d.measured);
   d.monitor.configure(model, runtime.robot.sole, runtime.robot.frames, loop.fall, loop.timing_log);
@@ -223,6 +253,7 @@ bool ClosedLoop::control(const control::OperatorInput& input, const mocap::Human
   const auto c0 = std::chrono::steady_clock::now();
   const control::RuntimeOutput& out = d.runtime->step(d.measured, input, mocap);
   d.sim->setJointReference(out.q_ref, out.qdot_ref);
+  if (out.qdot_ref.allFinite()) d.qdot_prev = out.qdot_ref;
   if (!input.device_ok) ++d.faults.input_lost_ticks;
   if (!out.q_ref.allFinite() || !out.qdot_ref.allFinite()) ++d.faults.nonfinite_commands;
   d.tick_controller_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();

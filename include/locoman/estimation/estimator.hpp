@@ -83,6 +83,17 @@ class FloatingBaseEstimator {
   /// encoders): q nq, v nv.
   [[nodiscard]] const Eigen::VectorXd& q() const noexcept { return q_; }
   [[nodiscard]] const Eigen::VectorXd& v() const noexcept { return v_; }
+  /// \brief Latency compensation: the estimate carried from the filter's time (its last IMU sample's, which the IMU
+  /// delivers a latency late) to the time of a newer encoder sample `enc`: the orientation turned by the last
+  /// bias-corrected angular velocity over the gap, the position from the leg kinematics of `enc` at the estimated
+  /// stance soles (their mean; without a foot in contact, the estimated velocity over the gap), the linear velocity
+  /// carried by the last prediction's acceleration, the joints and their velocities `enc`'s. The filter's state is unchanged. Allocation-free; a non-finite `enc` leaves q(), v() as
+  /// they are. Read with qNow(), vNow(), comNow().
+  void propagate(const EncoderSample& enc) noexcept;
+  [[nodiscard]] const Eigen::VectorXd& qNow() const noexcept { return q_now_; }
+  [[nodiscard]] const Eigen::VectorXd& vNow() const noexcept { return v_now_; }
+  /// \brief The time the filter's state is of (its last IMU sample's), s.
+  [[nodiscard]] double time() const noexcept { return last_t_; }
   [[nodiscard]] const Eigen::Vector3d& basePosition() const noexcept { return r_; }
   [[nodiscard]] const Eigen::Vector3d& baseVelocity() const noexcept { return vel_; }
   [[nodiscard]] const Eigen::Matrix3d& baseRotation() const noexcept { return C_; }
@@ -127,6 +138,9 @@ class FloatingBaseEstimator {
   bool started_ = false;
   long resets_ = 0, rejected_ = 0, steps_ = 0;
   Eigen::VectorXd q_, v_;
+  model::KinematicsData kin_now_;
+  Eigen::VectorXd q_now_, v_now_, q_kin_now_;
+  Eigen::Vector3d accel_ = Eigen::Vector3d::Zero();  // the last prediction's world acceleration
   Eigen::Vector3d com_ = Eigen::Vector3d::Zero(), com_velocity_ = Eigen::Vector3d::Zero();
 };
 

@@ -18,6 +18,14 @@ struct LoopEstimationSettings {
   /// The controllers read the estimate (base pose and twist from the filter, joints from the encoders, foot
   /// contacts from the F/T sensors with hysteresis) instead of DART's exact state.
   bool feedback = false;
+  /// With feedback: the estimate carried from its IMU sample's time to the newest encoder sample's
+  /// (estimation::FloatingBaseEstimator::propagate); false: the filter's state as of its last IMU sample (a
+  /// latency late) with the joints of that time.
+  bool compensate_latency = true;
+  /// s: with compensate_latency, the joints the controllers read are an observer's: the last velocity command
+  /// integrated over the tick and pulled towards the encoders' positions with this time constant; 0: the encoders'
+  /// positions as they are.
+  double joint_filter = 0.05;
   estimation::SensorSettings sensors;
   estimation::EstimatorSettings estimator;  ///< sole frames and gravity are taken from the robot and the simulator
 };

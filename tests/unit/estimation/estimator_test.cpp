@@ -203,6 +203,59 @@ TEST_F(Estimator, BadSamplesFallBackAndTheStepAllocatesNothing) {
   EXPECT_EQ(allocations, 0u);
 }
 
+// Latency compensation: carried 4 ms past the filter's last IMU sample to a newer encoder sample with the left knee
+// moved, the stance (right) sole computed from qNow() is where the filter has it (the leg odometry holds the stance
+// foot), the yaw advanced by the rate times the gap, the joints the sample's; a non-finite sample leaves the filter's
+// own estimate; no allocation.
+TEST_F(Estimator, PropagateHoldsTheStanceFootAndTurnsByTheRate) {
+  FloatingBaseEstimator est(model(), settings());
+  est.reset(home(), Eigen::VectorXd::Zero(model().nv()));
+  ImuSample imu;
+  EncoderSample enc;
+  WrenchSample ft;
+  const double w = 0.2;  // rad/s about z
+  for (int k = 0; k <= 4; ++k) {
+    standing(0.005 * k, imu, enc, ft);
+    imu.angular_velocity.z() = w;
+    ft.sole_wrench[0][2] = 0.0;  // the left foot in the air
+    est.step(imu, enc, ft);
+  }
+  ASSERT_FALSE(est.contact(0));
+  ASSERT_TRUE(est.contact(1));
+  EncoderSample later = enc;
+  later.t = est.time() + 0.004;
+  const int knee = model().jointIndex("l_knee");
+  later.q[knee] -= 0.05;
+  est.propagate(later);
+  const Eigen::VectorXd& q = est.qNow();
+  EXPECT_NEAR((q.tail(model().nj()) - later.q).norm(), 0.0, 1e-12);
+  model::KinematicsData kin = model().createData();
+  kin.update(model(), q, Eigen::VectorXd::Zero(model().nv()));
+  const Eigen::Vector3d sole = kin.framePose(model(), model().frameId(settings().right_sole)).translation();
+  EXPECT_NEAR((sole - est.footPosition(1)).norm(), 0.0, 1e-9);
+  const Eigen::Matrix3d C = Eigen::Quaterniond(q[6], q[3], q[4], q[5]).toRotationMatrix();
+  const double yaw_filter = std::atan2(est.baseRotation()(1, 0), est.baseRotation()(0, 0));
+  // (The filter's gyroscope bias, 3e-7 rad/s after 20 ms, is the difference to the true rate.)
+  EXPECT_NEAR(std::atan2(C(1, 0), C(0, 0)) - yaw_filter, w * 0.004, 1e-8);
+  EXPECT_NEAR(est.vNow()[5], w, 1e-5);
+  EXPECT_NEAR(est.vNow()[5], est.v()[5], 1e-12);
+  // The joints' change moved the base (the control: the filter's own state is 4 ms and a knee's motion behind).
+  EXPECT_GT((q.head<3>() - est.basePosition()).norm(), 1e-4);
+  EncoderSample bad = later;
+  bad.q[0] = std::nan("");
+  est.propagate(bad);
+  EXPECT_EQ(est.qNow(), est.q());
+
+  if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "malloc counting unavailable under ASan";
+  std::size_t allocations = 0;
+  {
+    testing::ScopedAllocationCount count;
+    for (int k = 0; k < 100; ++k) est.propagate(later);
+    allocations = count.count();
+  }
+  EXPECT_EQ(allocations, 0u);
+}
+
 TEST_F(Estimator, BadSettingsAreRefused) {
   EstimatorSettings s = settings();
   s.contact_off = 50.0;
