@@ -78,11 +78,11 @@ estimation:                       # optional: simulated sensors and the floating
   enabled: true                   # sample the sensors from DART after every physics step and run the estimator
   feedback: false                 # true: the controllers read the estimate (base from the EKF, joints from the
                                   # encoders, contacts from the F/T sensors); false: DART's exact state (the default:
-                                  # on the estimate the walks saturate joints, docs/estimation.md). The estimate is
-                                  # logged either way.
+                                  # on the estimate this walk's CoP margin is 0 mm against 16.6 mm, the encoders'
+                                  # quantum seen by the stance servos; docs/estimation.md). Logged either way.
   compensate_latency: true        # optional: with feedback, the estimate carried from its IMU sample (9 ms old at a
-                                  # tick) to the newest encoder sample (1 ms old); false: the walks fall
-  joint_filter: 0.05              # optional, s: with compensate_latency, the joints the controllers read: the velocity
+                                  # tick) to the newest encoder sample (1 ms old); false: the walk falls at 4.1 s
+  joint_filter: 0.2               # optional, s: with compensate_latency, the joints the controllers read: the velocity
                                   # command integrated, pulled to the encoders with this time constant (0: encoders)
                                   # Defaults (iCub's sensors, sources in docs/estimation.md):
   # sensors:

@@ -229,6 +229,16 @@ void FloatingBaseEstimator::outputs(const EncoderSample& enc) noexcept {
   com_velocity_ = vel_ + (C_ * omega_).cross(C_ * c_b) + C_ * kin_.comVelocity();
 }
 
+void FloatingBaseEstimator::detectContacts(const WrenchSample& ft) noexcept {
+  // Contacts from the measured normal forces, with hysteresis.
+  for (int side = 0; side < 2; ++side) {
+    const double fz = ft.sole_wrench[side][2];
+    if (!std::isfinite(fz)) continue;  // hold the last decision
+    if (contact_[side] && fz < s_.contact_off) contact_[side] = false;
+    else if (!contact_[side] && fz > s_.contact_on) contact_[side] = true;
+  }
+}
+
 void FloatingBaseEstimator::propagate(const EncoderSample& enc) noexcept {
   const int nj = model_.nj();
   q_now_ = q_;
@@ -270,13 +280,7 @@ EstimatorStatus FloatingBaseEstimator::step(const ImuSample& imu, const EncoderS
   EstimatorStatus status = EstimatorStatus::kOk;
   const int nj = model_.nj();
   const bool enc_ok = enc.q.size() == nj && enc.qdot.size() == nj && enc.q.allFinite() && enc.qdot.allFinite();
-  // Contacts from the measured normal forces, with hysteresis.
-  for (int side = 0; side < 2; ++side) {
-    const double fz = ft.sole_wrench[side][2];
-    if (!std::isfinite(fz)) continue;  // hold the last decision
-    if (contact_[side] && fz < s_.contact_off) contact_[side] = false;
-    else if (!contact_[side] && fz > s_.contact_on) contact_[side] = true;
-  }
+  detectContacts(ft);
   // Prediction.
   const bool imu_ok = std::isfinite(imu.t) && imu.angular_velocity.allFinite() &&
                       imu.linear_acceleration.allFinite() && imu.angular_velocity.norm() < s_.max_imu_rate &&

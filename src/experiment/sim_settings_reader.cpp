@@ -96,6 +96,8 @@ void readEstimationKeys(std::optional<MapReader> m, sim::LoopEstimationSettings&
   e.feedback = m->boolean("feedback", e.feedback);
   e.compensate_latency = m->boolean("compensate_latency", e.compensate_latency);
   e.joint_filter = m->number("joint_filter", e.joint_filter);
+  e.contacts_at_force_rate = m->boolean("contacts_at_force_rate", e.contacts_at_force_rate);
+  e.observer_velocity = m->boolean("observer_velocity", e.observer_velocity);
   if (!(e.joint_filter >= 0.0 && e.joint_filter <= 10.0)) {
     throw m->error("joint_filter", "must be in [0, 10] s, got " + std::to_string(e.joint_filter));
   }

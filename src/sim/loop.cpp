@@ -72,6 +72,9 @@ struct EstimationHook final : detail::PhysicsObserver {
       truth.sole_wrench[side].tail<3>() = T.linear().transpose() * (m0 - T.translation().cross(f));
     }
     const int got = sensors.update(truth);
+    if ((got & estimation::SensorSuite::kForceTorque) != 0 && s.contacts_at_force_rate) {
+      estimator.detectContacts(sensors.wrenches());
+    }
     if ((got & estimation::SensorSuite::kImu) != 0 && sensors.hasSamples()) {
       estimator.step(sensors.imu(), sensors.encoders(), sensors.wrenches());
     }
@@ -170,17 +173,22 @@ struct ClosedLoop::Impl {
         const double tau = ls.estimation.joint_filter;
         if (tau > 0.0 && have_observed && enc.q.allFinite()) {
           // The joints' observer: the last velocity command integrated over the tick, pulled towards the encoders
-          // with time constant tau. The encoders' quantum (1.5 mrad) changes the measured relative pose of the two
-          // stance feet from tick to tick; the contact task's feedback turns each change into opposed sole
-          // velocities of the closed chain (internal force up to 160 N in double support, joints at their bound).
+          // with time constant tau. The encoders' quantum (1.5 mrad) makes the joints step from tick to tick, and the
+          // stance legs' constraint servos turn each step into internal force (joints at their effort bound in 4 %
+          // of the walking ticks with the raw encoders, under 2 % with tau = 0.2 s; docs/estimation.md).
+          // Its velocity: the command plus the correction's rate (the encoders' windowed difference steps by a
+          // quantum over its window, 0.15 rad/s).
+          const double k = std::min(1.0, rs.wbc.dt / tau);
+          observed.qdot = qdot_prev + (k / rs.wbc.dt) * (enc.q - observed.q - rs.wbc.dt * qdot_prev);
           observed.q += rs.wbc.dt * qdot_prev;
-          observed.q += std::min(1.0, rs.wbc.dt / tau) * (enc.q - observed.q);
+          observed.q += k * (enc.q - observed.q);
+          if (!ls.estimation.observer_velocity) observed.qdot = enc.qdot;
         } else if (enc.q.allFinite()) {
           observed.q = enc.q;
-          have_observed = true;
+          observed.qdot = enc.qdot;
+          have_observed = tau > 0.0;
         }
         observed.t = enc.t;
-        observed.qdot = enc.qdot;
         est->estimator.propagate(observed);
         measured.q = est->estimator.qNow();
         measured.v = est->estimator.vNow();

@@ -83,6 +83,10 @@ class FloatingBaseEstimator {
   /// encoders): q nq, v nv.
   [[nodiscard]] const Eigen::VectorXd& q() const noexcept { return q_; }
   [[nodiscard]] const Eigen::VectorXd& v() const noexcept { return v_; }
+  /// \brief The contact decisions from a force-torque sample (hysteresis; a non-finite force holds the last
+  /// decision). step() calls it with its sample; a loop may call it at every F/T sample (1 kHz) so that the
+  /// contacts are not an IMU period late.
+  void detectContacts(const WrenchSample& ft) noexcept;
   /// \brief Latency compensation: the estimate carried from the filter's time (its last IMU sample's, which the IMU
   /// delivers a latency late) to the time of a newer encoder sample `enc`: the orientation turned by the last
   /// bias-corrected angular velocity over the gap, the position from the leg kinematics of `enc` at the estimated

@@ -22,10 +22,16 @@ struct LoopEstimationSettings {
   /// (estimation::FloatingBaseEstimator::propagate); false: the filter's state as of its last IMU sample (a
   /// latency late) with the joints of that time.
   bool compensate_latency = true;
+  /// The estimator's contact decisions at every force-torque sample (1 kHz); false (default): at its IMU samples
+  /// only. Measured on walk.yaml's 3 m walk on the measured state: joints at their bound in 11.2 % of the ticks with
+  /// true, 1.9 % with false.
+  bool contacts_at_force_rate = false;
   /// s: with compensate_latency, the joints the controllers read are an observer's: the last velocity command
   /// integrated over the tick and pulled towards the encoders' positions with this time constant; 0: the encoders'
   /// positions as they are.
-  double joint_filter = 0.05;
+  double joint_filter = 0.2;
+  /// With joint_filter: the joint velocities the controllers read are the observer's; false: the encoders'.
+  bool observer_velocity = true;
   estimation::SensorSettings sensors;
   estimation::EstimatorSettings estimator;  ///< sole frames and gravity are taken from the robot and the simulator
 };
