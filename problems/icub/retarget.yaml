@@ -101,10 +101,11 @@ fall:
 
 estimation:                       # optional: simulated sensors and the floating-base EKF (include/locoman/estimation/)
   enabled: true                   # sample the sensors from DART after every physics step and run the estimator
-  feedback: false                 # true: the controllers read the estimate (base from the EKF, joints from the
-                                  # encoders, contacts from the F/T sensors); false: DART's exact state (the default:
-                                  # on the estimate the state-feedback walks fail, docs/estimation.md). The estimate
-                                  # is logged either way. Defaults (iCub's sensors, sources in docs/estimation.md):
+  feedback: true                  # true (default): the controllers read the estimate (base from the EKF, joints from
+                                  # the encoders, contacts from the F/T sensors, latency-compensated: docs/estimation.md);
+                                  # false: DART's exact state (for comparison). The estimate is logged either way.
+  contacts_at_force_rate: false   # optional: contacts decided at the estimator's IMU samples (true: at every F/T one)
+                                  # Defaults (iCub's sensors, sources in docs/estimation.md):
   # sensors:
   #   seed: 1
   #   encoders: {period: 0.001, latency: 0.001, resolution: 0.0015339808, velocity_window: 0.01}

@@ -24,7 +24,7 @@ struct LoopEstimationSettings {
   bool compensate_latency = true;
   /// The estimator's contact decisions at every force-torque sample (1 kHz); false (default): at its IMU samples
   /// only. Measured on walk.yaml's 3 m walk on the measured state: joints at their bound in 11.2 % of the ticks with
-  /// true, 1.9 % with false.
+  /// true, under 2 % with false.
   bool contacts_at_force_rate = false;
   /// s: with compensate_latency, the joints the controllers read are an observer's: the last velocity command
   /// integrated over the tick and pulled towards the encoders' positions with this time constant; 0: the encoders'
