@@ -72,6 +72,9 @@ struct EstimationHook final : detail::PhysicsObserver {
       truth.sole_wrench[side].tail<3>() = T.linear().transpose() * (m0 - T.translation().cross(f));
     }
     const int got = sensors.update(truth);
+    if ((got & estimation::SensorSuite::kForceTorque) != 0 && s.contacts_at_force_rate) {
+      estimator.detectContacts(sensors.wrenches());
+    }
     if ((got & estimation::SensorSuite::kImu) != 0 && sensors.hasSamples()) {
       estimator.step(sensors.imu(), sensors.encoders(), sensors.wrenches());
     }
@@ -145,6 +148,10 @@ struct ClosedLoop::Impl {
   detail::LoopMonitor monitor;
   Disturbances faults;  // the loop's counts (input lost, non-finite commands)
   std::unique_ptr<EstimationHook> est;  // nullptr: estimation off
+  // With the estimate: the joints' observer (LoopEstimationSettings::joint_filter) and the last velocity command.
+  Eigen::VectorXd qdot_prev;
+  estimation::EncoderSample observed;
+  bool have_observed = false;
 
   Impl(const model::RobotModel& m, const control::RuntimeSettings& r, const LoopSettings& l)
       : model(m), rs(r), ls(l), kin(m.createData()) {}
@@ -158,6 +165,34 @@ struct ClosedLoop::Impl {
       measured.v = est->estimator.v();
       measured.foot_contact[0] = est->estimator.contact(0);
       measured.foot_contact[1] = est->estimator.contact(1);
+      if (ls.estimation.compensate_latency && est->sensors.hasSamples()) {
+        // Carried from the filter's time (the IMU sample's, 9 ms old at a tick with the default IMU) to the newest
+        // encoder sample's (1 ms old): a controller that differentiates or servoes to a stale, inconsistent base
+        // and joint state falls (docs/estimation.md).
+        const estimation::EncoderSample& enc = est->sensors.encoders();
+        const double tau = ls.estimation.joint_filter;
+        if (tau > 0.0 && have_observed && enc.q.allFinite()) {
+          // The joints' observer: the last velocity command integrated over the tick, pulled towards the encoders
+          // with time constant tau. The encoders' quantum (1.5 mrad) makes the joints step from tick to tick, and the
+          // stance legs' constraint servos turn each step into internal force (joints at their effort bound in 4 %
+          // of the walking ticks with the raw encoders, under 2 % with tau = 0.2 s; docs/estimation.md).
+          // Its velocity: the command plus the correction's rate (the encoders' windowed difference steps by a
+          // quantum over its window, 0.15 rad/s).
+          const double k = std::min(1.0, rs.wbc.dt / tau);
+          observed.qdot = qdot_prev + (k / rs.wbc.dt) * (enc.q - observed.q - rs.wbc.dt * qdot_prev);
+          observed.q += rs.wbc.dt * qdot_prev;
+          observed.q += k * (enc.q - observed.q);
+          if (!ls.estimation.observer_velocity) observed.qdot = enc.qdot;
+        } else if (enc.q.allFinite()) {
+          observed.q = enc.q;
+          observed.qdot = enc.qdot;
+          have_observed = tau > 0.0;
+        }
+        observed.t = enc.t;
+        est->estimator.propagate(observed);
+        measured.q = est->estimator.qNow();
+        measured.v = est->estimator.vNow();
+      }
       return;
     }
     measured.q = q;
@@ -208,6 +243,9 @@ ClosedLoop::ClosedLoop(const model::RobotModel& model, const control::RuntimeSet
   }
   d.measured.q = d.q;
   d.measured.v = d.v;
+  d.qdot_prev = Eigen::VectorXd::Zero(model.nj());
+  d.observed.q = Eigen::VectorXd::Zero(model.nj());
+  d.observed.qdot = Eigen::VectorXd::Zero(model.nj());
   d.readState();
   d.runtime->reset(d.measured);
   d.monitor.configure(model, runtime.robot.sole, runtime.robot.frames, loop.fall, loop.timing_log);
@@ -223,6 +261,7 @@ bool ClosedLoop::control(const control::OperatorInput& input, const mocap::Human
   const auto c0 = std::chrono::steady_clock::now();
   const control::RuntimeOutput& out = d.runtime->step(d.measured, input, mocap);
   d.sim->setJointReference(out.q_ref, out.qdot_ref);
+  if (out.qdot_ref.allFinite()) d.qdot_prev = out.qdot_ref;
   if (!input.device_ok) ++d.faults.input_lost_ticks;
   if (!out.q_ref.allFinite() || !out.qdot_ref.allFinite()) ++d.faults.nonfinite_commands;
   d.tick_controller_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
