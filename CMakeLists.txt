@@ -54,14 +54,15 @@ add_subdirectory(src)
 
 # The tests `.ci/run` repeats under ASan and UBSan (the `sanitize` presets; issue 20, docs/fuzzing.md): the
 # parsers' seed replays and the unit and rt tests of the modules that parse input or run online without DART
-# (core, qp, gait, stabilizer, mocap, trajectory). They get the label `sanitize` and the target
-# `locoman_sanitize_tests`; `locoman_unit_rt_tests` (every unit and rt test) stays for a full sanitiser run.
+# (core, qp, gait, stabilizer, mocap, trajectory). With LOCOMAN_SANITIZE_SUBSET_ONLY (the `sanitize` preset) the
+# other GoogleTest executables are defined but neither registered with ctest nor built by `locoman_unit_rt_tests`,
+# which then builds these alone; the `dev` preset builds and sanitises every test.
+option(LOCOMAN_SANITIZE_SUBSET_ONLY "Define only the tests of LOCOMAN_SANITIZE_SUBSET" OFF)
 set(LOCOMAN_SANITIZE_SUBSET
     core_test qp_ipm_test qp_builder_test qp_agreement_test qp_reference_test qp_qps_test qp_active_set_test
     qp_sparse_ldl_test qp_nlp_test gait_test stabilizer_test mocap_test trajectory_test trajectory_rt_test
     fuzz_replay_bvh fuzz_replay_mvnx fuzz_replay_yarp_log fuzz_replay_mxtp fuzz_replay_endpoint fuzz_replay_qps
     fuzz_replay_timeline fuzz_replay_trajectory fuzz_replay_urdf)
-add_custom_target(locoman_sanitize_tests)
 
 if(LOCOMAN_BUILD_TESTS)
   enable_testing()

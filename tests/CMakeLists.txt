@@ -18,12 +18,10 @@ function(locoman_add_test name label)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${name} PRIVATE locoman_testing GTest::gtest_main ${ARG_LIBS})
   locoman_set_warnings(${name})
-  set(labels ${label})
-  if(name IN_LIST LOCOMAN_SANITIZE_SUBSET)
-    list(APPEND labels sanitize)
-    add_dependencies(locoman_sanitize_tests ${name})
+  if(LOCOMAN_SANITIZE_SUBSET_ONLY AND NOT name IN_LIST LOCOMAN_SANITIZE_SUBSET)
+    return()  # the target exists (others refer to it) but is neither registered nor built by the test targets
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                        DISCOVERY_TIMEOUT 60)
   if(label STREQUAL "unit" OR label STREQUAL "rt")
     add_dependencies(locoman_unit_rt_tests ${name})
