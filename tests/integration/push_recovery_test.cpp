@@ -38,17 +38,10 @@ void mismatch(SimulatorSettings& s) {
   s.mismatch.seed = 1;
 }
 
-const io::WalkConfig& walkConfig() {
-  static const io::WalkConfig c = io::loadWalkConfig(locoman::testing::sourcePath("problems/icub/walk.yaml"));
-  return c;
-}
+using testing_support::nShift;
+using testing_support::walkConfig;
 
 const io::RetargetSimConfig& retargetConfig() { return testing_support::config(); }
-
-const std::vector<mocap::HumanSample>& nShift() {
-  static const std::vector<mocap::HumanSample> s = testing_support::recording("N-shift");
-  return s;
-}
 
 Push pushOf(double start, const Eigen::Vector2d& direction, double impulse) {
   Push p;

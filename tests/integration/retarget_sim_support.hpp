@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "locoman/experiment/retarget_sim_config.hpp"
+#include "locoman/experiment/walk_config.hpp"
 #include "locoman/mocap/recording.hpp"
 #include "locoman/sim/retargeting.hpp"
 #include "test_paths.hpp"
@@ -25,6 +26,18 @@ inline const io::RetargetSimConfig& config() {
 
 inline std::vector<mocap::HumanSample> recording(const std::string& name) {
   return mocap::readRecording(locoman::testing::sourcePath("data/xsens_recordings/" + name)).samples;
+}
+
+// The shipped walking configuration, loaded once (the fault and push tests walk as well as retarget).
+inline const io::WalkConfig& walkConfig() {
+  static const io::WalkConfig c = io::loadWalkConfig(locoman::testing::sourcePath("problems/icub/walk.yaml"));
+  return c;
+}
+
+// N-shift, read once.
+inline const std::vector<mocap::HumanSample>& nShift() {
+  static const std::vector<mocap::HumanSample> s = recording("N-shift");
+  return s;
 }
 
 struct LoopRun {
