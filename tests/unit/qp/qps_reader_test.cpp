@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -131,7 +132,12 @@ std::string localData(const std::string& file) {
   return testing::sourcePath("data/maros_meszaros/" + file);
 }
 
-std::string sharedDataDir() { return testing::sourcePath("../shared/data/maros_meszaros"); }
+// The shared data set beside the source tree, or where LOCOMAN_SHARED_DATA points (a git worktree elsewhere).
+std::string sharedDataDir() {
+  if (const char* root = std::getenv("LOCOMAN_SHARED_DATA"); root != nullptr && *root != '\0')
+    return std::string(root) + "/maros_meszaros";
+  return testing::sourcePath("../shared/data/maros_meszaros");
+}
 
 // A scratch directory for generated files, unique to this process, removed when the tests end.
 fs::path scratchPath() {
@@ -701,7 +707,7 @@ TEST(QpsReaderErrors, CorruptedFilesNeverCrash) {
 TEST(QpsReader, AllSharedFilesMatchCsv) {
   const std::string dir = sharedDataDir();
   if (!fs::is_directory(dir))
-    GTEST_SKIP() << dir << " not found (the shared data set is not on user machines)";
+    GTEST_SKIP() << dir << " not found (the shared data set is not on user machines; set LOCOMAN_SHARED_DATA to its data folder)";
   const auto rows = readCsv(dir + "/maros_meszaros_shared.csv");
   EXPECT_EQ(rows.size(), 80u);
   double total = 0.0;
