@@ -130,3 +130,14 @@ locoman_add_module(sweep
   SOURCES sweep/jobs.cpp sweep/spec.cpp sweep/runner.cpp
   PUBLIC_DEPS locoman::core
   PRIVATE_DEPS locoman::io locoman::experiment yaml-cpp OpenSSL::Crypto)
+
+# ---- console: the operator's web console (Boost.Beast HTTP + WebSocket server, nlohmann-json; the page under
+# web/console/). Beast is compiled in server.cpp only.
+find_package(Boost 1.74 REQUIRED COMPONENTS system)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(Threads REQUIRED)
+locoman_add_module(console
+  SOURCES console/scene.cpp console/publisher.cpp console/messages.cpp console/server.cpp console/console.cpp
+  PUBLIC_DEPS locoman::model locoman::control locoman::sim
+  PRIVATE_DEPS locoman::input Boost::system nlohmann_json::nlohmann_json PkgConfig::TINYXML2 Threads::Threads)
+target_compile_definitions(locoman_console PRIVATE LOCOMAN_CONSOLE_WEB_ROOT="${PROJECT_SOURCE_DIR}/web/console")

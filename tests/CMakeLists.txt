@@ -194,3 +194,8 @@ locoman_add_test(estimation_test unit SOURCES unit/estimation/sensors_test.cpp u
 # The estimator against DART's truth in a closed-loop walk (noise on, the controllers on the estimate; control cases).
 locoman_add_test(estimation_sim_test integration SOURCES integration/estimation_sim_test.cpp
   LIBS locoman::sim locoman::io locoman::experiment)
+
+# ---- console: the web console's server and its control-loop side (issue 19) ----
+find_package(nlohmann_json 3.11 REQUIRED)
+locoman_add_test(console_test integration SOURCES integration/console_test.cpp
+                 LIBS locoman::console locoman::experiment nlohmann_json::nlohmann_json)
