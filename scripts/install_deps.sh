@@ -23,7 +23,26 @@ PACKAGES=(
   clang-14 libclang-rt-14-dev
   jupyter-nbconvert python3-ipykernel python3-nbformat
   slurm-wlm munge   # locoman sweep --backend slurm and its test (a single-node Slurm started by the test)
+  libboost-dev nlohmann-json3-dev chromium-headless-shell   # the web console (Beast, JSON) and its browser tests
 )
+
+# The console's browser tests drive chromium through playwright-core, pinned in tools/web/package-lock.json and
+# installed there with `npm ci` (never at test time; it downloads no browser). Node >= 20 is needed; Debian 12's
+# nodejs is 18, so an existing node (e.g. NodeSource's) is kept, and without node >= 20 the browser tests skip.
+install_web_test_tools() {
+  local dir
+  dir="$(cd "$(dirname "$0")/.." && pwd)/tools/web"
+  if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+    echo "install_deps: no node/npm: the console's browser tests will be skipped"
+    return 0
+  fi
+  if [ -f "$dir/node_modules/playwright-core/package.json" ] &&
+     grep -q '"version": "1.66.0"' "$dir/node_modules/playwright-core/package.json"; then
+    return 0
+  fi
+  echo "install_deps: npm ci in tools/web (playwright-core 1.66.0, three 0.187.0)"
+  (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error)
+}
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -34,6 +53,7 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install_deps: all ${#PACKAGES[@]} packages already installed"
+  install_web_test_tools
   exit 0
 fi
 
@@ -43,4 +63,5 @@ echo "install_deps: installing ${#missing[@]} packages: ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+install_web_test_tools
 echo "install_deps: done"
