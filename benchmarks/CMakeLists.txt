@@ -97,3 +97,10 @@ target_compile_definitions(sweep_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOU
                                                LOCOMAN_CLI="$<TARGET_FILE:locoman>")
 add_dependencies(sweep_bench locoman)
 locoman_set_warnings(sweep_bench)
+
+# The control loop's tick with the web console and two clients against without it, same run (issue 19).
+add_executable(console_bench console_bench.cpp)
+target_include_directories(console_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(console_bench PRIVATE locoman::console locoman::experiment benchmark::benchmark)
+target_compile_definitions(console_bench PRIVATE LOCOMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+locoman_set_warnings(console_bench)

@@ -199,3 +199,9 @@ locoman_add_test(estimation_sim_test integration SOURCES integration/estimation_
 find_package(nlohmann_json 3.11 REQUIRED)
 locoman_add_test(console_test integration SOURCES integration/console_test.cpp
                  LIBS locoman::console locoman::experiment nlohmann_json::nlohmann_json)
+# The page in a real browser (chromium-headless-shell through playwright-core, tools/web): skipped (77) with its
+# reason when chromium, node >= 20 or playwright-core is missing. Screenshots in build/<preset>/tests/web_artifacts.
+add_test(NAME console.browser
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/web/run_browser_tests.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:locoman>
+                 ${CMAKE_CURRENT_BINARY_DIR}/web_artifacts)
+set_tests_properties(console.browser PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -15,3 +15,5 @@ target_compile_definitions(locoman PRIVATE LOCOMAN_SCRIPTS_DIR="${PROJECT_SOURCE
 # `locoman sweep` (issue 17)
 target_sources(locoman PRIVATE sweep_commands.cpp)
 target_link_libraries(locoman PRIVATE locoman::sweep)
+# `--console` of the closed-loop commands (issue 19)
+target_link_libraries(locoman PRIVATE locoman::console)

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "apps/commands.hpp"
+#include "apps/console_option.hpp"
 #include "apps/plant_options.hpp"
 #include "apps/sim_csv.hpp"
 #include "locoman/core/error.hpp"
@@ -24,7 +25,9 @@ struct RunOptions {
   std::string spec;
   std::string out = "out/run";
   double duration = 0.0;  // 0: the specification's
+  std::string timeline;   // empty: the specification's
   PlantOptions plant;
+  ConsoleOptions console;
 };
 
 double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
@@ -33,10 +36,27 @@ int runRun(const RunOptions& o) {
   io::RunConfig config = io::loadRunConfig(o.spec);
   if (o.duration < 0.0) throw ConfigError("--duration", 0, "", "expected a duration >= 0 s");
   if (o.duration > 0.0) config.duration = o.duration;
+  if (!o.timeline.empty()) config.timeline_file = o.timeline;
   applyPlantOptions(o.plant, config.loop.sim);
   namespace fs = std::filesystem;
   fs::create_directories(o.out);
   experiment::Run run(config);
+  console::SceneOptions scene;
+  scene.command = "run " + o.spec;
+  scene.frames = config.runtime.robot.frames;
+  scene.sole = config.runtime.robot.sole;
+  scene.objects = &config.loop.sim.objects;
+  scene.primitives = run.primitives();
+  scene.accepts_events = true;
+  std::unique_ptr<console::Console> web = startConsole(o.console, *config.robot.model, scene);
+  const model::RobotModel& model = *config.robot.model;
+  Eigen::VectorXd q(model.nq()), v(model.nv());
+  std::vector<Eigen::Isometry3d> objects(config.loop.sim.objects.size());
+  if (web) {
+    // The page's buttons: the same events as the gamepad's, added to the tick's operator input.
+    run.setInputOverlay([&web](double, control::OperatorInput& in) { web->inbox().drainInto(in); });
+  }
+  const Pacer pacer(web ? o.console.pace : 0.0);
   std::FILE* csv = std::fopen((o.out + "/sim.csv").c_str(), "w");
   if (csv == nullptr) throw Error("cannot write '" + o.out + "/sim.csv'");
   std::fprintf(csv, "%s,mode,switching,box_x,box_y,box_z,box_roll,box_pitch,box_yaw,box_lift,hand_to_box,"
@@ -51,6 +71,21 @@ int runRun(const RunOptions& o) {
                  s.loop.switching ? 1 : 0, T.translation().x(), T.translation().y(), T.translation().z(), roll, pitch,
                  yawOf(R), s.object_lift, s.hand_to_object, s.loop.low_level.grip,
                  -s.loop.low_level.base_height_change);
+    if (web) {
+      console::Publisher& p = web->publisher();
+      run.loop().state(q, v);
+      for (std::size_t i = 0; i < objects.size(); ++i) {
+        objects[i] = run.loop().simulator().objectPose(static_cast<int>(i));
+      }
+      p.setSample(s.loop.walk);
+      p.setConfiguration(q);
+      p.setFootsteps(run.loop().runtime().gait());
+      p.setRuntime(run.loop().runtime());
+      p.setInput(run.input());
+      p.setObjects(objects.data(), static_cast<int>(objects.size()));
+      p.publish();
+      pacer.wait(s.loop.walk.t);
+    }
   });
   std::fclose(csv);
   {
@@ -70,6 +105,7 @@ int runRun(const RunOptions& o) {
   const std::string text = sum.text();
   std::ofstream(o.out + "/summary.txt") << "# locoman run " << o.spec << "\n" << text;
   std::printf("%swrote %s/{sim.csv,footsteps.csv,summary.txt}\n", text.c_str(), o.out.c_str());
+  printConsoleSummary(web.get());
   return sum.loop.fell ? kExitFailed : kExitOk;
 }
 
@@ -86,7 +122,12 @@ void addRunCommands(CLI::App& app, Job& job) {
   r->add_option("--duration", opt->duration, "Simulated time, s (0: the specification's)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  r->add_option("--timeline", opt->timeline,
+                "The scripted operator's timeline (t,vx,vy,omega,event CSV) instead of the specification's (e.g. one "
+                "without events, to drive the modes from the web console)")
+      ->check(CLI::ExistingFile);
   addPlantOptions(*r, opt->plant);
+  addConsoleOptions(*r, opt->console);
   r->callback([&job, opt] { job = [opt] { return runRun(*opt); }; });
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "apps/console_option.hpp"
 #include "apps/plant_options.hpp"
 #include "apps/sim_csv.hpp"
 #include "locoman/core/error.hpp"
@@ -27,6 +28,7 @@ struct WalkOptions {
   double duration = 20.0;
   std::string out = "out/walk";
   PlantOptions plant;
+  ConsoleOptions console;
 };
 
 int runWalk(const WalkOptions& o) {
@@ -40,10 +42,33 @@ int runWalk(const WalkOptions& o) {
   if (csv == nullptr) throw locoman::Error("cannot write '" + o.out + "/sim.csv'");
   std::fprintf(csv, "%s\n", kSimCsvCommonHeader);
   char buf[512];
+  console::SceneOptions scene;
+  scene.command = "sim walk --config " + o.config;
+  scene.frames = config.settings.frames;
+  scene.sole = config.settings.sole;
+  scene.objects = &config.settings.sim.objects;
+  scene.events_refused_reason =
+      "`sim walk` runs the walking mode alone, from its command file; `locoman run` has the multi-mode runtime";
+  std::unique_ptr<console::Console> web = startConsole(o.console, *config.robot.model, scene);
+  Eigen::VectorXd q(config.robot.model->nq()), v(config.robot.model->nv());
+  std::vector<Eigen::Isometry3d> objects(config.settings.sim.objects.size());
+  const Pacer pacer(web ? o.console.pace : 0.0);
   walk.run(o.duration, [&](const sim::WalkSample& s) {
     writeSimCsvCommon(csv, s);
     std::fputc('\n', csv);
+    if (web) {
+      console::Publisher& p = web->publisher();
+      walk.state(q, v);
+      for (std::size_t i = 0; i < objects.size(); ++i) objects[i] = walk.simulator().objectPose(static_cast<int>(i));
+      p.setSample(s);
+      p.setConfiguration(q);
+      p.setFootsteps(&walk.gait());
+      p.setObjects(objects.data(), static_cast<int>(objects.size()));
+      p.publish();
+      pacer.wait(s.t);
+    }
   });
+  printConsoleSummary(web.get());
   std::fclose(csv);
   std::ofstream fsteps(o.out + "/footsteps.csv");
   fsteps << "index,side,x,y,theta,t_start,t_end\n";
@@ -123,6 +148,7 @@ void addSimCommands(CLI::App& app, Job& job) {
   w->add_option("--duration", opt->duration, "Simulated time, s")->capture_default_str()->check(CLI::PositiveNumber);
   w->add_option("--out", opt->out, "Output folder")->capture_default_str();
   addPlantOptions(*w, opt->plant);
+  addConsoleOptions(*w, opt->console);
   w->callback([&job, opt] { job = [opt] { return runWalk(*opt); }; });
 
   auto po = std::make_shared<PlayOptions>();

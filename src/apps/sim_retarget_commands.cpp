@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "apps/console_option.hpp"
 #include "apps/plant_options.hpp"
 #include "apps/sim_csv.hpp"
 #include "locoman/core/error.hpp"
@@ -37,6 +38,34 @@ struct RetargetOptions {
   std::string listen = "127.0.0.1:9763";
   bool real_time = true;
   PlantOptions plant;
+  ConsoleOptions console;
+};
+
+// The console's scene and publish of a retargeting loop (view only: no multi-mode runtime).
+std::unique_ptr<console::Console> startRetargetConsole(const ConsoleOptions& o, const io::RetargetSimConfig& config,
+                                                       const std::string& command) {
+  console::SceneOptions scene;
+  scene.command = command;
+  scene.frames = config.settings.frames;
+  scene.sole = config.settings.sole;
+  scene.objects = &config.settings.sim.objects;
+  scene.events_refused_reason =
+      "the low-level mode runs alone here, driven by the recording or the stream; `locoman run` has the multi-mode "
+      "runtime";
+  return startConsole(o, *config.robot.model, scene);
+}
+
+struct RetargetPublish {
+  Eigen::VectorXd q, v;
+  std::vector<Eigen::Isometry3d> objects;
+  void operator()(console::Publisher& p, const sim::RetargetingSimulation& loop) {
+    loop.simulator().state(q, v);
+    for (std::size_t i = 0; i < objects.size(); ++i) objects[i] = loop.simulator().objectPose(static_cast<int>(i));
+    p.setSample(loop.sample().walk);
+    p.setConfiguration(q);
+    p.setObjects(objects.data(), static_cast<int>(objects.size()));
+    p.publish();
+  }
 };
 
 std::vector<mocap::HumanSample> loadSamples(const std::string& recording, int take) {
@@ -104,14 +133,24 @@ int runSimRetarget(const RetargetOptions& o) {
   sim::SamplePlayer player(samples, config.settings.settle_time);
   const double duration = o.duration > 0.0 ? o.duration : player.end() + config.settings.hold_after;
   const double dt = config.settings.wbc.dt;
+  std::unique_ptr<console::Console> web =
+      startRetargetConsole(o.console, config, "sim retarget --recording " + o.recording);
+  RetargetPublish publish{Eigen::VectorXd(config.robot.model->nq()), Eigen::VectorXd(config.robot.model->nv()),
+                          std::vector<Eigen::Isometry3d>(config.settings.sim.objects.size())};
+  const Pacer pacer(web ? o.console.pace : 0.0);
   {
     CsvFile csv(o.out);
     while (loop.time() + 0.5 * dt < duration) {
       const bool ok = loop.tick(player.next(loop.time()));
       csv.write(loop.sample());
+      if (web) {
+        publish(web->publisher(), loop);
+        pacer.wait(loop.time());
+      }
       if (!ok) break;
     }
   }
+  printConsoleSummary(web.get());
   const sim::RetargetSummary sum = loop.summary();
   writeSummary(o.out,
                "# locoman sim retarget --config " + o.config + " --recording " + o.recording + " (take " +
@@ -147,6 +186,9 @@ int runTeleop(const RetargetOptions& o) {
   g_stop.store(false);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
+  std::unique_ptr<console::Console> web = startRetargetConsole(o.console, config, "teleop --listen " + o.listen);
+  RetargetPublish publish{Eigen::VectorXd(config.robot.model->nq()), Eigen::VectorXd(config.robot.model->nv()),
+                          std::vector<Eigen::Isometry3d>(config.settings.sim.objects.size())};
   sim::TeleopOptions to;
   to.duration = o.duration;
   to.real_time = o.real_time;
@@ -154,6 +196,7 @@ int runTeleop(const RetargetOptions& o) {
       loop, receiver, to,
       [&](const sim::RetargetSample& s) {
         if (csv) csv->write(s);
+        if (web) publish(web->publisher(), loop);
       },
       &g_stop);
   std::signal(SIGINT, SIG_DFL);
@@ -175,6 +218,7 @@ int runTeleop(const RetargetOptions& o) {
     std::ofstream(o.out + "/summary.txt", std::ios::app) << extra;
   }
   std::printf("%s%s", sum.text().c_str(), extra);
+  printConsoleSummary(web.get());
   if (r.overruns > 0) {
     std::fprintf(stderr,
                  "warning: %ld of %ld ticks ended after their %.0f ms period (at most %.3f s late): this host did "
@@ -206,6 +250,7 @@ void addSimRetargetCommand(CLI::App& sim, Job& job) {
       ->check(CLI::NonNegativeNumber);
   r->add_option("--out", opt->out, "Output folder")->capture_default_str();
   addPlantOptions(*r, opt->plant);
+  addConsoleOptions(*r, opt->console);
   r->callback([&job, opt] { job = [opt] { return runSimRetarget(*opt); }; });
 }
 
@@ -226,6 +271,7 @@ void addTeleopCommands(CLI::App& app, Job& job) {
   t->add_option("--out", opt->out, "Output folder for sim.csv and summary.txt (none: no files)");
   t->add_flag("!--no-real-time", opt->real_time, "Do not pace the simulation to the wall clock");
   addPlantOptions(*t, opt->plant);
+  addConsoleOptions(*t, opt->console, /*with_pace=*/false);  // teleop keeps real time itself
   t->callback([&job, opt] { job = [opt] { return runTeleop(*opt); }; });
 }
 

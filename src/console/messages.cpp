@@ -83,10 +83,12 @@ const char* eventName(const control::Event& e) {
 
 }  // namespace
 
-void encodeSnapshot(const Snapshot& s, std::uint64_t seq, std::string& out) {
+void encodeSnapshot(const Snapshot& s, std::uint64_t seq, bool repeat, std::string& out) {
   Writer w{out};
   w.raw("{\"type\":\"state\",\"seq\":");
   w.integer(static_cast<long long>(seq));
+  w.key("repeat");
+  w.boolean(repeat);
   w.key("tick");
   w.integer(static_cast<long long>(s.tick));
   w.key("t");

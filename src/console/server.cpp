@@ -65,13 +65,14 @@ struct Server::Impl {
   tcp::acceptor acceptor{ioc};
   asio::steady_timer timer{ioc};
   std::thread thread;
-  std::chrono::steady_clock::time_point last_frame{};
+  std::chrono::steady_clock::time_point next_frame{};
+  const Snapshot* current = nullptr;  // the newest snapshot taken (valid until the next take())
   std::shared_ptr<const std::string> scene_message;
-  std::string encode_buffer;
+  std::size_t encode_capacity = 16384;
   std::uint16_t port = 0;
 
   struct Counters {
-    std::atomic<std::uint64_t> frames{0}, frames_sent{0}, frames_dropped{0}, clients_connected{0},
+    std::atomic<std::uint64_t> frames{0}, repeated{0}, frames_sent{0}, frames_dropped{0}, clients_connected{0},
         clients_total{0}, messages{0}, events_accepted{0}, bad_json{0}, unknown_events{0}, events_not_accepted{0},
         inbox_full{0}, http_requests{0}, http_not_found{0};
     std::atomic<std::size_t> max_queue{0};
@@ -264,22 +265,28 @@ struct Server::Impl {
     });
   }
 
+  // The stream's clock: one frame every frame_interval on absolute deadlines. A thread woken late (a busy host)
+  // catches up on up to 5 missed frames at once, so the rate holds on average; further behind, it starts afresh.
   void poll() {
-    timer.expires_after(std::chrono::microseconds(static_cast<long>(settings.poll_interval * 1e6)));
+    const auto interval = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(settings.frame_interval));
+    const auto now = std::chrono::steady_clock::now();
+    next_frame += interval;
+    if (next_frame < now - 5 * interval) next_frame = now;
+    timer.expires_at(next_frame);
     timer.async_wait([this](beast::error_code ec) {
       if (ec) return;
-      const auto now = std::chrono::steady_clock::now();
-      if (std::chrono::duration<double>(now - last_frame).count() >= settings.min_frame_interval) {
-        if (const Snapshot* s = slot.take()) {
-          last_frame = now;
-          const std::uint64_t seq = counters.frames.fetch_add(1) + 1;
-          std::string frame;
-          frame.reserve(encode_buffer.capacity() > 0 ? encode_buffer.capacity() : 16384);
-          encodeSnapshot(*s, seq, frame);
-          encode_buffer.reserve(frame.size() + 1024);
-          auto shared = std::make_shared<const std::string>(std::move(frame));
-          for (const auto& session : std::set<std::shared_ptr<WsSession>>(sessions)) session->push(shared);
-        }
+      const Snapshot* fresh = slot.take();
+      if (fresh != nullptr) current = fresh;
+      if (current != nullptr) {
+        const std::uint64_t seq = counters.frames.fetch_add(1) + 1;
+        if (fresh == nullptr) counters.repeated.fetch_add(1);
+        std::string frame;
+        frame.reserve(encode_capacity);
+        encodeSnapshot(*current, seq, fresh == nullptr, frame);
+        encode_capacity = std::max(encode_capacity, frame.size() + 1024);
+        auto shared = std::make_shared<const std::string>(std::move(frame));
+        for (const auto& session : std::set<std::shared_ptr<WsSession>>(sessions)) session->push(shared);
       }
       poll();
     });
@@ -305,6 +312,7 @@ Server::Server(const ServerSettings& settings, const SceneInfo& scene, SnapshotS
   }
   d.port = d.acceptor.local_endpoint(ec).port();
   d.accept();
+  d.next_frame = std::chrono::steady_clock::now();
   d.poll();
   d.thread = std::thread([&d] { d.ioc.run(); });
 }
@@ -327,6 +335,7 @@ ServerStatistics Server::statistics() const noexcept {
   const auto& c = impl_->counters;
   ServerStatistics s;
   s.frames = c.frames.load();
+  s.repeated = c.repeated.load();
   s.frames_sent = c.frames_sent.load();
   s.frames_dropped = c.frames_dropped.load();
   s.clients_connected = c.clients_connected.load();

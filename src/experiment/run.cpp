@@ -28,6 +28,7 @@ struct Run::Impl {
   bool has_timeline = false;
   std::vector<std::string> primitives;
   control::OperatorInput input;
+  std::function<void(double, control::OperatorInput&)> overlay;
   // Mocap playback on the run's clock.
   std::vector<mocap::HumanSample> samples;  // t already scaled by 1 / rate, from 0
   std::size_t next = 0;
@@ -102,6 +103,7 @@ bool Run::tick() {
   } else {
     d.input.clearEvents();
   }
+  if (d.overlay) d.overlay(t, d.input);
   const mocap::HumanSample* h = d.mocapAt(t);
   const bool ok = d.loop->tick(d.input, h);
   RunSample& s = d.sample;
@@ -176,6 +178,10 @@ void Run::run(const std::function<void(const RunSample&)>& on_sample) {
 }
 
 const RunSample& Run::sample() const noexcept { return impl_->sample; }
+void Run::setInputOverlay(std::function<void(double, control::OperatorInput&)> overlay) {
+  impl_->overlay = std::move(overlay);
+}
+const control::OperatorInput& Run::input() const noexcept { return impl_->input; }
 sim::ClosedLoop& Run::loop() noexcept { return *impl_->loop; }
 const sim::ClosedLoop& Run::loop() const noexcept { return *impl_->loop; }
 const io::RunConfig& Run::config() const noexcept { return impl_->c; }

@@ -222,8 +222,9 @@ TEST(Console, ServesThePageAndRefusesOtherPaths) {
 }
 
 // A synthetic snapshot the size of iCub's (39 link poses, 32 joints, footsteps): about 8 kB of JSON.
-void fillSynthetic(Snapshot& s, double t) {
+void fillSynthetic(Snapshot& s, double t, std::uint64_t tick) {
   s.t = t;
+  s.tick = tick;
   s.has_runtime = true;
   s.nj = 32;
   s.links_n = 40;
@@ -234,6 +235,7 @@ void fillSynthetic(Snapshot& s, double t) {
 struct StallResult {
   ServerStatistics stats;
   std::uint64_t first_seq = 0, last_seq = 0, received = 0, gaps = 0;
+  std::uint64_t last_fresh_tick = 0, repeat_tick = 0;  // the newest new state's tick; the tick a repeat carried
   std::uint64_t published = 0;
 };
 
@@ -245,7 +247,6 @@ StallResult runWithStalledClient(std::size_t client_queue, double seconds) {
   ServerSettings ss;
   ss.port = 0;
   ss.client_queue = client_queue;
-  ss.min_frame_interval = 0.01;
   ss.socket_send_buffer = 8192;  // so that the stalled client's socket fills within a few frames
   StallResult r;
   {
@@ -259,20 +260,28 @@ StallResult runWithStalledClient(std::size_t client_queue, double seconds) {
       const auto start = std::chrono::steady_clock::now();
       double t = 0.0;
       while (std::chrono::steady_clock::now() - start < std::chrono::duration<double>(seconds)) {
-        fillSynthetic(slot->back(), t);
+        fillSynthetic(slot->back(), t, ++r.published);
         slot->publish();
-        ++r.published;
         t += 0.001;
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
       }
       done = true;
     });
     while (true) {
-      const auto m = reader.read(done ? 300 : 5000);
+      const auto m = reader.read(5000);
       if (!m) break;
       const auto j = nlohmann::json::parse(*m);
       if (j["type"] != "state") continue;
       const std::uint64_t seq = j["seq"].get<std::uint64_t>();
+      // After the producer stopped, the stream goes on at its rate repeating the newest state.
+      if (j["repeat"].get<bool>()) {
+        if (done && r.received > 0) {
+          r.repeat_tick = j["tick"].get<std::uint64_t>();
+          break;
+        }
+      } else {
+        r.last_fresh_tick = j["tick"].get<std::uint64_t>();
+      }
       if (r.received == 0) {
         r.first_seq = seq;
       } else if (seq != r.last_seq + 1) {
@@ -289,13 +298,15 @@ StallResult runWithStalledClient(std::size_t client_queue, double seconds) {
 
 TEST(Console, StalledClientIsDroppedNotWaitedFor) {
   const StallResult r = runWithStalledClient(8, 2.0);
-  EXPECT_GT(r.stats.frames, 50u);       // frames the server encoded (at most 100 Hz over 2 s)
+  EXPECT_GT(r.received, 50u);  // the stream runs at 100 Hz: about 200 frames in 2 s
   EXPECT_EQ(r.gaps, 0u) << "the reading client lost frames";
-  EXPECT_EQ(r.last_seq, r.stats.frames) << "the reading client did not get the last frame";
-  EXPECT_GE(r.received, r.stats.frames - r.first_seq + 1);
+  EXPECT_EQ(r.received, r.last_seq - r.first_seq + 1);
+  // Once the producer stopped, the frames repeat its last snapshot.
+  EXPECT_EQ(r.last_fresh_tick, r.published);
+  EXPECT_EQ(r.repeat_tick, r.published);
   // The stalled client: its queue stayed at its bound and it lost the rest.
   EXPECT_LE(r.stats.max_queue, 8u);
-  EXPECT_GT(r.stats.frames_dropped, r.stats.frames / 2);
+  EXPECT_GT(r.stats.frames_dropped, r.received / 2);
   std::printf("stalled client: %llu frames, reader got %llu without gaps, %llu dropped for the stalled one, "
               "longest queue %zu\n",
               static_cast<unsigned long long>(r.stats.frames), static_cast<unsigned long long>(r.received),

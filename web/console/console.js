@@ -40,15 +40,21 @@ canvas.addEventListener('wheel', (e) => {
   requestRender();
 }, { passive: true });
 
-// The robot's head camera: placed at the head link each frame, looking along its forward axis.
-const HEAD_FORWARD = new THREE.Vector3(1, 0, 0);  // in the head link's frame (iCub: x forward)
-const HEAD_UP = new THREE.Vector3(0, 0, 1);
+// The robot's head camera: a rig placed at the head link each frame; the camera in it is fixed to the link with the
+// rotation that made it look forward (world +x, up +z: every robot starts facing +x) in the first frame, so no
+// per-robot axis convention is needed. The head link's own shapes are on layer 1, which the head camera skips.
 const headRig = new THREE.Group();
 scene.add(headRig);
 const headCamera = new THREE.PerspectiveCamera(70, 4 / 3, 0.05, 50);
-headCamera.up.copy(HEAD_UP);
-headCamera.lookAt(HEAD_FORWARD);
 headRig.add(headCamera);
+let headCalibrated = false;
+camera.layers.enable(1);
+function calibrateHead(q) {
+  const look = new THREE.Matrix4().lookAt(new THREE.Vector3(0, 0, 0), new THREE.Vector3(1, 0, 0), new THREE.Vector3(0, 0, 1));
+  const wanted = new THREE.Quaternion().setFromRotationMatrix(look);
+  headCamera.quaternion.copy(q.clone().invert().multiply(wanted));
+  headCalibrated = true;
+}
 
 // ---- scene objects ----
 const robot = new THREE.Group();
@@ -78,7 +84,12 @@ function shapeMesh(s) {
 function buildScene(msg) {
   robot.clear();
   linkGroups = msg.links.map(() => { const g = new THREE.Group(); robot.add(g); return g; });
-  for (const s of msg.shapes) linkGroups[s.link].add(shapeMesh(s));
+  for (const s of msg.shapes) {
+    const mesh = shapeMesh(s);
+    if (s.link === msg.head_link) mesh.layers.set(1);
+    linkGroups[s.link].add(mesh);
+  }
+  headCalibrated = false;
   for (const m of objectMeshes) scene.remove(m);
   objectMeshes = msg.objects.map((o) => {
     const mesh = new THREE.Mesh(new THREE.BoxGeometry(o.size[0], o.size[1], o.size[2]),
@@ -164,7 +175,8 @@ function onState(m) {
   const now = performance.now();
   stats.times.push(now);
   if (stats.times.length > 400) stats.times.shift();
-  stats.lastState = { mode: m.mode, t: m.t, tick: m.tick };
+  stats.lastState = { mode: m.mode, t: m.t, tick: m.tick, com: m.com };
+  if (m.repeat) { stats.repeats = (stats.repeats || 0) + 1; return; }  // the loop published nothing new
   last = m;
   for (let i = 0; i < m.links.length && i < linkGroups.length; i++) {
     const p = m.links[i];
@@ -195,6 +207,7 @@ function onState(m) {
     const p = m.links[headLink];
     headRig.position.set(p[0], p[1], p[2]);
     headRig.quaternion.set(p[3], p[4], p[5], p[6]);
+    if (!headCalibrated) calibrateHead(headRig.quaternion);
   }
   requestRender();
 }

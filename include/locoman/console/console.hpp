@@ -107,8 +107,9 @@ class Publisher {
   SnapshotSlot& slot_;
 };
 
-/// \brief Appends the "state" message of a snapshot (JSON) to `out`; `seq` is the server's frame number.
-void encodeSnapshot(const Snapshot& s, std::uint64_t seq, std::string& out);
+/// \brief Appends the "state" message of a snapshot (JSON) to `out`; `seq` is the server's frame number, `repeat`
+/// says that the snapshot is the one of the previous frame (the loop published none since).
+void encodeSnapshot(const Snapshot& s, std::uint64_t seq, bool repeat, std::string& out);
 
 /// \brief What a message from the page was.
 enum class MessageKind { kEvent, kBadJson, kUnknownEvent, kNotAccepted };
@@ -123,8 +124,9 @@ struct ServerSettings {
   std::uint16_t port = 8080;          ///< 0: any free port (see Server::port())
   std::string web_root;               ///< folder of index.html (empty: defaultWebRoot())
   std::size_t client_queue = 4;       ///< frames queued per client; when full the oldest waiting one is dropped
-  double min_frame_interval = 0.008;  ///< s between two frames sent (at most 125 Hz)
-  double poll_interval = 0.002;       ///< s, how often the server thread looks for a new snapshot
+  /// s between two frames: the stream runs at this fixed rate (100 Hz) whatever the loop's speed; each frame carries
+  /// the newest snapshot, marked `"repeat":true` when no tick was published since the previous frame.
+  double frame_interval = 0.01;
   int socket_send_buffer = 0;         ///< bytes, SO_SNDBUF of client sockets (0: the system's); tests make it small
 };
 
@@ -136,6 +138,7 @@ struct ServerSettings {
 
 struct ServerStatistics {
   std::uint64_t frames = 0;           ///< frames encoded and queued (seq of the last one)
+  std::uint64_t repeated = 0;         ///< of which repeated the previous snapshot (no new tick)
   std::uint64_t frames_sent = 0;      ///< frames written to clients, over all clients
   std::uint64_t frames_dropped = 0;   ///< stale frames dropped from full client queues
   std::uint64_t clients_connected = 0, clients_total = 0;
@@ -169,6 +172,7 @@ class Console {
   [[nodiscard]] Publisher& publisher() noexcept { return *publisher_; }
   [[nodiscard]] EventInbox& inbox() noexcept { return inbox_; }
   [[nodiscard]] Server& server() noexcept { return *server_; }
+  [[nodiscard]] const Server& server() const noexcept { return *server_; }
   [[nodiscard]] const SceneInfo& scene() const noexcept { return scene_; }
 
  private:

@@ -67,6 +67,12 @@ class Run {
   /// \brief Ticks until the configuration's duration or a fall, calling `on_sample` after each tick.
   void run(const std::function<void(const RunSample&)>& on_sample = {});
 
+  /// \brief Called in every tick after the timeline has written the operator's input and before the runtime reads
+  /// it: another input (the web console's buttons) adds its events there, as a gamepad's would be. Empty: none.
+  void setInputOverlay(std::function<void(double t, control::OperatorInput&)> overlay);
+  /// \brief The operator's input of the last tick.
+  [[nodiscard]] const control::OperatorInput& input() const noexcept;
+
   [[nodiscard]] const RunSample& sample() const noexcept;
   [[nodiscard]] RunSummary summary() const;
   [[nodiscard]] sim::ClosedLoop& loop() noexcept;
