@@ -30,7 +30,7 @@ void BM_ConsoleTick(benchmark::State& state) {
   scene.sole = config.runtime.robot.sole;
   scene.objects = &config.loop.sim.objects;
   scene.accepts_events = true;
-  const int blocks = static_cast<int>(state.range(0)), per_block = 300;
+  const int blocks = static_cast<int>(state.range(0)), per_block = 150;
   for (auto _ : state) {
     sim::ClosedLoop loop(model, config.runtime, config.loop);
     control::OperatorInput in;
@@ -83,15 +83,17 @@ void BM_ConsoleTick(benchmark::State& state) {
         frames += web->server().statistics().frames;
       }
     }
-    without.report(state, "without_");
+    const double wall_ratio = with.median() / without.median();
+    without.report(state, "without_");  // sorts the samples: the medians are taken above
     with.report(state, "with_");
-    state.counters["ratio_with_to_without"] = with.median() / without.median();
+    state.counters["ratio_with_to_without"] = wall_ratio;
+    state.counters["cpu_ratio_with_to_without"] = state.counters["with_cpu_median_us"] / state.counters["without_cpu_median_us"];
     state.counters["frames"] = static_cast<double>(frames);
     state.counters["client0_received"] = static_cast<double>(received[0]);
     state.counters["client1_received"] = static_cast<double>(received[1]);
   }
 }
-BENCHMARK(BM_ConsoleTick)->Arg(4)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_ConsoleTick)->Arg(10)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 }  // namespace locoman

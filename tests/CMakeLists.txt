@@ -204,4 +204,5 @@ locoman_add_test(console_test integration SOURCES integration/console_test.cpp
 add_test(NAME console.browser
          COMMAND ${PROJECT_SOURCE_DIR}/tests/web/run_browser_tests.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:locoman>
                  ${CMAKE_CURRENT_BINARY_DIR}/web_artifacts)
-set_tests_properties(console.browser PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 300)
+# PROCESSORS 2: the simulation, the server and the software-rendering browser take both cores (ctest -j2 runs it alone).
+set_tests_properties(console.browser PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 300 PROCESSORS 2)
