@@ -2,6 +2,10 @@
 // translation unit that includes Beast (about 25 s and 1 GB to compile): keep it so.
 #include <utility>  // first: Boost 1.74's asio/awaitable.hpp uses std::exchange without including it
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
@@ -266,13 +270,13 @@ struct Server::Impl {
   }
 
   // The stream's clock: one frame every frame_interval on absolute deadlines. A thread woken late (a busy host)
-  // catches up on up to 5 missed frames at once, so the rate holds on average; further behind, it starts afresh.
+  // catches up on up to 10 missed frames at once, so the rate holds on average; further behind, it starts afresh.
   void poll() {
     const auto interval = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(settings.frame_interval));
     const auto now = std::chrono::steady_clock::now();
     next_frame += interval;
-    if (next_frame < now - 5 * interval) next_frame = now;
+    if (next_frame < now - 10 * interval) next_frame = now;
     timer.expires_at(next_frame);
     timer.async_wait([this](beast::error_code ec) {
       if (ec) return;
@@ -314,7 +318,12 @@ Server::Server(const ServerSettings& settings, const SceneInfo& scene, SnapshotS
   d.accept();
   d.next_frame = std::chrono::steady_clock::now();
   d.poll();
-  d.thread = std::thread([&d] { d.ioc.run(); });
+  d.thread = std::thread([&d] {
+    if (d.settings.thread_nice != 0) {  // this thread only (Linux: a thread's id is a process id for setpriority)
+      (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), d.settings.thread_nice);
+    }
+    d.ioc.run();
+  });
 }
 
 Server::~Server() {

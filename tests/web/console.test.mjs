@@ -38,7 +38,7 @@ before(async () => {
                                     args: ['--enable-unsafe-swiftshader', '--disable-dev-shm-usage'] });
   page = await browser.newPage({ viewport: { width: 960, height: 600 } });
   page.on('pageerror', (e) => { serverLog += `\n[page error] ${e}`; });
-  await page.goto(url + '?fps=5');  // render at most 5 fps: software WebGL shares the CPU with the simulation
+  await page.goto(url + '?fps=3');  // render at most 3 fps: software WebGL shares the CPU with the simulation
   await page.waitForFunction(() => window.__stats && window.__stats.scene && window.__stats.count > 10, null,
                              { timeout: 60000 });
 });
@@ -50,7 +50,7 @@ after(async () => {
 
 test('the state arrives at 90 Hz or more without sequence gaps', async () => {
   const a = await page.evaluate(() => ({ n: __stats.count, gaps: __stats.gaps, t: performance.now() }));
-  await new Promise((r) => setTimeout(r, 2000));
+  await new Promise((r) => setTimeout(r, 5000));  // long enough that a late page at either end counts little
   const b = await page.evaluate(() => ({ n: __stats.count, gaps: __stats.gaps, t: performance.now() }));
   const rate = (b.n - a.n) / ((b.t - a.t) / 1000);
   console.log(`rate ${rate.toFixed(1)} Hz over ${((b.t - a.t) / 1000).toFixed(2)} s, gaps ${b.gaps}`);

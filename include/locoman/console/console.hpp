@@ -128,6 +128,8 @@ struct ServerSettings {
   /// the newest snapshot, marked `"repeat":true` when no tick was published since the previous frame.
   double frame_interval = 0.01;
   int socket_send_buffer = 0;         ///< bytes, SO_SNDBUF of client sockets (0: the system's); tests make it small
+  /// Nice value of the server thread (Linux, best effort): on a busy host the control loop wins the cores.
+  int thread_nice = 5;
 };
 
 /// \brief `LOCOMAN_CONSOLE_WEB` if set, else the source tree's web/console.
