@@ -194,3 +194,15 @@ locoman_add_test(estimation_test unit SOURCES unit/estimation/sensors_test.cpp u
 # The estimator against DART's truth in a closed-loop walk (noise on, the controllers on the estimate; control cases).
 locoman_add_test(estimation_sim_test integration SOURCES integration/estimation_sim_test.cpp
   LIBS locoman::sim locoman::io locoman::experiment)
+
+# ---- console: the web console's server and its control-loop side (issue 19) ----
+find_package(nlohmann_json 3.11 REQUIRED)
+locoman_add_test(console_test integration SOURCES integration/console_test.cpp
+                 LIBS locoman::console locoman::experiment nlohmann_json::nlohmann_json)
+# The page in a real browser (chromium-headless-shell through playwright-core, tools/web): skipped (77) with its
+# reason when chromium, node >= 20 or playwright-core is missing. Screenshots in build/<preset>/tests/web_artifacts.
+add_test(NAME console.browser
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/web/run_browser_tests.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:locoman>
+                 ${CMAKE_CURRENT_BINARY_DIR}/web_artifacts)
+# PROCESSORS 2: the simulation, the server and the software-rendering browser take both cores (ctest -j2 runs it alone).
+set_tests_properties(console.browser PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 300 PROCESSORS 2)
