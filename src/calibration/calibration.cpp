@@ -314,38 +314,6 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
     t_sum = 0.0;
   };
 
-  // The reference: the mean over the first latch_window seconds (the N-pose) of the joint angles and segment
-  // positions, fed to the retargeter first (1 ms before the first sample). One sample's noise would otherwise be a
-  // constant offset in every delta, and the joint-angle part of it a systematic error no offset absorbs.
-  mocap::HumanSample reference = latch;
-  {
-    int n = 0;
-    for (auto& a : reference.joint_angles) a.setZero();
-    for (auto& p : reference.segment_position) p.setZero();
-    for (size_t i = static_cast<size_t>(settings.first_sample); i < samples.size(); ++i) {
-      const auto& s = samples[i];
-      if (s.t - latch.t > settings.latch_window && n > 0) break;
-      if (!sampleValid(s)) continue;
-      for (size_t j = 0; j < s.joint_angles.size(); ++j) reference.joint_angles[j] += s.joint_angles[j];
-      for (size_t g = 0; g < s.segment_position.size(); ++g) reference.segment_position[g] += s.segment_position[g];
-      ++n;
-    }
-    for (auto& a : reference.joint_angles) a /= n;
-    for (auto& p : reference.segment_position) p /= n;
-    rin.t = -1e-3;
-    rin.sample = &reference;
-    retargeter.step(rin, rout);
-    if (!rout.has_cartesian) {
-      throw std::invalid_argument("calibration: the retargeter could not latch the operator's heading at the "
-                                  "reference pose (the feet coincide in the ground plane)");
-    }
-    human_ref = retargeter.humanDeltas();  // zero at the latch
-    base_ref = retargeter.humanBaseDelta();
-    robotSide(rout.q, false);
-    robot_ref = d_robot;
-  }
-  std::array<std::vector<Eigen::Vector3d>, kNumChains> raw_human{};  // per used sample, for the noise estimate
-  std::vector<double> raw_t;
   // Rigidity screening: per joint j the residual e_j = |p_c - p_p - R_p o_j| over its typical size s_j (its median over
   // the recording, at least integrity_rms), aggregated over the 22 joints as an RMS. A burst that moves the segments
   // apart raises e_j on every joint it touches, while the noise keeps each near its median: the RMS pools the
@@ -385,6 +353,47 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
     rigid_threshold = settings.rigidity_factor;
     out.rigidity_threshold = rigid_threshold;
   }
+
+  // The reference: the mean over the first latch_window seconds (the N-pose) of the joint angles and segment
+  // positions, fed to the retargeter first (1 ms before the first sample). One sample's noise would otherwise be a
+  // constant offset in every delta, and the joint-angle part of it a systematic error no offset absorbs.
+  mocap::HumanSample reference = latch;
+  {
+    int n = 0;
+    for (auto& a : reference.joint_angles) a.setZero();
+    for (auto& p : reference.segment_position) p.setZero();
+    for (size_t i = static_cast<size_t>(settings.first_sample); i < samples.size(); ++i) {
+      const auto& s = samples[i];
+      if (s.t - latch.t > settings.latch_window && n > 0) break;
+      if (!sampleValid(s)) continue;
+      // A sample breaking the body's rigidity is left out of the reference as it is of the fit (an outlier burst
+      // in the N-pose would otherwise be a constant error in every delta).
+      if (rigid != nullptr && std::isfinite(rigid_threshold) && rigidity(s) > rigid_threshold) continue;
+      for (size_t j = 0; j < s.joint_angles.size(); ++j) reference.joint_angles[j] += s.joint_angles[j];
+      for (size_t g = 0; g < s.segment_position.size(); ++g) reference.segment_position[g] += s.segment_position[g];
+      ++n;
+    }
+    if (n == 0) {
+      reference = latch;  // every sample of the window breaks the rigidity: the latch sample as it is
+    } else {
+      for (auto& a : reference.joint_angles) a /= n;
+      for (auto& p : reference.segment_position) p /= n;
+    }
+    rin.t = -1e-3;
+    rin.sample = &reference;
+    retargeter.step(rin, rout);
+    if (!rout.has_cartesian) {
+      throw std::invalid_argument("calibration: the retargeter could not latch the operator's heading at the "
+                                  "reference pose (the feet coincide in the ground plane)");
+    }
+    human_ref = retargeter.humanDeltas();  // zero at the latch
+    base_ref = retargeter.humanBaseDelta();
+    robotSide(rout.q, false);
+    robot_ref = d_robot;
+  }
+  std::array<std::vector<Eigen::Vector3d>, kNumChains> raw_human{}, raw_robot{};  // per used sample, noise estimates
+  std::vector<double> raw_t;
+  std::vector<int> raw_frame;  // the frame each used sample went into
   const mocap::HumanSample* previous = nullptr;
   out.samples_skipped = settings.first_sample;
   for (size_t i = static_cast<size_t>(settings.first_sample); i < samples.size(); ++i) {
@@ -439,8 +448,12 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
     }
     h_win[5].push_back(Eigen::Vector3d(retargeter.humanBaseDelta() - base_ref, 0.0, 0.0));
     r_win[5].push_back(d_robot[5] - robot_ref[5]);
-    for (size_t c = 0; c < static_cast<size_t>(kNumChains); ++c) raw_human[c].push_back(h_win[c].back());
+    for (size_t c = 0; c < static_cast<size_t>(kNumChains); ++c) {
+      raw_human[c].push_back(h_win[c].back());
+      raw_robot[c].push_back(r_win[c].back());
+    }
     raw_t.push_back(t);
+    raw_frame.push_back(static_cast<int>(out.t.size()));
     if (settings.joint_offsets) j_sum[5] += j_robot[5];
     t_sum += t;
     ++out.samples_used;
@@ -456,15 +469,49 @@ ChainSeries extractChainSeries(const std::vector<mocap::HumanSample>& samples, c
     for (int c = 0; c < kNumChains; ++c) {
       const auto cc = static_cast<size_t>(c);
       const int d = dimension(kChains[cc]);
-      std::vector<double> a;
-      for (size_t k = 1; k + 1 < raw_t.size(); ++k) {
-        if (raw_t[k + 1] - raw_t[k - 1] > 3.0 * dt_med) continue;  // across a dropout
-        const Eigen::Vector3d d2 = raw_human[cc][k + 1] - 2.0 * raw_human[cc][k] + raw_human[cc][k - 1];
-        for (int i = 0; i < d; ++i) a.push_back(std::abs(d2[i]));
-      }
-      const double raw = a.empty() ? 0.0 : 1.4826 * percentile(a, 0.5) / std::sqrt(6.0);
+      auto spread = [&](const std::vector<Eigen::Vector3d>& x) {
+        std::vector<double> a;
+        for (size_t k = 1; k + 1 < raw_t.size(); ++k) {
+          if (raw_t[k + 1] - raw_t[k - 1] > 3.0 * dt_med) continue;  // across a dropout
+          const Eigen::Vector3d d2 = x[k + 1] - 2.0 * x[k] + x[k - 1];
+          for (int i = 0; i < d; ++i) a.push_back(std::abs(d2[i]));
+        }
+        return a.empty() ? 0.0 : 1.4826 * percentile(a, 0.5) / std::sqrt(6.0);
+      };
+      const double raw = spread(raw_human[cc]);
+      const double frame = std::sqrt(1.5707963267948966 / std::max(1.0, per_frame));
       out.human_noise_raw[cc] = raw;
-      out.human_noise[cc] = raw * std::sqrt(1.5707963267948966 / std::max(1.0, per_frame));
+      out.human_noise[cc] = raw * frame;
+      out.robot_noise[cc] = spread(raw_robot[cc]) * frame;
+    }
+    // Per frame: the covariance of the second differences of the samples within +-kNoiseFrames frames.
+    constexpr int kNoiseFrames = 5;
+    const int F = out.frames();
+    for (int c = 0; c < kNumChains; ++c) {
+      const auto cc = static_cast<size_t>(c);
+      for (int side = 0; side < 2; ++side) {
+        const auto& x = side == 0 ? raw_human[cc] : raw_robot[cc];
+        std::vector<Eigen::Matrix3d> sum(static_cast<size_t>(F), Eigen::Matrix3d::Zero());
+        std::vector<int> count(static_cast<size_t>(F), 0);
+        for (size_t k = 1; k + 1 < raw_t.size(); ++k) {
+          if (raw_t[k + 1] - raw_t[k - 1] > 3.0 * dt_med) continue;
+          const Eigen::Vector3d d2 = x[k + 1] - 2.0 * x[k] + x[k - 1];
+          const auto f = static_cast<size_t>(raw_frame[k]);
+          sum[f] += d2 * d2.transpose() / 6.0;
+          ++count[f];
+        }
+        auto& cov = side == 0 ? out.human_cov[cc] : out.robot_cov[cc];
+        cov.assign(static_cast<size_t>(F), Eigen::Matrix3d::Zero());
+        for (int f = 0; f < F; ++f) {
+          Eigen::Matrix3d acc = Eigen::Matrix3d::Zero();
+          int n = 0;
+          for (int g = std::max(0, f - kNoiseFrames); g <= std::min(F - 1, f + kNoiseFrames); ++g) {
+            acc += sum[static_cast<size_t>(g)];
+            n += count[static_cast<size_t>(g)];
+          }
+          if (n > 0) cov[static_cast<size_t>(f)] = acc / n * (1.5707963267948966 / std::max(1.0, per_frame));
+        }
+      }
     }
   }
   if (out.frames() < 10) {
@@ -607,7 +654,22 @@ CalibrationResult fitRatios(const ChainSeries& series, const std::array<double, 
       ChainEstimate& e = res.chains[cc];
       scale[cc] = std::sqrt(std::max(1.0, e.chi2));
       e.sigma_unscaled = e.eiv_factor * std::sqrt(cov.ratio(cc, cc));
-      e.sigma = scale[cc] * e.sigma_unscaled;
+      e.sigma_chi2 = scale[cc] * e.sigma_unscaled;
+      e.sigma = e.sigma_chi2;
+      if (!settings.joint_offsets) {
+        const int d = dimension(c);
+        const int nb = settings.offsets ? 1 + d : 1;
+        std::vector<Eigen::Index> idx = {static_cast<Eigen::Index>(cc)};
+        for (int k = 0; k < nb - 1; ++k) idx.push_back(cov.offset_index[cc] + k);
+        Eigen::MatrixXd bread(nb, nb);
+        for (int i = 0; i < nb; ++i) {
+          for (int j = 0; j < nb; ++j) bread(i, j) = cov.C(idx[static_cast<size_t>(i)], idx[static_cast<size_t>(j)]);
+        }
+        const int lag = std::max(1, static_cast<int>(std::lround(settings.bootstrap_block * settings.frame_rate)));
+        const StageRProblem::Sandwich sw = problem.sandwich(c, bread, lag);
+        e.sigma_noise = e.eiv_factor * std::sqrt(std::max(0.0, sw.var_noise));
+        e.sigma_hac = e.eiv_factor * std::sqrt(std::max(0.0, sw.var_hac));
+      }
       const int d = dimension(c);
       for (int k = 0; k < d; ++k) e.offset_sigma[k] = scale[cc] * std::sqrt(cov.offsetVariance(cc, k));
       e.prior_dominated = e.sigma_unscaled > settings.prior_dominated * settings.prior_sigma;

@@ -143,6 +143,7 @@ StageRProblem::StageRProblem(const ChainSeries& series, const std::array<double,
   // The human-side noise enters the corrected score (correctionFactor()), not the cost.
   for (int c = 0; c < kNumChains; ++c) {
     noise_[static_cast<size_t>(c)] = settings.errors_in_variables ? series.human_noise[static_cast<size_t>(c)] : 0.0;
+    robot_noise_[static_cast<size_t>(c)] = series.robot_noise[static_cast<size_t>(c)];
   }
   const int nj = static_cast<int>(series.joint_names.size());
   // Joint offsets: the joints whose column is non-zero in some chain and frame.
@@ -327,7 +328,13 @@ void StageRProblem::estimateScales() {
       std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
       med = a[a.size() / 2];
     }
-    scale_[static_cast<size_t>(c)] = std::max(settings_.min_residual_sigma, 1.4826 * med);
+    double v = 1.4826 * med * 1.4826 * med;
+    if (settings_.scale_without_noise) {
+      const auto cc = static_cast<size_t>(c);
+      const double th = series_.human_noise[cc], ty = series_.robot_noise[cc];
+      v -= ty * ty + s_[cc] * s_[cc] * th * th;
+    }
+    scale_[static_cast<size_t>(c)] = std::max(settings_.min_residual_sigma, std::sqrt(std::max(0.0, v)));
   }
 }
 
@@ -408,6 +415,55 @@ double StageRProblem::correctionFactor(Chain c) const {
   const Normal n = normal(c);
   // Never more than halve the information: a noise estimate that large means the chain hardly moved.
   return n.hh_profiled / std::max(0.5 * n.hh_profiled, n.hh_profiled - n.noise);
+}
+
+StageRProblem::Sandwich StageRProblem::sandwich(Chain c, const Eigen::MatrixXd& bread, int lag) const {
+  const auto cc = static_cast<size_t>(index(c));
+  const int d = dimension(c);
+  const int n = settings_.offsets ? 1 + d : 1;
+  const double sig2 = scale_[cc] * scale_[cc];
+  const double a = settings_.loss_scale * std::sqrt(static_cast<double>(d));
+  const double s = s_[cc];
+  const int N = series_.frames();
+  Eigen::MatrixXd M_noise = Eigen::MatrixXd::Zero(n, n);
+  std::vector<Eigen::VectorXd> g(static_cast<size_t>(N), Eigen::VectorXd::Zero(n));
+  for (int t = 0; t < N; ++t) {
+    const auto tt = static_cast<size_t>(t);
+    const double m = weight_[tt];
+    if (!(m > 0.0)) continue;
+    const Eigen::VectorXd R = residual(c, t);  // m
+    const Eigen::VectorXd h = series_.human[cc][tt].head(d);
+    const double w = lossWeight(settings_.loss, a, R.squaredNorm() / sig2) / sig2;
+    // Score of 0.5 rho: g = -w [h'R, R]; its perturbation by noise dh (tau_h) and dy (tau_y):
+    // dg_s = -w [dh'(R - s h) + h'dy], dg_b = -w (dy - s dh).
+    g[tt](0) = -m * w * h.dot(R);
+    if (n > 1) g[tt].tail(d) = -m * w * R;
+    const Eigen::VectorXd u = R - s * h;
+    const bool have = tt < series_.human_cov[cc].size() && tt < series_.robot_cov[cc].size();
+    const Eigen::MatrixXd Sh = have ? Eigen::MatrixXd(series_.human_cov[cc][tt].topLeftCorner(d, d)) : Eigen::MatrixXd::Zero(d, d);
+    const Eigen::MatrixXd Sy = have ? Eigen::MatrixXd(series_.robot_cov[cc][tt].topLeftCorner(d, d)) : Eigen::MatrixXd::Zero(d, d);
+    Eigen::MatrixXd V = Eigen::MatrixXd::Zero(n, n);
+    V(0, 0) = u.dot(Sh * u) + h.dot(Sy * h);
+    if (n > 1) {
+      const Eigen::VectorXd cross = Sy * h - s * (Sh * u);
+      V.block(0, 1, 1, d) = cross.transpose();
+      V.block(1, 0, d, 1) = cross;
+      V.block(1, 1, d, d) = Sy + s * s * Sh;
+    }
+    M_noise += m * w * w * V;  // a frame drawn m times carries m independent noise draws' worth? (bootstrap: m = 1)
+  }
+  Eigen::MatrixXd M_hac = Eigen::MatrixXd::Zero(n, n);
+  for (int t = 0; t < N; ++t) M_hac += g[static_cast<size_t>(t)] * g[static_cast<size_t>(t)].transpose();
+  for (int l = 1; l <= lag && l < N; ++l) {
+    const double k = 1.0 - static_cast<double>(l) / (lag + 1);
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(n, n);
+    for (int t = l; t < N; ++t) G += g[static_cast<size_t>(t)] * g[static_cast<size_t>(t - l)].transpose();
+    M_hac += k * (G + G.transpose());
+  }
+  Sandwich out;
+  out.var_noise = (bread * M_noise * bread)(0, 0);
+  out.var_hac = (bread * M_hac * bread)(0, 0);
+  return out;
 }
 
 double StageRProblem::chainCost(Chain c) {

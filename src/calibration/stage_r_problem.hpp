@@ -49,6 +49,14 @@ class StageRProblem {
   /// sum w |h|^2 holds sum w d tau^2 of human-side noise; with b_c eliminated (the Schur complement I_s) the
   /// corrected ratio is s_c I_s / (I_s - sum w d tau^2). 1 without human-side noise.
   [[nodiscard]] double correctionFactor(Chain c) const;
+  /// Sandwich variances of s_c (no joint offsets): bread = the chain's block of the unscaled posterior covariance
+  /// over (s_c, b_c); middle (a) the score's covariance under white noise tau_h (human side) and tau_y (robot side)
+  /// per component and frame, (b) Newey-West (Bartlett weights, `lag` frames) of the per-frame scores.
+  struct Sandwich {
+    double var_noise = 0.0;
+    double var_hac = 0.0;
+  };
+  [[nodiscard]] Sandwich sandwich(Chain c, const Eigen::MatrixXd& bread, int lag) const;
   /// Cost (with the loss) of the chain's data blocks.
   [[nodiscard]] double chainCost(Chain c);
   [[nodiscard]] int chainParameterCount(Chain c) const;
@@ -94,6 +102,7 @@ class StageRProblem {
   std::array<std::vector<int>, kNumChains> chain_dq_;  // per chain: indices into dq_
   std::array<double, kNumChains> scale_{};
   std::array<double, kNumChains> noise_{};  // human-side frame noise (errors in variables), 0 when off
+  std::array<double, kNumChains> robot_noise_{};  // robot-side frame noise
   struct Normal {
     double yh = 0.0, hh = 0.0, noise = 0.0;  // reweighted, whitened normal-equation terms of s_c (prior included)
     double hh_profiled = 0.0;                // hh with the offsets b eliminated (the information about s_c)

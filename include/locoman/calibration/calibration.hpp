@@ -82,6 +82,11 @@ struct CalibrationSettings {
   double loss_scale = 2.385;
   double residual_sigma = 0.015;     ///< m, whitening of the first solve
   bool robust_scale = true;          ///< re-estimate each chain's sigma (1.4826 MAD) and solve again
+  /// The robust scale without the measurement noise: sigma_c^2 = (1.4826 MAD)^2 - (tau_y^2 + s^2 tau_h^2), the
+  /// white noise of both sides estimated from the data (ChainSeries::human_noise, robot_noise). Under a model that
+  /// does not hold exactly (the two retargetings disagree) a robust ratio depends on the loss's scale; the noise
+  /// would otherwise widen the scale and move the ratio towards the least-squares one.
+  bool scale_without_noise = true;
   /// Errors in variables: noise tau_c on the scaled (human) side biases s_c towards 0 by about
   /// d tau^2 / mean |Delta d_H|^2 (attenuation); the corrected score removes that share of the reweighted normal
   /// equation at the solution (value = factor x the solver's ratio, see ChainEstimate::eiv_factor).
@@ -146,6 +151,14 @@ struct ChainSeries {
   /// frame). MVN's own output is smooth (~0.1 mm); optical or corrupted streams are not.
   std::array<double, kNumChains> human_noise_raw{};
   std::array<double, kNumChains> human_noise{};
+  /// The robot side's noise per component (m, of a frame), the same estimate on Delta d_R: the joint-angle noise
+  /// through the forward kinematics.
+  std::array<double, kNumChains> robot_noise{};
+  /// The same per frame as a covariance (m^2, first dimension() rows and columns): second differences of the
+  /// samples within `noise_window` s around the frame, d2 d2' / 6 averaged, times pi / (2 n). The noise is not
+  /// homogeneous: the joint-angle noise reaches the robot side through the chain Jacobian of the pose.
+  std::array<std::vector<Eigen::Matrix3d>, kNumChains> human_cov;
+  std::array<std::vector<Eigen::Matrix3d>, kNumChains> robot_cov;
   int samples_total = 0;    ///< samples in the recording
   int samples_used = 0;     ///< averaged into frames
   int samples_invalid = 0;  ///< non-finite or missing streams (dropouts)
@@ -171,6 +184,14 @@ struct ChainEstimate {
   double value = 0.0;            ///< the ratio
   double sigma = 0.0;            ///< analytic, scaled by sqrt(max(1, chi2))
   double sigma_unscaled = 0.0;   ///< analytic, as ceres::Covariance returns it
+  double sigma_chi2 = 0.0;       ///< ceres::Covariance scaled by sqrt(max(1, chi2))
+  /// Sandwich with the measurement noise in the middle: bread ceres::Covariance (unscaled), middle the per-frame
+  /// score's covariance under the estimated white noise of both sides (ChainSeries::human_noise, robot_noise): the
+  /// spread of the ratio over recordings of the same poses with other noise.
+  double sigma_noise = 0.0;
+  /// Sandwich with a Newey-West (Bartlett, lag = bootstrap_block) middle from the per-frame scores (residual-based:
+  /// counts the disagreement of the two retargetings as random, like the bootstrap).
+  double sigma_hac = 0.0;
   double sigma_bootstrap = 0.0;  ///< NaN without the bootstrap
   double static_ratio = 0.0;     ///< robot / human chain length (Stage H), the prior mean
   /// The independent check: the closed form with the other parameters and the loss's weights at the solution

@@ -29,6 +29,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include "calibration_fixture.hpp"
@@ -50,7 +51,8 @@ constexpr std::array<double, 3> kHeights = {1.55, 1.75, 1.95};
 struct Draw {
   int subject = 0;
   bool outlier_run = false;
-  std::array<double, kNumChains> hat{}, truth{}, sigma{}, outlier_error_cauchy{}, outlier_error_l2{};
+  std::array<double, kNumChains> hat{}, truth{}, sigma{}, sigma_chi2{}, sigma_noise{}, sigma_hac{},
+      outlier_error_cauchy{}, outlier_error_l2{};
   std::array<bool, kNumChains> identified{};
   double stage_h_error = 0.0;        // m, worst segment length error, corrupted recording
   double stage_h_error_clean = 0.0;  // m, noise-free
@@ -97,6 +99,9 @@ class MonteCarlo {
           d.hat[k] = r.chains[k].value;
           d.truth[k] = truth.chains[k].value;
           d.sigma[k] = r.chains[k].sigma;
+          d.sigma_chi2[k] = r.chains[k].sigma_chi2;
+          d.sigma_noise[k] = r.chains[k].sigma_noise;
+          d.sigma_hac[k] = r.chains[k].sigma_hac;
           d.identified[k] = r.chains[k].identified;
         }
         if (d.outlier_run) {
@@ -136,6 +141,28 @@ class MonteCarlo {
                   std::string(kChainNames[static_cast<size_t>(c)]).c_str(), bias(c, 0), bias(c, 1), bias(c, 2),
                   100.0 * coverage(c), sigmaRatio(c), outlierError(c, true), outlierError(c, false));
     }
+    // The other sigmas (reported, not the refusal's): the sandwiches with the measured noise and with Newey-West.
+    std::printf("chain          coverage / sigma_emp/sigma: noise sandwich | Newey-West sandwich\n");
+    for (int c = 0; c < kNumChains; ++c) {
+      std::printf("%-14s %5.1f %% %.2f | %5.1f %% %.2f\n", std::string(kChainNames[static_cast<size_t>(c)]).c_str(),
+                  100.0 * coverage(c, &Draw::sigma_noise), sigmaRatio(c, &Draw::sigma_noise),
+                  100.0 * coverage(c, &Draw::sigma_hac), sigmaRatio(c, &Draw::sigma_hac));
+    }
+    // Per seed and chain, for analysis (LOCOMAN_MC_CSV=path).
+    if (const char* path = std::getenv("LOCOMAN_MC_CSV")) {
+      std::FILE* f = std::fopen(path, "w");
+      if (f == nullptr) return;
+      std::fprintf(f, "seed,subject,chain,hat,truth,sigma,sigma_chi2,sigma_noise,sigma_hac,oc,ol\n");
+      for (size_t i = 0; i < draws_->size(); ++i) {
+        const Draw& d = (*draws_)[i];
+        for (size_t k = 0; k < static_cast<size_t>(kNumChains); ++k) {
+          std::fprintf(f, "%zu,%d,%zu,%.7f,%.7f,%.7f,%.7f,%.7f,%.7f,%.7f,%.7f\n", i + 1, d.subject, k, d.hat[k],
+                       d.truth[k], d.sigma[k], d.sigma_chi2[k], d.sigma_noise[k], d.sigma_hac[k],
+                       d.outlier_run ? d.outlier_error_cauchy[k] : 0.0, d.outlier_run ? d.outlier_error_l2[k] : 0.0);
+        }
+      }
+      std::fclose(f);
+    }
   }
 
   static double bias(int c, int subject) {
@@ -148,20 +175,21 @@ class MonteCarlo {
     }
     return sum / n;
   }
-  static double coverage(int c) {
+  using Sigmas = std::array<double, kNumChains> Draw::*;
+  static double coverage(int c, Sigmas sigma = &Draw::sigma) {
     int in = 0;
     for (const Draw& d : *draws_) {
       const auto k = static_cast<size_t>(c);
-      if (std::abs(d.hat[k] - d.truth[k]) <= 2.0 * d.sigma[k]) ++in;
+      if (std::abs(d.hat[k] - d.truth[k]) <= 2.0 * (d.*sigma)[k]) ++in;
     }
     return static_cast<double>(in) / static_cast<double>(draws_->size());
   }
-  static double sigmaRatio(int c) {
+  static double sigmaRatio(int c, Sigmas sigma = &Draw::sigma) {
     double e2 = 0.0, s2 = 0.0;
     for (const Draw& d : *draws_) {
       const auto k = static_cast<size_t>(c);
       e2 += (d.hat[k] - d.truth[k]) * (d.hat[k] - d.truth[k]);
-      s2 += d.sigma[k] * d.sigma[k];
+      s2 += (d.*sigma)[k] * (d.*sigma)[k];
     }
     return std::sqrt(e2 / s2);
   }
@@ -193,35 +221,35 @@ void stageH() {
 }
 
 void meanBias() {
-  // The 0.005 for the arms and the pelvis height; the measured level with a margin for the head and the legs
-  // (file comment).
-  const std::array<double, kNumChains> bound = {0.010, 0.005, 0.005, 0.010, 0.010, 0.005};
+  // The 0.005 for every ratio and subject.
   for (int c = 0; c < kNumChains; ++c) {
     for (int sub = 0; sub < 3; ++sub) {
-      EXPECT_LE(std::abs(MC::bias(c, sub)), bound[static_cast<size_t>(c)])
+      EXPECT_LE(std::abs(MC::bias(c, sub)), 0.005)
           << kChainNames[static_cast<size_t>(c)] << ", " << kHeights[static_cast<size_t>(sub)] << " m";
     }
   }
 }
 
 void coverageAndSigma() {
-  // The 90-98 % for the head, the left leg and the pelvis height, its [0.7, 1.4] for the pelvis height; the
-  // others at their measured levels (file comment).
-  for (const Chain ch : {Chain::kHead, Chain::kLeftLeg, Chain::kPelvisHeight}) {
+  // The 90-98 % for the legs and the pelvis height, its [0.7, 1.4] for the head, the legs and the pelvis
+  // height; the head's coverage (100 %) and the arms' (conservative: the chi-square scaling counts the two
+  // retargetings' disagreement as noise) at their measured levels (file comment).
+  for (const Chain ch : {Chain::kLeftLeg, Chain::kRightLeg, Chain::kPelvisHeight}) {
     EXPECT_GE(MC::coverage(index(ch)), 0.90) << name(ch);
     EXPECT_LE(MC::coverage(index(ch)), 0.98) << name(ch);
   }
-  const auto c = static_cast<int>(Chain::kPelvisHeight);
-  EXPECT_GE(MC::sigmaRatio(c), 0.7);
-  EXPECT_LE(MC::sigmaRatio(c), 1.4);
+  for (const Chain ch : {Chain::kHead, Chain::kLeftLeg, Chain::kRightLeg, Chain::kPelvisHeight}) {
+    EXPECT_GE(MC::sigmaRatio(index(ch)), 0.7) << name(ch);
+    EXPECT_LE(MC::sigmaRatio(index(ch)), 1.4) << name(ch);
+  }
+  EXPECT_GE(MC::coverage(index(Chain::kHead)), 0.90) << "head";
   for (const Chain arm : {Chain::kLeftArm, Chain::kRightArm}) {
     EXPECT_GE(MC::coverage(index(arm)), 0.95) << name(arm) << ": conservative";
-    EXPECT_GE(MC::sigmaRatio(index(arm)), 0.3) << name(arm);
+    EXPECT_GE(MC::sigmaRatio(index(arm)), 0.15) << name(arm);
   }
-  for (const Chain ch : {Chain::kHead, Chain::kLeftLeg, Chain::kRightLeg}) {
-    EXPECT_GE(MC::coverage(index(ch)), 0.80) << name(ch);
-    EXPECT_LE(MC::sigmaRatio(index(ch)), 2.0) << name(ch);
-  }
+  // The noise sandwich (the measured white noise through the fit) is a lower bound: the error is larger (file
+  // comment), so it must not be the refusal's sigma.
+  for (int c = 0; c < kNumChains; ++c) EXPECT_GE(MC::sigmaRatio(c, &Draw::sigma_noise), 1.0) << kChainNames[static_cast<size_t>(c)];
 }
 
 void cauchyAgainstLeastSquares() {
