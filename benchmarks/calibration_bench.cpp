@@ -27,11 +27,12 @@ const SyntheticRecording& twoMinutes() {
   return *rec;
 }
 
-void run(benchmark::State& state, int resamples) {
+void run(benchmark::State& state, int resamples, bool scale_without_noise = true) {
   const auto& ic = fixture::icub();
   const CalibrationRobot robot = ic.calibration_robot();
   CalibrationSettings s = ic.config.settings;
   s.bootstrap_resamples = resamples;
+  s.scale_without_noise = scale_without_noise;
   const auto& rec = twoMinutes();
   locoman::bench::LatencyRecorder lat(64);
   locoman::bench::DartYardstick dart;
@@ -57,6 +58,7 @@ void run(benchmark::State& state, int resamples) {
   state.counters["solve_s"] = last.seconds_solve;
   state.counters["covariance_s"] = last.seconds_covariance;
   state.counters["bootstrap_s"] = last.seconds_bootstrap;
+  state.counters["bootstrap_iterations"] = last.bootstrap_iterations;
   state.counters["identified"] = [&] {
     int n = 0;
     for (const auto& e : last.chains) n += e.identified ? 1 : 0;
@@ -66,9 +68,12 @@ void run(benchmark::State& state, int resamples) {
 
 void BM_CalibrateTwoMinutesWithBootstrap(benchmark::State& state) { run(state, 200); }
 void BM_CalibrateTwoMinutesNoBootstrap(benchmark::State& state) { run(state, 0); }
+// The earlier robust scale (the measured noise left in it): a same-run reference for the scale's cost.
+void BM_CalibrateTwoMinutesWithBootstrapNoisyScale(benchmark::State& state) { run(state, 200, false); }
 
 BENCHMARK(BM_CalibrateTwoMinutesWithBootstrap)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
 BENCHMARK(BM_CalibrateTwoMinutesNoBootstrap)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK(BM_CalibrateTwoMinutesWithBootstrapNoisyScale)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
 }  // namespace
 

@@ -697,6 +697,10 @@ CalibrationResult fitRatios(const ChainSeries& series, const std::array<double, 
          << "; data-only problem " << (null.description.empty() ? "full rank" : "rank deficient: " + null.description)
          << "; sigma";
     for (const Chain c : kChains) line << " " << name(c) << " " << fmt(res[c].sigma, 4);
+    if (!settings.joint_offsets) {
+      line << "; sandwich, measured noise / Newey-West";
+      for (const Chain c : kChains) line << " " << name(c) << " " << fmt(res[c].sigma_noise, 4) << " / " << fmt(res[c].sigma_hac, 4);
+    }
     report("covariance", line.str());
   }
 

@@ -14,7 +14,8 @@
 /// targets q(t); the robot chain vectors d_R,c(q(t)) = FK root_c -> end_c with the base at the home posture,
 /// Delta d_R,c = d_R,c(q(t)) - d_R,c(q(t0)) (the Cartesian target's trunk part cancels against the FK of the root). Samples without finite segment poses or joint angles, samples
 /// identical to the previous one (a frozen stream) and samples breaking the body's rigidity (Stage H) are left
-/// out. Both sides are the componentwise median over windows of 1 / frame_rate s (robust decimation to ~10 Hz).
+/// out, also from the reference pose's window. Both sides are the componentwise median over windows of
+/// 1 / frame_rate s (robust decimation to ~10 Hz).
 
 /// ## Problem
 /// Parameters per chain c: the ratio s_c in [lower, upper], an offset b_c (3, or 1 for the pelvis height; prior 0,
@@ -25,7 +26,8 @@
 /// under a robust loss (Cauchy by default; Huber or plain least squares), and a prior (s_c - s_c^len) / prior_sigma
 /// at the static length ratio of Stage H. Analytic Jacobians (-Delta d_H / sigma, -I / sigma, J_c / sigma).
 /// sigma_c is estimated robustly: a first solve at `residual_sigma`, then sigma_c = 1.4826 MAD of the residual
-/// components (at least `min_residual_sigma`), then the final solve (Levenberg-Marquardt, dense QR; without joint
+/// components with the measured white noise taken out (scale_without_noise; at least `min_residual_sigma`), then
+/// the final solve (Levenberg-Marquardt, dense QR; without joint
 /// offsets each chain on its own). The loss's scale is loss_scale sqrt(dim) in whitened units.
 /// Independent check: with the other parameters fixed, each ratio has the closed form
 ///     s_c = [sum_t w_t <Delta d_R + J dq - b, Delta d_H> / sigma_c^2 + s^len / prior_sigma^2]
@@ -36,7 +38,9 @@
 /// ## Uncertainty and identifiability
 /// - sigma: ceres::Covariance (DENSE_SVD, null_space_rank 0: Compute() fails on rank deficiency instead of
 ///   returning a pseudo-inverse) of the full problem, scaled per chain by sqrt(max(1, chi2_c)), chi2_c = 2 F_c /
-///   (m_c - n_c) the chain's reduced chi-square.
+///   (m_c - n_c) the chain's reduced chi-square. Reported beside it (not used for the refusal): sigma_noise, a
+///   sandwich whose middle is the per-frame score covariance under the measured white noise, and sigma_hac, a
+///   Newey-West sandwich of the residual scores.
 /// - sigma_bootstrap: moving-block bootstrap (blocks of `bootstrap_block` s: frames are autocorrelated),
 ///   `bootstrap_resamples` re-solves warm-started at the estimate.
 /// - identifiability: the data-only problem (priors left out) through ceres::Covariance again; when it is rank

@@ -209,6 +209,42 @@ TEST(StageR, RigidityScreeningLeavesOutTheOutlierSamplesAndNoOthers) {
   }
 }
 
+// A burst inside the latch window (the N-pose averaged into the reference) is left out of the reference as it is of
+// the fit: the ratios equal those of the same recording with the burst's samples missing. Before, the reference took
+// every finite sample, and a burst there was a constant error in every delta (the Monte Carlo's seed 3 without any
+// noise: head 0.8465 against 0.8652; that mechanism was most of the head's and the legs' bias). Control: without the
+// screening (no Stage H offsets) the same burst moves the ratios.
+TEST(StageR, AnOutlierBurstInTheLatchWindowStaysOutOfTheReference) {
+  const auto& ic = icub();
+  const CalibrationRobot robot = ic.calibration_robot();
+  const CalibrationSettings s = quickSettings();
+  SyntheticCorruption none;
+  const SyntheticRecording rec = syntheticRecording(protocolMotion(3, 12.0), none);
+  std::vector<mocap::HumanSample> burst = rec.samples, missing = rec.samples;
+  for (size_t k = 10; k < 30; ++k) {  // 0.1-0.3 s: inside the 0.5 s latch window
+    for (size_t g = 0; g < burst[k].segment_position.size(); ++g) {
+      const double a = 0.7 * static_cast<double>(g);
+      burst[k].segment_position[g] += 0.08 * Eigen::Vector3d(std::cos(a), std::sin(a), std::cos(2.0 * a));
+      missing[k].segment_position[g].setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+  const SegmentLengths h = estimateSegmentLengths(burst, s.segments);
+  const ChainSeries screened = extractChainSeries(burst, robot, s, &h);
+  EXPECT_EQ(screened.samples_nonrigid, 20);
+  std::array<double, kNumChains> prior{};
+  prior.fill(0.5);
+  const CalibrationResult a = fitRatios(screened, prior, s);
+  const CalibrationResult b = fitRatios(extractChainSeries(missing, robot, s), prior, s);
+  const CalibrationResult control = fitRatios(extractChainSeries(burst, robot, s), prior, s);
+  double moved = 0.0;
+  for (int c = 0; c < kNumChains; ++c) {
+    const auto k = static_cast<size_t>(c);
+    EXPECT_NEAR(a.chains[k].value, b.chains[k].value, 1e-6) << kChainNames[k];
+    moved = std::max(moved, std::abs(control.chains[k].value - b.chains[k].value));
+  }
+  EXPECT_GT(moved, 0.01) << "control: the burst unscreened moves some ratio";
+}
+
 TEST(StageH, FlagsAStreamThatIsNotRigid) {
   std::vector<mocap::HumanSample> v = recording("N-squat");
   for (size_t i = 0; i < v.size(); ++i) v[i].segment_position[static_cast<size_t>(mocap::Segment::kLeftHand)].z() += 0.03 * std::sin(0.1 * i);

@@ -5,25 +5,23 @@
 // samples missing too: the ratio depends on the poses the fit sees, the plan's definition), with the same prior.
 //
 // Issue 15's pass criteria and where they hold (100 seeds, the authors' chains: hands from the shoulders, feet from
-// the hips, chain_origin limb_root; docs/calibration.md has the table, the decomposition of the causes and the
-// reasons):
-// - mean bias <= 0.005 per ratio and subject: arms and pelvis height (the issue's number is asserted); head within
-//   0.0076 and legs within 0.0082 (1.55 m subject) fail it: noise under the Cauchy loss (noise alone: head -0.005,
-//   right leg -0.005 on 30 seeds; the errors-in-variables correction removes the least-squares attenuation, not the
-//   robust weights' correlation with the noise). The measured levels are asserted with a margin (0.010);
-// - 90-98 % of the true values within 2 sigma: head (92 %), left leg (93 %) and pelvis height (96 %) hold and are
-//   asserted at the issue's numbers; the right leg (83 %) and the arms (100 %) fail it; sigma_emp / sigma in
-//   [0.7, 1.4] holds for the pelvis height only (0.99). The arms' sigma is conservative (ratio 0.37-0.43: the
-//   chi-square scaling counts the smooth disagreement of the two retargetings, 3-4 cm for the hands from the
-//   shoulders, as noise: with noise alone the arms' ratio is 0.2), the legs' and the head's optimistic (1.6-1.8: the
-//   screened outlier samples, 2 % of the fit's poses, are in the truth's fit: a pose distribution effect the
-//   analytic covariance cannot see; without outliers the head's and left leg's ratio is 1.0-1.1). Asserted at the
-//   measured levels with a margin;
+// the hips, chain_origin limb_root; docs/calibration.md has the table, how the causes were found and the reasons):
+// - mean bias <= 0.005 per ratio and subject: holds for every ratio (worst -0.0038; asserted). It was up to 0.0082
+//   before an outlier burst inside the latch window was kept out of the reference pose and the measured noise out
+//   of the robust scale;
+// - 90-98 % of the true values within 2 sigma: the legs (98 %, 95 %) and the pelvis height (97 %) hold (asserted);
+//   the head (100 %) and the arms (100 %) fail it. sigma_emp / sigma in [0.7, 1.4]: the head (0.82), the legs (0.84,
+//   1.01) and the pelvis height (1.07) hold (asserted); the arms (0.28-0.32) fail it: the chi-square scaling counts
+//   the smooth disagreement of the two retargetings (3-4 cm for the hands) as noise, while only the noise moves the
+//   estimate from this truth; the sandwich with the measured noise is too small for them (1.9-2.5 x: a shift under
+//   joint-angle noise that first-order white-noise propagation does not contain). Asserted at the measured levels,
+//   and the noise sandwich as a lower bound (its ratio >= 1);
 // - the Cauchy loss's outlier-induced error at most half the least-squares one: the head (0.013 against 0.053);
-//   elsewhere both are small (< 0.012: the 10 cm bursts are within the Cauchy scale of chains whose residual scale
-//   is the 3-4 cm disagreement) and Cauchy's is not worse than 2.5 x least squares' (the pelvis height: 0.004
+//   elsewhere both are small (< 0.012: the plan's 10 cm bursts are within the Cauchy scale of chains whose residual
+//   scale is the 3-4 cm disagreement) and Cauchy's is not worse than 2.5 x least squares' (the pelvis height: 0.004
 //   against 0.002);
 // - Stage H recovers the true segment lengths within 1 mm (noise-free; within 3 mm with the corruption).
+// LOCOMAN_MC_CSV=path writes the per-seed table (estimate, truth and the four sigmas per chain) for analysis.
 #include <gtest/gtest.h>
 
 #include <atomic>
