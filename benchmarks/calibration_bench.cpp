@@ -2,7 +2,8 @@
 // (1.75 m, the protocol: N-pose, T-pose, 120 s of the recordings' motion plus multi-sine excitation, N-pose; the
 // issue's noise, outliers, drift and dropouts; 100 Hz, 12,800 samples, ~1,270 frames), `calibrate()` with the
 // shipped configuration (Stage H, Stage R, both covariances, 200 block-bootstrap resamples on 2 threads). Same-run
-// references: the same calibration without the bootstrap, and DART's kinematics tick (dart_yardstick.hpp: dart_ref_us,
+// references: the same calibration without the bootstrap, with the earlier robust scale (the measured noise left in
+// it), and DART's kinematics tick (dart_yardstick.hpp: dart_ref_us,
 // ratio_to_dart), sampled 200 times after each iteration.
 #include <benchmark/benchmark.h>
 
