@@ -450,7 +450,7 @@ StageRProblem::Sandwich StageRProblem::sandwich(Chain c, const Eigen::MatrixXd& 
       V.block(1, 0, d, 1) = cross;
       V.block(1, 1, d, d) = Sy + s * s * Sh;
     }
-    M_noise += m * w * w * V;  // a frame drawn m times carries m independent noise draws' worth? (bootstrap: m = 1)
+    M_noise += (m * w) * (m * w) * V;  // a frame counted m times (bootstrap) carries its noise m times
   }
   Eigen::MatrixXd M_hac = Eigen::MatrixXd::Zero(n, n);
   for (int t = 0; t < N; ++t) M_hac += g[static_cast<size_t>(t)] * g[static_cast<size_t>(t)].transpose();

@@ -245,6 +245,58 @@ TEST(StageR, AnOutlierBurstInTheLatchWindowStaysOutOfTheReference) {
   EXPECT_GT(moved, 0.01) << "control: the burst unscreened moves some ratio";
 }
 
+// The noise sandwich against its closed form: least squares on exact linear data y = s h + b (the residual zero),
+// white noise of tau_y on the robot side and tau_h on the human side per component and frame: the ratio's
+// variance is (tau_y^2 + s^2 tau_h^2) / sum |h - mean h|^2 (the prior and the offsets' prior aside: under 1 %
+// here). With the whitening at tau_y and no human noise it equals ceres::Covariance's unscaled sigma.
+TEST(StageR, NoiseSandwichMatchesTheClosedForm) {
+  CalibrationSettings s = quickSettings();
+  s.loss = Loss::kLeastSquares;
+  s.robust_scale = false;
+  s.errors_in_variables = false;
+  const double tau_y = 0.004, s_true = 0.6;
+  s.residual_sigma = tau_y;
+  for (const double tau_h : {0.0, 0.003}) {
+    SCOPED_TRACE(tau_h);
+    ChainSeries series;
+    const int N = 400;
+    std::array<double, kNumChains> hh{};
+    for (int c = 0; c < kNumChains; ++c) {
+      const auto cc = static_cast<size_t>(c);
+      const int d = dimension(kChains[cc]);
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (int t = 0; t < N; ++t) {
+        Eigen::Vector3d h(0.1 * std::sin(0.1 * t + c), 0.08 * std::cos(0.13 * t), 0.05 * std::sin(0.07 * t + 0.5 * c));
+        if (d == 1) h.tail<2>().setZero();
+        series.human[cc].push_back(h);
+        series.robot[cc].push_back(s_true * h + Eigen::Vector3d(0.01, -0.02, 0.005));  // offset b
+        Eigen::Matrix3d Sh = Eigen::Matrix3d::Zero(), Sy = Eigen::Matrix3d::Zero();
+        Sh.topLeftCorner(d, d).setIdentity();
+        Sy.topLeftCorner(d, d).setIdentity();
+        series.human_cov[cc].push_back(tau_h * tau_h * Sh);
+        series.robot_cov[cc].push_back(tau_y * tau_y * Sy);
+        mean += h / N;
+      }
+      for (const auto& h : series.human[cc]) hh[cc] += (h - mean).head(d).squaredNorm();
+    }
+    for (int t = 0; t < N; ++t) series.t.push_back(0.1 * t);
+    std::array<double, kNumChains> prior{};
+    prior.fill(s_true);
+    const CalibrationResult r = fitRatios(series, prior, s);
+    ASSERT_TRUE(r.covariance_ok);
+    for (int c = 0; c < kNumChains; ++c) {
+      const auto cc = static_cast<size_t>(c);
+      const ChainEstimate& e = r.chains[cc];
+      EXPECT_NEAR(e.value, s_true, 1e-6) << kChainNames[cc];
+      const double closed = std::sqrt((tau_y * tau_y + s_true * s_true * tau_h * tau_h) / hh[cc]);
+      EXPECT_NEAR(e.sigma_noise / closed, 1.0, 0.01) << kChainNames[cc];
+      if (tau_h == 0.0) {
+        EXPECT_NEAR(e.sigma_noise / e.sigma_unscaled, 1.0, 0.01) << kChainNames[cc];
+      }
+    }
+  }
+}
+
 TEST(StageH, FlagsAStreamThatIsNotRigid) {
   std::vector<mocap::HumanSample> v = recording("N-squat");
   for (size_t i = 0; i < v.size(); ++i) v[i].segment_position[static_cast<size_t>(mocap::Segment::kLeftHand)].z() += 0.03 * std::sin(0.1 * i);
