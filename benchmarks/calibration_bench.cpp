@@ -2,7 +2,8 @@
 // (1.75 m, the protocol: N-pose, T-pose, 120 s of the recordings' motion plus multi-sine excitation, N-pose; the
 // issue's noise, outliers, drift and dropouts; 100 Hz, 12,800 samples, ~1,270 frames), `calibrate()` with the
 // shipped configuration (Stage H, Stage R, both covariances, 200 block-bootstrap resamples on 2 threads). Same-run
-// references: the same calibration without the bootstrap, and DART's kinematics tick (dart_yardstick.hpp: dart_ref_us,
+// references: the same calibration without the bootstrap, with the earlier robust scale (the measured noise left in
+// it), and DART's kinematics tick (dart_yardstick.hpp: dart_ref_us,
 // ratio_to_dart), sampled 200 times after each iteration.
 #include <benchmark/benchmark.h>
 
@@ -27,11 +28,12 @@ const SyntheticRecording& twoMinutes() {
   return *rec;
 }
 
-void run(benchmark::State& state, int resamples) {
+void run(benchmark::State& state, int resamples, bool scale_without_noise = true) {
   const auto& ic = fixture::icub();
   const CalibrationRobot robot = ic.calibration_robot();
   CalibrationSettings s = ic.config.settings;
   s.bootstrap_resamples = resamples;
+  s.scale_without_noise = scale_without_noise;
   const auto& rec = twoMinutes();
   locoman::bench::LatencyRecorder lat(64);
   locoman::bench::DartYardstick dart;
@@ -57,6 +59,7 @@ void run(benchmark::State& state, int resamples) {
   state.counters["solve_s"] = last.seconds_solve;
   state.counters["covariance_s"] = last.seconds_covariance;
   state.counters["bootstrap_s"] = last.seconds_bootstrap;
+  state.counters["bootstrap_iterations"] = last.bootstrap_iterations;
   state.counters["identified"] = [&] {
     int n = 0;
     for (const auto& e : last.chains) n += e.identified ? 1 : 0;
@@ -66,9 +69,12 @@ void run(benchmark::State& state, int resamples) {
 
 void BM_CalibrateTwoMinutesWithBootstrap(benchmark::State& state) { run(state, 200); }
 void BM_CalibrateTwoMinutesNoBootstrap(benchmark::State& state) { run(state, 0); }
+// The earlier robust scale (the measured noise left in it): a same-run reference for the scale's cost.
+void BM_CalibrateTwoMinutesWithBootstrapNoisyScale(benchmark::State& state) { run(state, 200, false); }
 
 BENCHMARK(BM_CalibrateTwoMinutesWithBootstrap)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
 BENCHMARK(BM_CalibrateTwoMinutesNoBootstrap)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK(BM_CalibrateTwoMinutesWithBootstrapNoisyScale)->Unit(benchmark::kMillisecond)->Iterations(3)->UseRealTime();
 
 }  // namespace
 
