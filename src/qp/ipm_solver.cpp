@@ -219,6 +219,7 @@ class IpmSolver final : public Solver {
   // For the unscaled measures of residuals(), without divisions: 1/E, 1/(c D), l/E, u/E, D xl, D xu.
   Eigen::VectorXd inv_E_, inv_cD_, l_un_, u_un_, xl_un_, xu_un_;
   Eigen::VectorXd work_n_, work_m_;
+  Eigen::VectorXd ruiz_n_, ruiz_m_;  // loadAndScale(): the column and row maxima of the equilibration
   std::vector<unsigned char> row_type_, box_type_;
   int num_sides_ = 0;
   bool is_lp_ = false;
@@ -320,6 +321,8 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   E_.resize(m_);
   work_n_.resize(n_);
   work_m_.resize(m_);
+  ruiz_n_.resize(n_);
+  ruiz_m_.resize(m_);
   row_type_.assign(m_, 0);
   box_type_.assign(n_, 0);
 
@@ -499,49 +502,71 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     linear_columns_ = num_sides_ > 0 && n_ - work_n_.sum() >= kLinearColumnFraction * n_;
   }
 
-  // Modified Ruiz equilibration of [P A'; A 0] (as OSQP), then cost scaling.
+  // Modified Ruiz equilibration of [P A'; A 0] (as OSQP), then cost scaling. The scaling pass of one iteration also
+  // takes the column and row maxima for the next (one pass over P and A per iteration instead of two; the same
+  // values, since the maximum of a set does not depend on the order).
   D_.setOnes();
   E_.setOnes();
   c_ = 1.0;
-  for (int it = 0; it < kRuizIterations; ++it) {
-    work_n_.setZero();
-    work_m_.setZero();
+  {
+    const int* Pp = P_.outerIndexPtr();
+    const int* Pi = P_.innerIndexPtr();
+    const int* Ap = A_.outerIndexPtr();
+    const int* Ai = A_.innerIndexPtr();
+    double* cmax = ruiz_n_.data();  // max |entry| of each column of [P A'; A 0] (the first n) and row (the last m)
+    double* rmax = ruiz_m_.data();
+    double* cs = work_n_.data();  // this iteration's scale factors
+    double* rs = work_m_.data();
+    ruiz_n_.setZero();
+    ruiz_m_.setZero();
     for (int j = 0; j < n_; ++j) {
-      for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-        const int i = P_.innerIndexPtr()[k];
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+        const int i = Pi[k];
         const double a = std::abs(Pv[k]);
-        work_n_[j] = std::max(work_n_[j], a);
-        work_n_[i] = std::max(work_n_[i], a);
+        cmax[j] = std::max(cmax[j], a);
+        cmax[i] = std::max(cmax[i], a);
       }
-      for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
-        const int i = A_.innerIndexPtr()[k];
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+        const int i = Ai[k];
         const double a = std::abs(Av[k]);
-        work_n_[j] = std::max(work_n_[j], a);
-        work_m_[i] = std::max(work_m_[i], a);
+        cmax[j] = std::max(cmax[j], a);
+        rmax[i] = std::max(rmax[i], a);
       }
     }
-    double change = 0.0;
-    for (int j = 0; j < n_; ++j) {
-      const double v = work_n_[j] < 1e-4 ? 1.0 : 1.0 / std::sqrt(std::min(work_n_[j], 1e4));
-      work_n_[j] = v;
-      change = std::max(change, std::abs(1.0 - v));
-    }
-    for (int i = 0; i < m_; ++i) {
-      const double v = work_m_[i] < 1e-4 ? 1.0 : 1.0 / std::sqrt(std::min(work_m_[i], 1e4));
-      work_m_[i] = v;
-      change = std::max(change, std::abs(1.0 - v));
-    }
-    for (int j = 0; j < n_; ++j) {
-      for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-        Pv[k] *= work_n_[P_.innerIndexPtr()[k]] * work_n_[j];
+    for (int it = 0; it < kRuizIterations; ++it) {
+      double change = 0.0;
+      for (int j = 0; j < n_; ++j) {
+        const double v = cmax[j] < 1e-4 ? 1.0 : 1.0 / std::sqrt(std::min(cmax[j], 1e4));
+        cs[j] = v;
+        change = std::max(change, std::abs(1.0 - v));
+        cmax[j] = 0.0;
       }
-      for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
-        Av[k] *= work_m_[A_.innerIndexPtr()[k]] * work_n_[j];
+      for (int i = 0; i < m_; ++i) {
+        const double v = rmax[i] < 1e-4 ? 1.0 : 1.0 / std::sqrt(std::min(rmax[i], 1e4));
+        rs[i] = v;
+        change = std::max(change, std::abs(1.0 - v));
+        rmax[i] = 0.0;
       }
+      for (int j = 0; j < n_; ++j) {
+        for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+          const int i = Pi[k];
+          Pv[k] *= cs[i] * cs[j];
+          const double a = std::abs(Pv[k]);
+          cmax[j] = std::max(cmax[j], a);
+          cmax[i] = std::max(cmax[i], a);
+        }
+        for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+          const int i = Ai[k];
+          Av[k] *= rs[i] * cs[j];
+          const double a = std::abs(Av[k]);
+          cmax[j] = std::max(cmax[j], a);
+          rmax[i] = std::max(rmax[i], a);
+        }
+      }
+      D_.array() *= work_n_.array();
+      E_.array() *= work_m_.array();
+      if (change < 1e-3) break;
     }
-    D_.array() *= work_n_.array();
-    E_.array() *= work_m_.array();
-    if (change < 1e-3) break;
   }
   // Cost scaling: make the largest of the mean column norm of P and ||q||_inf about 1 where it is larger; a
   // small cost is not scaled up (STADAT2 and STADAT3, scaled up by 360 and 740, took 55 and 66 iterations, now 15).
