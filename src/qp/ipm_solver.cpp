@@ -1036,9 +1036,13 @@ bool IpmSolver::primalInfeasible() noexcept {
   for (int i = 0; i < m_; ++i) ynorm = std::max(ynorm, std::abs(work_m_[i] * E_[i]));
   for (int j = 0; j < n_; ++j) ynorm = std::max(ynorm, std::abs(work_n_[j] / D_[j]));
   if (!(ynorm > 0.0)) return false;
-  double residual = 0.0;
-  for (int j = 0; j < n_; ++j)
-    residual = std::max(residual, std::abs((Aty_[j] + work_n_[j]) / D_[j]));
+  // A'y + w of a feasible problem's iterates is about -(P x + q), far from 0: the first column above the bound
+  // decides (the maximum only grows), without the rest of this pass or the support function's.
+  const double eps = settings_.eps_infeasible;
+  const double bound = eps * ynorm;
+  for (int j = 0; j < n_; ++j) {
+    if (!(std::abs((Aty_[j] + work_n_[j]) / D_[j]) <= bound)) return false;
+  }
   double support = 0.0;
   for (int i = 0; i < m_; ++i) {
     const double e = E_[i];
@@ -1051,8 +1055,7 @@ bool IpmSolver::primalInfeasible() noexcept {
     if (box_type_[j] & kLower) support -= xl_[j] * bzl_[j];
     if (box_type_[j] & kUpper) support += xu_[j] * bzu_[j];
   }
-  const double eps = settings_.eps_infeasible;
-  return residual <= eps * ynorm && support < -eps * ynorm;
+  return support < -eps * ynorm;
 }
 
 bool IpmSolver::dualInfeasible() noexcept {
