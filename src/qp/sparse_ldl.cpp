@@ -78,10 +78,27 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
   }
   // Permuted upper triangle of a given ordering: column starts, rows ascending, source entries. The entries are
   // bucketed by permuted row first, then moved to their columns row by row (two counting sorts, no comparison sort).
+  // Only the elimination tree needed (sorted false): the rows of each column in any order, one counting sort.
   std::vector<int> cp, ci, csrc, rp, rc, rsrc;
-  auto permuteUpper = [&](const std::vector<int>& perm) {
+  auto permuteUpper = [&](const std::vector<int>& perm, bool sorted) {
     std::vector<int> ip(n);
     for (int k = 0; k < n; ++k) ip[perm[k]] = k;
+    if (!sorted) {
+      cp.assign(n + 1, 0);
+      for (int j = 0; j < n; ++j) {
+        for (int p = Ap[j]; p < Ap[j + 1]; ++p) ++cp[std::max(ip[Ai[p]], ip[j]) + 1];
+      }
+      for (int k = 0; k < n; ++k) cp[k + 1] += cp[k];
+      ci.assign(nnz, 0);
+      std::vector<int> next(cp.begin(), cp.end() - 1);
+      for (int j = 0; j < n; ++j) {
+        for (int p = Ap[j]; p < Ap[j + 1]; ++p) {
+          const int a = ip[Ai[p]], b = ip[j];
+          ci[next[std::max(a, b)]++] = std::min(a, b);
+        }
+      }
+      return;
+    }
     rp.assign(n + 1, 0);
     cp.assign(n + 1, 0);
     for (int j = 0; j < n; ++j) {
@@ -138,7 +155,7 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
       }
     }
   };
-  permuteUpper(amd);
+  permuteUpper(amd, false);  // the tree is the same for any order of the rows within a column
   etree();
   {
     // Postorder (children in increasing order), iterative depth-first search.
@@ -168,7 +185,7 @@ bool SparseLdl::analyse(int n, const int* Ap, const int* Ai, const signed char* 
     perm_.resize(n);
     for (int k = 0; k < n; ++k) perm_[k] = amd[post[k]];
   }
-  permuteUpper(perm_);
+  permuteUpper(perm_, true);
   etree();
   sign_.resize(n);
   for (int k = 0; k < n; ++k) sign_[k] = sign[perm_[k]];
