@@ -18,7 +18,7 @@
 // (dy of each row, dw from the stationarity row), not by dividing by s/z, which tends to 0.
 //
 // Two modes, d_s being the dual regularisation of the inequality sides:
-// - exact: d_s = 0, rho = delta relax to 1e-9, iterative refinement against the factorised
+// - exact: d_s = 0, rho = delta relax to 1e-9, iterative refinement against the unregularised
 //   matrix. The directions are (nearly) exact Newton directions: fast and accurate on well-posed
 //   problems, and needed where the dual is badly conditioned (LISWET: any d_s slows it down).
 // - regularised: the primal-dual regularisation of Friedlander & Orban (2012), a proximal point
@@ -55,7 +55,11 @@
 // for the primal and dual variables (an LP two).
 //
 // KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
-// the right-hand side in the regularised mode and for the start; in the exact mode below 1e-9,
+// the right-hand side in the regularised mode and for the start; in the exact mode against the unregularised
+// matrix (rho left out of the columns, delta out of the equality rows: the factorised one is its preconditioner,
+// and the direction is the Newton direction itself, not that of the regularised system; the primal regularisation
+// had left a floor of about rho |dx| in the dual residual, HS268 took 14 iterations against PIQP's 8, now 10;
+// iterations over the 80 problems 1272/1435/1743 -> 1269/1424/1673 at 1e-4/1e-6/1e-8) below 1e-9,
 // tightened to 1e-4 mu near the end (down to 1e-14): the looser tolerance changes almost no
 // iteration count on the set but skips most refinement steps (LISWET fails from 1e-7 on), the
 // tighter one near the end keeps the last steps accurate (QPILOTNO stalls without it). The
@@ -227,6 +231,9 @@ class IpmSolver final : public Solver {
   double objective_constant_ = 0.0;
   // Off-diagonal part of the last K v of kktResidual(), [P_off v_x + A' v_y; A v_x], valid for the solution the last
   // solveKkt() returned when kv_valid_ (recover() takes A dx and P dx + A' dy from it); the diagonal of K and of P.
+  // kdiag_: the diagonal of the matrix that the KKT solves refine against: that of the factorised K, except in the
+  // exact mode, where it leaves out the regularisation (rho on the columns, delta on the equality rows), see
+  // solveKkt().
   Eigen::VectorXd kv_, kdiag_, pdiag_;
   bool kv_valid_ = false;
   Eigen::VectorXd sav_kv_;  // kv_ of the saved direction (centrality correctors)
@@ -646,15 +653,16 @@ bool IpmSolver::factorise() noexcept {
     const bool full = !kx_loaded_;
     if (full) std::copy(Kx_base_.begin(), Kx_base_.end(), Kx_.begin());
     kx_loaded_ = true;
+    const bool exact = iterating_ && !regularised_;
     for (int j = 0; j < n_; ++j) {
       const int k = slot_diag_[j];
       Kx_[k] = Kx_base_[k] + (rho_ + Wbox_[j]);
-      kdiag_[j] = Kx_[k];
+      kdiag_[j] = exact ? Kx_base_[k] + Wbox_[j] : Kx_[k];
     }
     for (int i = 0; i < m_; ++i) {
       const int k = slot_diag_[n_ + i];
       Kx_[k] = Kx_base_[k] - Drow_[i];
-      kdiag_[n_ + i] = Kx_[k];
+      kdiag_[n_ + i] = exact && row_type_[i] == kEquality ? Kx_base_[k] : Kx_[k];
     }
     const bool ok = nk_ == 0 || ldl_.factor(Kx_.data(), full ? nullptr : slot_diag_.data(), nk_);
     if (ok) {
@@ -702,8 +710,9 @@ void IpmSolver::scalings() noexcept {
 }
 
 double IpmSolver::kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& res) noexcept {
-  // K (the factorised, regularised matrix) stored as its upper triangle, the diagonal last in each column. The
-  // off-diagonal part goes to kv_ (see recover()). One pass then gives res = b - (kv + diag v) and its infinity norm.
+  // K stored as its upper triangle, the diagonal last in each column: the factorised matrix's off-diagonal part, and
+  // the diagonal kdiag_ (the exact mode's without its regularisation). The off-diagonal part goes to kv_ (see
+  // recover()). One pass then gives res = b - (kv + diag v) and its infinity norm.
   kktOffDiagonal(v);
   const double* vp = v.data();
   const double* kv = kv_.data();
@@ -740,8 +749,8 @@ void IpmSolver::kktOffDiagonal(const Eigen::VectorXd& v) noexcept {
 }
 
 double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
-  // Solve, refine against the factorised (regularised) matrix. Returns the residual of the returned solution
-  // relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
+  // Solve, refine against the factorised matrix (the exact mode: the unregularised one, kdiag_). Returns the residual
+  // of the returned solution relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
   kv_valid_ = false;
   if (!predictor && solve_trusted_) {  // unchecked: recover() forms the products
     ldl_.solve(b.data());
