@@ -18,8 +18,8 @@
 // (dy of each row, dw from the stationarity row), not by dividing by s/z, which tends to 0.
 //
 // Two modes, d_s being the dual regularisation of the inequality sides:
-// - exact: d_s = 0, rho = delta relax to 1e-9, iterative refinement against the unregularised
-//   matrix. The directions are (nearly) exact Newton directions: fast and accurate on well-posed
+// - exact: d_s = 0, rho = delta relax to 1e-9, iterative refinement against the factorised matrix,
+//   near the end against the unregularised one. The directions are (nearly) exact Newton directions: fast and accurate on well-posed
 //   problems, and needed where the dual is badly conditioned (LISWET: any d_s slows it down).
 // - regularised: the primal-dual regularisation of Friedlander & Orban (2012), a proximal point
 //   step centred at the current iterate: +rho on the primal diagonal, -delta on every dual row
@@ -55,12 +55,15 @@
 // for the primal and dual variables (an LP two).
 //
 // KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
-// the right-hand side in the regularised mode and for the start; in the exact mode against the unregularised
-// matrix (rho left out of the columns, delta out of the equality rows: the factorised one is its preconditioner,
-// and the direction is the Newton direction itself, not that of the regularised system; the primal regularisation
-// had left a floor of about rho |dx| in the dual residual, HS268 took 14 iterations against PIQP's 8, now 10;
-// iterations over the 80 problems 1272/1435/1743 -> 1269/1424/1673 at 1e-4/1e-6/1e-8) below 1e-9,
-// tightened to 1e-4 mu near the end (down to 1e-14): the looser tolerance changes almost no
+// the right-hand side in the regularised mode and for the start; in the exact mode below 1e-9,
+// tightened to 1e-4 mu near the end (down to 1e-14), and from there (mu < 1e-5) against the unregularised matrix
+// (rho left out of the columns, delta out of the equality rows; the factorised one is the preconditioner), so that
+// the last directions are the Newton directions, not those of the regularised system: the primal regularisation
+// had left a floor of about rho |dx| in the dual residual (HS268 14 iterations against PIQP's 8, now 10; over the 80
+// problems 1272/1435/1743 -> 1270/1426/1728 at 1e-4/1e-6/1e-8, none more). Against the unregularised matrix from
+// the first iteration the counts were 1269/1424/1673 (QFFFFF80 163 -> 109 at 1e-8), but its refinement converges
+// slowly while mu is large (STADAT2 +3.9 % instructions at 1e-6, LISWET1 +1.0 %; -2.7 % and +0.2 % this way). The
+// looser tolerance changes almost no
 // iteration count on the set but skips most refinement steps (LISWET fails from 1e-7 on), the
 // tighter one near the end keeps the last steps accurate (QPILOTNO stalls without it). The
 // regularised mode refines to 1e-10, and to 1e-14 for the rest of the solve from the first step
@@ -232,7 +235,7 @@ class IpmSolver final : public Solver {
   // Off-diagonal part of the last K v of kktResidual(), [P_off v_x + A' v_y; A v_x], valid for the solution the last
   // solveKkt() returned when kv_valid_ (recover() takes A dx and P dx + A' dy from it); the diagonal of K and of P.
   // kdiag_: the diagonal of the matrix that the KKT solves refine against: that of the factorised K, except in the
-  // exact mode, where it leaves out the regularisation (rho on the columns, delta on the equality rows), see
+  // exact mode once mu < 1e-5, where it leaves out the regularisation (rho on the columns, delta on the equality rows), see
   // solveKkt().
   Eigen::VectorXd kv_, kdiag_, pdiag_;
   bool kv_valid_ = false;
@@ -653,7 +656,8 @@ bool IpmSolver::factorise() noexcept {
     const bool full = !kx_loaded_;
     if (full) std::copy(Kx_base_.begin(), Kx_base_.end(), Kx_.begin());
     kx_loaded_ = true;
-    const bool exact = iterating_ && !regularised_;
+    // The exact mode refines against the unregularised matrix once its tolerance tightens with mu (header).
+    const bool exact = iterating_ && !regularised_ && kRefineTolMu * mu_ < kRefineTolExact;
     for (int j = 0; j < n_; ++j) {
       const int k = slot_diag_[j];
       Kx_[k] = Kx_base_[k] + (rho_ + Wbox_[j]);
@@ -749,8 +753,8 @@ void IpmSolver::kktOffDiagonal(const Eigen::VectorXd& v) noexcept {
 }
 
 double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
-  // Solve, refine against the factorised matrix (the exact mode: the unregularised one, kdiag_). Returns the residual
-  // of the returned solution relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
+  // Solve, refine against the factorised matrix (the exact mode near the end: the unregularised one, kdiag_). Returns
+  // the residual of the returned solution relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
   kv_valid_ = false;
   if (!predictor && solve_trusted_) {  // unchecked: recover() forms the products
     ldl_.solve(b.data());

@@ -293,7 +293,9 @@ TEST(Ipm, RegularisedModeAllocatesNothing) {
 // second solver).
 TEST(Ipm, SwitchToTheRegularisedModeAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP() << "malloc counting unavailable under ASan";
-  Problem p = implicitEqualityQp(40, 3, 3);
+  // (Seed 3 stalled until the exact mode refined against the unregularised matrix near the end; it now converges
+  // in the exact mode, seed 2 still stalls.)
+  Problem p = implicitEqualityQp(40, 2, 3);
   {
     Settings verbose = tight();
     verbose.verbose = true;
