@@ -18,8 +18,8 @@
 // (dy of each row, dw from the stationarity row), not by dividing by s/z, which tends to 0.
 //
 // Two modes, d_s being the dual regularisation of the inequality sides:
-// - exact: d_s = 0, rho = delta relax to 1e-9, iterative refinement against the factorised
-//   matrix. The directions are (nearly) exact Newton directions: fast and accurate on well-posed
+// - exact: d_s = 0, rho = delta relax to 1e-9, iterative refinement against the factorised matrix,
+//   near the end against the unregularised one. The directions are (nearly) exact Newton directions: fast and accurate on well-posed
 //   problems, and needed where the dual is badly conditioned (LISWET: any d_s slows it down).
 // - regularised: the primal-dual regularisation of Friedlander & Orban (2012), a proximal point
 //   step centred at the current iterate: +rho on the primal diagonal, -delta on every dual row
@@ -56,7 +56,14 @@
 //
 // KKT solves refine against the factorised matrix until the residual is below 1e-14 relative to
 // the right-hand side in the regularised mode and for the start; in the exact mode below 1e-9,
-// tightened to 1e-4 mu near the end (down to 1e-14): the looser tolerance changes almost no
+// tightened to 1e-4 mu near the end (down to 1e-14), and from there (mu < 1e-5) against the unregularised matrix
+// (rho left out of the columns, delta out of the equality rows; the factorised one is the preconditioner), so that
+// the last directions are the Newton directions, not those of the regularised system: the primal regularisation
+// had left a floor of about rho |dx| in the dual residual (HS268 14 iterations against PIQP's 8, now 10; over the 80
+// problems 1272/1435/1743 -> 1270/1426/1728 at 1e-4/1e-6/1e-8, none more). Against the unregularised matrix from
+// the first iteration the counts were 1269/1424/1673 (QFFFFF80 163 -> 109 at 1e-8), but its refinement converges
+// slowly while mu is large (STADAT2 +3.9 % instructions at 1e-6, LISWET1 +1.0 %; -2.7 % and +0.2 % this way). The
+// looser tolerance changes almost no
 // iteration count on the set but skips most refinement steps (LISWET fails from 1e-7 on), the
 // tighter one near the end keeps the last steps accurate (QPILOTNO stalls without it). The
 // regularised mode refines to 1e-10, and to 1e-14 for the rest of the solve from the first step
@@ -219,6 +226,7 @@ class IpmSolver final : public Solver {
   // For the unscaled measures of residuals(), without divisions: 1/E, 1/(c D), l/E, u/E, D xl, D xu.
   Eigen::VectorXd inv_E_, inv_cD_, l_un_, u_un_, xl_un_, xu_un_;
   Eigen::VectorXd work_n_, work_m_;
+  Eigen::VectorXd ruiz_n_, ruiz_m_;  // loadAndScale(): the column and row maxima of the equilibration
   std::vector<unsigned char> row_type_, box_type_;
   int num_sides_ = 0;
   bool is_lp_ = false;
@@ -226,6 +234,9 @@ class IpmSolver final : public Solver {
   double objective_constant_ = 0.0;
   // Off-diagonal part of the last K v of kktResidual(), [P_off v_x + A' v_y; A v_x], valid for the solution the last
   // solveKkt() returned when kv_valid_ (recover() takes A dx and P dx + A' dy from it); the diagonal of K and of P.
+  // kdiag_: the diagonal of the matrix that the KKT solves refine against: that of the factorised K, except in the
+  // exact mode once mu < 1e-5, where it leaves out the regularisation (rho on the columns, delta on the equality rows), see
+  // solveKkt().
   Eigen::VectorXd kv_, kdiag_, pdiag_;
   bool kv_valid_ = false;
   Eigen::VectorXd sav_kv_;  // kv_ of the saved direction (centrality correctors)
@@ -320,6 +331,8 @@ Status IpmSolver::setup(const Problem& problem, const Settings& settings) {
   E_.resize(m_);
   work_n_.resize(n_);
   work_m_.resize(m_);
+  ruiz_n_.resize(n_);
+  ruiz_m_.resize(m_);
   row_type_.assign(m_, 0);
   box_type_.assign(n_, 0);
 
@@ -499,49 +512,71 @@ bool IpmSolver::loadAndScale(const Problem& p) noexcept {
     linear_columns_ = num_sides_ > 0 && n_ - work_n_.sum() >= kLinearColumnFraction * n_;
   }
 
-  // Modified Ruiz equilibration of [P A'; A 0] (as OSQP), then cost scaling.
+  // Modified Ruiz equilibration of [P A'; A 0] (as OSQP), then cost scaling. The scaling pass of one iteration also
+  // takes the column and row maxima for the next (one pass over P and A per iteration instead of two; the same
+  // values, since the maximum of a set does not depend on the order).
   D_.setOnes();
   E_.setOnes();
   c_ = 1.0;
-  for (int it = 0; it < kRuizIterations; ++it) {
-    work_n_.setZero();
-    work_m_.setZero();
+  {
+    const int* Pp = P_.outerIndexPtr();
+    const int* Pi = P_.innerIndexPtr();
+    const int* Ap = A_.outerIndexPtr();
+    const int* Ai = A_.innerIndexPtr();
+    double* cmax = ruiz_n_.data();  // max |entry| of each column of [P A'; A 0] (the first n) and row (the last m)
+    double* rmax = ruiz_m_.data();
+    double* cs = work_n_.data();  // this iteration's scale factors
+    double* rs = work_m_.data();
+    ruiz_n_.setZero();
+    ruiz_m_.setZero();
     for (int j = 0; j < n_; ++j) {
-      for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-        const int i = P_.innerIndexPtr()[k];
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+        const int i = Pi[k];
         const double a = std::abs(Pv[k]);
-        work_n_[j] = std::max(work_n_[j], a);
-        work_n_[i] = std::max(work_n_[i], a);
+        cmax[j] = std::max(cmax[j], a);
+        cmax[i] = std::max(cmax[i], a);
       }
-      for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
-        const int i = A_.innerIndexPtr()[k];
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+        const int i = Ai[k];
         const double a = std::abs(Av[k]);
-        work_n_[j] = std::max(work_n_[j], a);
-        work_m_[i] = std::max(work_m_[i], a);
+        cmax[j] = std::max(cmax[j], a);
+        rmax[i] = std::max(rmax[i], a);
       }
     }
-    double change = 0.0;
-    for (int j = 0; j < n_; ++j) {
-      const double v = work_n_[j] < 1e-4 ? 1.0 : 1.0 / std::sqrt(std::min(work_n_[j], 1e4));
-      work_n_[j] = v;
-      change = std::max(change, std::abs(1.0 - v));
-    }
-    for (int i = 0; i < m_; ++i) {
-      const double v = work_m_[i] < 1e-4 ? 1.0 : 1.0 / std::sqrt(std::min(work_m_[i], 1e4));
-      work_m_[i] = v;
-      change = std::max(change, std::abs(1.0 - v));
-    }
-    for (int j = 0; j < n_; ++j) {
-      for (int k = P_.outerIndexPtr()[j]; k < P_.outerIndexPtr()[j + 1]; ++k) {
-        Pv[k] *= work_n_[P_.innerIndexPtr()[k]] * work_n_[j];
+    for (int it = 0; it < kRuizIterations; ++it) {
+      double change = 0.0;
+      for (int j = 0; j < n_; ++j) {
+        const double v = cmax[j] < 1e-4 ? 1.0 : 1.0 / std::sqrt(std::min(cmax[j], 1e4));
+        cs[j] = v;
+        change = std::max(change, std::abs(1.0 - v));
+        cmax[j] = 0.0;
       }
-      for (int k = A_.outerIndexPtr()[j]; k < A_.outerIndexPtr()[j + 1]; ++k) {
-        Av[k] *= work_m_[A_.innerIndexPtr()[k]] * work_n_[j];
+      for (int i = 0; i < m_; ++i) {
+        const double v = rmax[i] < 1e-4 ? 1.0 : 1.0 / std::sqrt(std::min(rmax[i], 1e4));
+        rs[i] = v;
+        change = std::max(change, std::abs(1.0 - v));
+        rmax[i] = 0.0;
       }
+      for (int j = 0; j < n_; ++j) {
+        for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+          const int i = Pi[k];
+          Pv[k] *= cs[i] * cs[j];
+          const double a = std::abs(Pv[k]);
+          cmax[j] = std::max(cmax[j], a);
+          cmax[i] = std::max(cmax[i], a);
+        }
+        for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+          const int i = Ai[k];
+          Av[k] *= rs[i] * cs[j];
+          const double a = std::abs(Av[k]);
+          cmax[j] = std::max(cmax[j], a);
+          rmax[i] = std::max(rmax[i], a);
+        }
+      }
+      D_.array() *= work_n_.array();
+      E_.array() *= work_m_.array();
+      if (change < 1e-3) break;
     }
-    D_.array() *= work_n_.array();
-    E_.array() *= work_m_.array();
-    if (change < 1e-3) break;
   }
   // Cost scaling: make the largest of the mean column norm of P and ||q||_inf about 1 where it is larger; a
   // small cost is not scaled up (STADAT2 and STADAT3, scaled up by 360 and 740, took 55 and 66 iterations, now 15).
@@ -621,15 +656,17 @@ bool IpmSolver::factorise() noexcept {
     const bool full = !kx_loaded_;
     if (full) std::copy(Kx_base_.begin(), Kx_base_.end(), Kx_.begin());
     kx_loaded_ = true;
+    // The exact mode refines against the unregularised matrix once its tolerance tightens with mu (header).
+    const bool exact = iterating_ && !regularised_ && kRefineTolMu * mu_ < kRefineTolExact;
     for (int j = 0; j < n_; ++j) {
       const int k = slot_diag_[j];
       Kx_[k] = Kx_base_[k] + (rho_ + Wbox_[j]);
-      kdiag_[j] = Kx_[k];
+      kdiag_[j] = exact ? Kx_base_[k] + Wbox_[j] : Kx_[k];
     }
     for (int i = 0; i < m_; ++i) {
       const int k = slot_diag_[n_ + i];
       Kx_[k] = Kx_base_[k] - Drow_[i];
-      kdiag_[n_ + i] = Kx_[k];
+      kdiag_[n_ + i] = exact && row_type_[i] == kEquality ? Kx_base_[k] : Kx_[k];
     }
     const bool ok = nk_ == 0 || ldl_.factor(Kx_.data(), full ? nullptr : slot_diag_.data(), nk_);
     if (ok) {
@@ -677,8 +714,9 @@ void IpmSolver::scalings() noexcept {
 }
 
 double IpmSolver::kktResidual(const Eigen::VectorXd& v, const Eigen::VectorXd& b, Eigen::VectorXd& res) noexcept {
-  // K (the factorised, regularised matrix) stored as its upper triangle, the diagonal last in each column. The
-  // off-diagonal part goes to kv_ (see recover()). One pass then gives res = b - (kv + diag v) and its infinity norm.
+  // K stored as its upper triangle, the diagonal last in each column: the factorised matrix's off-diagonal part, and
+  // the diagonal kdiag_ (the exact mode's without its regularisation). The off-diagonal part goes to kv_ (see
+  // recover()). One pass then gives res = b - (kv + diag v) and its infinity norm.
   kktOffDiagonal(v);
   const double* vp = v.data();
   const double* kv = kv_.data();
@@ -715,8 +753,8 @@ void IpmSolver::kktOffDiagonal(const Eigen::VectorXd& v) noexcept {
 }
 
 double IpmSolver::solveKkt(Eigen::VectorXd& b, bool predictor) noexcept {
-  // Solve, refine against the factorised (regularised) matrix. Returns the residual of the returned solution
-  // relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
+  // Solve, refine against the factorised matrix (the exact mode near the end: the unregularised one, kdiag_). Returns
+  // the residual of the returned solution relative to the right-hand side (infinity norms); 0 for an unchecked corrector solve.
   kv_valid_ = false;
   if (!predictor && solve_trusted_) {  // unchecked: recover() forms the products
     ldl_.solve(b.data());
@@ -1011,9 +1049,13 @@ bool IpmSolver::primalInfeasible() noexcept {
   for (int i = 0; i < m_; ++i) ynorm = std::max(ynorm, std::abs(work_m_[i] * E_[i]));
   for (int j = 0; j < n_; ++j) ynorm = std::max(ynorm, std::abs(work_n_[j] / D_[j]));
   if (!(ynorm > 0.0)) return false;
-  double residual = 0.0;
-  for (int j = 0; j < n_; ++j)
-    residual = std::max(residual, std::abs((Aty_[j] + work_n_[j]) / D_[j]));
+  // A'y + w of a feasible problem's iterates is about -(P x + q), far from 0: the first column above the bound
+  // decides (the maximum only grows), without the rest of this pass or the support function's.
+  const double eps = settings_.eps_infeasible;
+  const double bound = eps * ynorm;
+  for (int j = 0; j < n_; ++j) {
+    if (!(std::abs((Aty_[j] + work_n_[j]) / D_[j]) <= bound)) return false;
+  }
   double support = 0.0;
   for (int i = 0; i < m_; ++i) {
     const double e = E_[i];
@@ -1026,8 +1068,7 @@ bool IpmSolver::primalInfeasible() noexcept {
     if (box_type_[j] & kLower) support -= xl_[j] * bzl_[j];
     if (box_type_[j] & kUpper) support += xu_[j] * bzu_[j];
   }
-  const double eps = settings_.eps_infeasible;
-  return residual <= eps * ynorm && support < -eps * ynorm;
+  return support < -eps * ynorm;
 }
 
 bool IpmSolver::dualInfeasible() noexcept {
