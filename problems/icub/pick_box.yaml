@@ -127,6 +127,9 @@ simulation:
   servo_time_constant: 0.005
   servo_saturation: true
   joint_damping: 0.0
+                                   # optional mismatch: {link_mass_spread, link_com_spread, seed} (docs/plant.md):
+                                   # not on by default here: with walk.yaml's +-10 % (seed 1) the squat's knees sag and
+                                   # the robot falls at 29.8 s (docs/plant.md)
   objects:                         # boxes in the world (optional); mass 0: fixed
     - {name: stand, size: [0.1, 0.3, 0.44], mass: 0.0, position: [1.50, 0.03, 0.22]}
     - {name: box, size: [0.08, 0.20, 0.12], mass: 0.3, position: [1.50, 0.03, 0.50]}
@@ -147,7 +150,9 @@ estimation:                       # optional: simulated sensors and the floating
                                   # Defaults (iCub's sensors, sources in docs/estimation.md):
   # sensors:
   #   seed: 1
-  #   encoders: {period: 0.001, latency: 0.001, resolution: 0.0015339808, velocity_window: 0.01}
+  #   encoders: {period: 0.001, latency: 0.001, resolution: 4.3633231e-6, velocity_window: 0.01}
+  #     (iCub's motor-side encoder, 14400 counts per turn through the 100:1 drive; the joint-side 12-bit AEA is
+  #     0.0015339808: docs/estimation.md)
   #   imu: {period: 0.005, latency: 0.005, gyro_noise_density: 1.22e-4, gyro_bias: 4.85e-5, gyro_bias_walk: 4.85e-6,
   #         accel_noise_density: 1.18e-3, accel_bias: 2.94e-4, accel_bias_walk: 2.94e-5, orientation_noise: 3.5e-3}
   #   force_torque: {period: 0.001, latency: 0.001, force_noise: 0.25, torque_noise: 0.005}

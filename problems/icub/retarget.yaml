@@ -94,6 +94,8 @@ sim:                               # include/locoman/sim/simulator.hpp
   servo_full_effort_error: 0.01    # rad: implicit PD servos, P term reaches the effort limit at this error
   servo_time_constant: 0.005       # s: kd = kp * this
   servo_saturation: true           # optional: the servo torque is bounded by the URDF effort limit
+  mismatch: {link_mass_spread: 0.1, link_com_spread: 0.1, seed: 1}   # optional: every link's mass, inertia and CoM
+                                   # spread by +-10 % (seeded) from the controller's URDF (docs/plant.md)
 
 fall:
   min_base_height: 0.35            # m
@@ -108,7 +110,9 @@ estimation:                       # optional: simulated sensors and the floating
                                   # Defaults (iCub's sensors, sources in docs/estimation.md):
   # sensors:
   #   seed: 1
-  #   encoders: {period: 0.001, latency: 0.001, resolution: 0.0015339808, velocity_window: 0.01}
+  #   encoders: {period: 0.001, latency: 0.001, resolution: 4.3633231e-6, velocity_window: 0.01}
+  #     (iCub's motor-side encoder, 14400 counts per turn through the 100:1 drive; the joint-side 12-bit AEA is
+  #     0.0015339808: docs/estimation.md)
   #   imu: {period: 0.005, latency: 0.005, gyro_noise_density: 1.22e-4, gyro_bias: 4.85e-5, gyro_bias_walk: 4.85e-6,
   #         accel_noise_density: 1.18e-3, accel_bias: 2.94e-4, accel_bias_walk: 2.94e-5, orientation_noise: 3.5e-3}
   #   force_torque: {period: 0.001, latency: 0.001, force_noise: 0.25, torque_noise: 0.005}

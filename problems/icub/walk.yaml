@@ -54,6 +54,8 @@ simulation:                       # include/locoman/sim/simulator.hpp
   servo_time_constant: 0.005      # s: kd = kp * this
   servo_saturation: true          # the servo torque is bounded by the URDF effort limit
   joint_damping: 0.0              # N m s/rad added to the URDF's joint damping
+  mismatch: {link_mass_spread: 0.1, link_com_spread: 0.1, seed: 1}   # the plant is not the model: every link's
+                                  # mass, inertia and CoM spread by +-10 % (seeded) from the controller's URDF
                                   # optional plant keys (docs/plant.md; none by default): joint_friction (N m,
                                   # Coulomb, every joint) and mismatch: {link_mass_spread, link_com_spread (each
                                   # link's mass / CoM scaled by 1 + U(-s, s)), seed, com_offset [x, y, z] (m)}
@@ -76,18 +78,20 @@ balance:                          # optional (without it: no balance feedback). 
   position_gain: 1.0              # 1/s: CoM position feedback added to the reference velocity
 estimation:                       # optional: simulated sensors and the floating-base EKF (include/locoman/estimation/)
   enabled: true                   # sample the sensors from DART after every physics step and run the estimator
-  feedback: false                 # true: the controllers read the estimate (base from the EKF, joints from the
-                                  # encoders, contacts from the F/T sensors); false: DART's exact state (the default:
-                                  # on the estimate this walk's CoP margin is 0 mm against 16.6 mm, the encoders'
-                                  # quantum seen by the stance servos; docs/estimation.md). Logged either way.
+  feedback: true                  # true (default since issue 16's last part): the controllers read the estimate (base
+                                  # from the EKF, joints from the encoders, contacts from the F/T sensors); false:
+                                  # DART's exact state (for comparison). Logged either way.
   compensate_latency: true        # optional: with feedback, the estimate carried from its IMU sample (9 ms old at a
                                   # tick) to the newest encoder sample (1 ms old); false: the walk falls at 4.1 s
-  joint_filter: 0.2               # optional, s: with compensate_latency, the joints the controllers read: the velocity
-                                  # command integrated, pulled to the encoders with this time constant (0: encoders)
+  joint_filter: 0.0               # optional, s: with compensate_latency, the joints the controllers read: the velocity
+                                  # command integrated, pulled to the encoders with this time constant (0: encoders
+                                  # as they are, here; the 0.2 s observer lags the stance legs: CoP margin 0 mm)
                                   # Defaults (iCub's sensors, sources in docs/estimation.md):
   # sensors:
   #   seed: 1
-  #   encoders: {period: 0.001, latency: 0.001, resolution: 0.0015339808, velocity_window: 0.01}
+  #   encoders: {period: 0.001, latency: 0.001, resolution: 4.3633231e-6, velocity_window: 0.01}
+  #     (iCub's motor-side encoder, 14400 counts per turn through the 100:1 drive; the joint-side 12-bit AEA is
+  #     0.0015339808: docs/estimation.md)
   #   imu: {period: 0.005, latency: 0.005, gyro_noise_density: 1.22e-4, gyro_bias: 4.85e-5, gyro_bias_walk: 4.85e-6,
   #         accel_noise_density: 1.18e-3, accel_bias: 2.94e-4, accel_bias_walk: 2.94e-5, orientation_noise: 3.5e-3}
   #   force_torque: {period: 0.001, latency: 0.001, force_noise: 0.25, torque_noise: 0.005}

@@ -98,6 +98,7 @@ void readEstimationKeys(std::optional<MapReader> m, sim::LoopEstimationSettings&
   e.joint_filter = m->number("joint_filter", e.joint_filter);
   e.contacts_at_force_rate = m->boolean("contacts_at_force_rate", e.contacts_at_force_rate);
   e.observer_velocity = m->boolean("observer_velocity", e.observer_velocity);
+  e.servo_on_encoders = m->boolean("servo_on_encoders", e.servo_on_encoders);
   if (!(e.joint_filter >= 0.0 && e.joint_filter <= 10.0)) {
     throw m->error("joint_filter", "must be in [0, 10] s, got " + std::to_string(e.joint_filter));
   }

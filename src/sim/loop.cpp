@@ -193,6 +193,18 @@ struct ClosedLoop::Impl {
         measured.q = est->estimator.qNow();
         measured.v = est->estimator.vNow();
       }
+      if (!ls.estimation.tilt_bias.isZero()) {
+        // A biased estimator (control cases): the base tilted by the bias in the world frame.
+        const Eigen::Quaterniond Q(measured.q[6], measured.q[3], measured.q[4], measured.q[5]);
+        const Eigen::Quaterniond B = Eigen::Quaterniond(
+            Eigen::AngleAxisd(ls.estimation.tilt_bias.y(), Eigen::Vector3d::UnitY()) *
+            Eigen::AngleAxisd(ls.estimation.tilt_bias.x(), Eigen::Vector3d::UnitX()));
+        const Eigen::Quaterniond T = (B * Q).normalized();
+        measured.q[3] = T.x();
+        measured.q[4] = T.y();
+        measured.q[5] = T.z();
+        measured.q[6] = T.w();
+      }
       return;
     }
     measured.q = q;
@@ -206,7 +218,11 @@ ClosedLoop::ClosedLoop(const model::RobotModel& model, const control::RuntimeSet
                        const LoopSettings& loop)
     : impl_(std::make_unique<Impl>(model, runtime, loop)) {
   Impl& d = *impl_;
-  const SimulatorSettings sim_settings = detail::soleFramesOf(loop.sim, runtime.robot.frames);
+  SimulatorSettings sim_settings = detail::soleFramesOf(loop.sim, runtime.robot.frames);
+  if (loop.estimation.enabled && loop.estimation.feedback && loop.estimation.servo_on_encoders &&
+      sim_settings.servo_encoder_resolution == 0.0) {
+    sim_settings.servo_encoder_resolution = loop.estimation.sensors.encoders.resolution;
+  }
   sim_settings.validate();
   const double ratio = runtime.wbc.dt / loop.sim.time_step;
   if (std::abs(ratio - std::round(ratio)) > 1e-9 || std::round(ratio) < 1) {

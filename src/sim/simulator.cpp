@@ -57,6 +57,10 @@ void SimulatorSettings::validate() const {
     throw std::invalid_argument("sim: servo 'bounded' needs servo_saturation: true (every joint's effort bounded)");
   }
   positive(servo_position_gain, "servo_position_gain");
+  if (!(servo_encoder_resolution >= 0.0 && servo_encoder_resolution <= 0.1)) {
+    throw std::invalid_argument("sim: servo_encoder_resolution must be in [0, 0.1] rad, got " +
+                                std::to_string(servo_encoder_resolution));
+  }
   if (!(servo_velocity_lag >= 0.0 && servo_velocity_lag <= 1.0)) {
     throw std::invalid_argument("sim: servo_velocity_lag must be in [0, 1] s, got " +
                                 std::to_string(servo_velocity_lag));
@@ -695,8 +699,11 @@ void Simulator::step() noexcept {
   for (std::size_t i = 0; i < d.joints.size(); ++i) {
     const int j = static_cast<int>(i);
     dd::Joint* joint = d.joints[i];
-    const double q = d.robot->getPosition(d.dof[i]);
+    const double q_true = d.robot->getPosition(d.dof[i]);
     const double qd = d.robot->getVelocity(d.dof[i]);
+    // The servo's position feedback: its encoder's reading (servo_encoder_resolution).
+    const double res = d.s.servo_encoder_resolution;
+    const double q = res > 0.0 ? res * std::round(q_true / res) : q_true;
     // The reference integrates the velocity command, within the joint's range.
     d.q_ref[j] = std::clamp(d.q_ref[j] + dt * d.command[j], lim.lower[j], lim.upper[j]);
     if (d.drive[i] != JointDrive::kImplicitPd) {
@@ -710,7 +717,8 @@ void Simulator::step() noexcept {
       double v_cmd = std::clamp(d.v_servo[j], -d.vmax[j], d.vmax[j]);
       if (d.drive[i] == JointDrive::kVelocity) {
         // DART enforces no position limit on a kinematic joint: the command stays inside the range.
-        v_cmd = std::clamp(v_cmd, std::min(0.0, (lim.lower[j] - q) / dt), std::max(0.0, (lim.upper[j] - q) / dt));
+        v_cmd = std::clamp(v_cmd, std::min(0.0, (lim.lower[j] - q_true) / dt),
+                           std::max(0.0, (lim.upper[j] - q_true) / dt));
       }
       joint->setCommand(0, v_cmd);
       continue;
@@ -729,7 +737,8 @@ void Simulator::step() noexcept {
       joint->setForce(0, std::copysign(d.effort[j], tau));
       d.efforts[j] = std::copysign(d.effort[j], tau);
     } else {
-      joint->setRestPosition(0, d.q_ref[j]);
+      // DART's spring acts on the exact position: its rest shifted by the reading's error, kp (q_ref - q_read).
+      joint->setRestPosition(0, d.q_ref[j] + (q_true - q));
       joint->setForce(0, d.kd[j] * d.command[j]);
       d.efforts[j] = tau;
     }

@@ -31,8 +31,8 @@ constexpr double kMaxComRms = 0.005;             // m
 WalkSummary walk(const LoopEstimationSettings& e, double duration = 12.0) {
   WalkSettings s = config().settings;
   // The position-controlled walk (the controller on its own reference state, no stabiliser): the estimate then
-  // feeds the runtime's measured state (anchoring, contacts, the walking LIP's re-initialisation). With
-  // walk.yaml's state feedback and stabiliser on the estimate the robot falls (docs/estimation.md).
+  // feeds the runtime's measured state (anchoring, contacts, the walking LIP's re-initialisation). walk.yaml's
+  // state feedback and stabiliser on the estimate are walking_sim_test's (its biased-estimate control case too).
   s.state_feedback = false;
   s.use_stabilizer = false;
   s.estimation = e;

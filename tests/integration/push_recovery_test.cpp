@@ -55,6 +55,7 @@ struct Outcome {
   bool fell = false;
   Disturbances disturbances;
   std::string reason;
+  int reinitialisations = -1;  // walking: the gait LIP's re-initialisations from the estimated CoM (-1: not walking)
 };
 
 // The runtime's standing mode: pushed at 1 s.
@@ -66,6 +67,7 @@ Outcome standing(const Eigen::Vector2d& direction, double impulse) {
   LoopSettings ls;
   ls.sim = ws.sim;
   ls.fall = ws.fall;
+  ls.estimation = ws.estimation;  // walk.yaml's: the controllers read the estimate
   mismatch(ls.sim);
   if (impulse > 0.0) ls.sim.pushes.push_back(pushOf(kAt, direction, impulse));
   ClosedLoop loop(*walkConfig().robot.model, rs, ls);
@@ -85,7 +87,7 @@ Outcome walking(const Eigen::Vector2d& direction, double impulse) {
   WalkingSimulation walk(*walkConfig().robot.model, ws, gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
   walk.run(kAt + kAfter);
   const WalkSummary s = walk.summary();
-  return {s.fell, s.disturbances, s.fall_reason};
+  return {s.fell, s.disturbances, s.fall_reason, walk.gait().reinitialisations()};
 }
 
 // The low-level mode on the authors' N-shift recording (the operator shifts the weight between the feet): pushed at
@@ -118,11 +120,17 @@ Bracket bisect(const Scenario& run, const Eigen::Vector2d& direction, double hi,
   EXPECT_TRUE(top.fell) << name << ": the bracket's upper end " << hi << " N s must be a fall (the control case)";
   EXPECT_EQ(top.disturbances.pushes, 1);
   EXPECT_NEAR(top.disturbances.push_impulse, hi, 1e-6 * hi + 1e-9);
+  int reinit_survived = -1;
   for (int k = 0; k < steps; ++k) {
     const double mid = 0.5 * (b.survived + b.fell);
     const Outcome o = run(direction, mid);
     EXPECT_EQ(o.disturbances.pushes, 1);
     (o.fell ? b.fell : b.survived) = mid;
+    if (!o.fell) reinit_survived = o.reinitialisations;
+  }
+  if (top.reinitialisations >= 0) {
+    std::printf("[ push ] %-9s gait LIP re-initialised %d times in the largest survived push's run, %d in the top's\n",
+                name, reinit_survived, top.reinitialisations);
   }
   std::printf("[ push ] %-9s %-8s survived %5.2f N s, fell at %5.2f N s\n", name,
               direction.x() > 0.5    ? "forward"

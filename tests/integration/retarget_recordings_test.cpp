@@ -53,6 +53,23 @@ INSTANTIATE_TEST_SUITE_P(Recordings, RecordingInClosedLoop,
                          ::testing::Values("T-N", "Nupperbody", "Ntorso", "Tbottle"));
 #endif
 
+#if LOCOMAN_RECORDINGS_PART == 2
+// The control case of the estimate (issue 16: "the estimator replaced by a biased one"): T-N replayed with the
+// base's roll estimate 0.08 rad off (the measured CoM seems 4 cm to the side at iCub's CoM height). The stabiliser
+// then holds the true CoM that far from the retargeted one, which the criteria above refuse (CoM error under 2 cm
+// RMS, the ZMP in the support, no fall).
+TEST(RetargetSim, OnABiasedEstimateTheCriteriaFail) {
+  RetargetSimSettings settings = config().settings;
+  ASSERT_TRUE(settings.estimation.enabled && settings.estimation.feedback);
+  settings.estimation.tilt_bias = Eigen::Vector2d(0.08, 0.0);
+  const LoopRun run = replay(recording("T-N"), settings);
+  const RetargetSummary& s = run.summary;
+  std::printf("[ T-N, biased estimate ] fell %d (%.2f s), ZMP share %.4f, CoM error rms %.4f m\n", s.fell,
+              s.fall_time, s.zmp_in_support_share, s.com_rms_error);
+  EXPECT_TRUE(s.fell || s.com_rms_error >= 0.02 || s.zmp_in_support_share < 0.95);
+}
+#endif
+
 #if LOCOMAN_RECORDINGS_PART == 1
 // N-oneFoot: the operator moves onto the left leg and lifts the right foot 20 cm. The robot moves its CoM over the
 // left sole, releases the right foot once its measured CoM is 2 cm inside the left footprint and stands on the left

@@ -31,7 +31,11 @@ struct Outcome {
 // The shipped walk.yaml (balance feedback on: the controller on the measured state, the LIP stabiliser), its open
 // loop (the controller on its integrated reference, no stabiliser), the measured state without the stabiliser, and
 // the shipped loop with the former fixed kinematic box and the T-RO timing rule alone (issue 16's control case).
-enum class Variant { kShipped, kOpenLoop, kMeasuredState, kFormerBox };
+enum class Variant { kShipped, kOpenLoop, kMeasuredState, kFormerBox, kBiasedEstimate };
+
+// The biased estimator of the control case: the base's roll read 0.04 rad off (2.3 degrees, an IMU mounted that much
+// askew): the measured CoM seems 2 cm to the side of the true one at iCub's CoM height.
+constexpr double kRollBias = 0.04;
 
 WalkSettings settingsOf(Variant v) {
   WalkSettings settings = config().settings;
@@ -49,6 +53,8 @@ WalkSettings settingsOf(Variant v) {
     f.kinematic_box_centre_y = 0.0;
     f.inner_lateral.clear();
     f.timing_box_fill = 0.0;
+  } else if (v == Variant::kBiasedEstimate) {
+    settings.estimation.tilt_bias = Eigen::Vector2d(kRollBias, 0.0);
   }
   return settings;
 }
@@ -119,6 +125,9 @@ struct DoubleSupportForces {
 DoubleSupportForces firstWeightShift(double constraint_mixing) {
   WalkSettings settings = config().settings;
   settings.sim.servo_constraint_mixing = constraint_mixing;
+  // On the exact plant: the reference of the effort check is the controller's quasi-static prediction from its
+  // model, which the shipped +-10 % plant departs from by the mismatch (1.5 N m beyond the bound measured with it).
+  settings.sim.mismatch = ModelMismatch{};
   WalkingSimulation walk(*config().robot.model, settings, gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}));
   const auto& m = *config().robot.model;
   DoubleSupportForces r;
@@ -164,6 +173,17 @@ TEST(WalkingSim, ThreeMetresForward) {
   EXPECT_GT(r.stabilizer.ticks, 2500);
   EXPECT_EQ(r.stabilizer.fallbacks, 0);
   EXPECT_EQ(r.stabilizer.held, 0);
+}
+
+// The control case of the estimate (issue 16: "the estimator replaced by a biased one"): the shipped walk with the
+// base's roll estimate biased by kRollBias. The first 8 s of it (3 m would only repeat them): it falls, or its CoP
+// loses the margin ThreeMetresForward asserts.
+TEST(WalkingSim, OnABiasedEstimateTheWalkLosesItsCopMargin) {
+  ASSERT_TRUE(config().settings.estimation.enabled && config().settings.estimation.feedback);
+  const Outcome r = simulate(gait::CommandSchedule({{0.0, 0.15, 0.0, 0.0}}), 8.0, Variant::kBiasedEstimate);
+  std::printf("[ biased estimate ] roll bias %.3f rad: fell %d (%.2f s, %s), CoP p05 margin %.4f m\n", kRollBias,
+              r.summary.fell, r.summary.fall_time, r.summary.fall_reason.c_str(), r.summary.cop_margin_p05);
+  EXPECT_TRUE(r.summary.fell || r.summary.cop_margin_p05 < 0.005);
 }
 
 // The control case: the same walk open loop (the controller on its integrated reference, no stabiliser) walks too,

@@ -7,8 +7,9 @@
 /// wrench on the foot in the sole frame, with white noise).
 ///
 /// Defaults are iCub's (docs/estimation.md gives the sources):
-/// - encoders: iCub v2.5's leg joints read 12-bit absolute magnetic encoders at the joint (AEA, 4096 counts per
-///   turn: 1.53 mrad), streamed by the control boards at 1 kHz;
+/// - encoders: iCub v2.5's leg joints have an incremental optical encoder on the motor (14400 counts per motor turn,
+///   through the 100:1 harmonic drive: 4.4 urad at the joint; the default) and a 12-bit absolute magnetic encoder at
+///   the joint (AEA, 4096 counts per turn: 1.53 mrad; an option), streamed by the control boards at 1 kHz;
 /// - IMU: an Xsens MTi-class MEMS unit (datasheet figures of the MTi-1: gyroscope noise density 0.007 deg/s/sqrt(Hz),
 ///   in-run bias stability 10 deg/h; accelerometer noise density 120 ug/sqrt(Hz), bias stability 0.03 mg), sampled
 ///   at 200 Hz (the MTi's output reaches 400 Hz; iCub's drivers stream at 100-200 Hz);
@@ -36,7 +37,12 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 struct EncoderSettings {
   double period = 0.001;                        ///< s
   double latency = 0.001;                       ///< s, a whole number of periods (0: none)
-  double resolution = 6.283185307179586 / 4096;  ///< rad per count (0: no quantisation)
+  /// rad per count (0: no quantisation). Default: iCub's motor-side incremental encoder through the harmonic drive,
+  /// 2 pi / (14400 x 100) (robotology/robots-configuration, iCubGenova04 left_leg-eb6-j0_3-mc_service.xml:
+  /// ENCODER2 `roie` at the motor, 14400 counts per turn; left_leg-eb6-j0_3-mec.xml: Gearbox_M2J 100, 150 at the
+  /// hip pitch); the joint-side absolute encoder (ENCODER1 `aea`, 4096 counts per turn) is 2 pi / 4096. See
+  /// docs/estimation.md for why the motor side is the default.
+  double resolution = 6.283185307179586 / (14400.0 * 100.0);
   /// s: the joint velocity is the difference of the quantised positions over this window (a whole number of
   /// periods, >= one period), as a motor board's windowed velocity estimate.
   double velocity_window = 0.01;

@@ -32,6 +32,14 @@ struct LoopEstimationSettings {
   double joint_filter = 0.2;
   /// With joint_filter: the joint velocities the controllers read are the observer's; false: the encoders'.
   bool observer_velocity = true;
+  /// With feedback: the servos close their position loop on the encoders' reading
+  /// (SimulatorSettings::servo_encoder_resolution set to the encoders' resolution), as iCub's boards do on its
+  /// joint encoders; false: on the exact joint position (the reference is then the quantised reading and the
+  /// stance legs fight over the half-count offsets).
+  bool servo_on_encoders = false;
+  /// rad: a biased estimator, for control cases: with feedback, the base orientation the controllers read is the
+  /// estimate tilted by this roll (about world x) and then pitch (about world y); zero: unbiased.
+  Eigen::Vector2d tilt_bias = Eigen::Vector2d::Zero();
   estimation::SensorSettings sensors;
   estimation::EstimatorSettings estimator;  ///< sole frames and gravity are taken from the robot and the simulator
 };

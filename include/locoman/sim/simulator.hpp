@@ -150,6 +150,14 @@ struct SimulatorSettings {
   /// step of the controller's velocity is an impulse, and the stance leg's servos hit their effort bound in 16 % of
   /// the walking ticks).
   double servo_velocity_lag = 0.005;
+  /// rad per count: the servos close their position loop on the joint encoder's reading, the position quantised to
+  /// this resolution (nearest count), as a robot's motor boards do (iCub's leg boards: the joint-side 12-bit AEA,
+  /// 2 pi / 4096; robotology/robots-configuration, iCubGenova04 left_leg-eb6-j0_3-mc_service.xml ENCODER1); 0: on
+  /// the exact position. ClosedLoop sets it to the encoders' resolution when the controllers read the estimate, so
+  /// that the reference they send (the measured joints) and the servos' feedback are the same reading: with
+  /// servos on the exact position, the encoders' half-count offsets of the two stance legs became internal force
+  /// in the closed double-support chain (docs/estimation.md).
+  double servo_encoder_resolution = 0.0;
   /// DART's constraint force mixing of joint constraints (servo and limit rows; relative to the row's diagonal):
   /// it makes the internal force of the closed chain that two servoed legs form in double support determinate
   /// (with DART's default 1e-9 the solver picked 80-105 N of opposite fore-aft forces on the feet). DART's setting

@@ -142,7 +142,7 @@ TEST(WalkConfig, UnknownKeyMissingKeyAndBadValues) {
               "simulation.servo_constraint_mixing", "must be in [1e-9, 1]");
   expectError(variant("gain", "    com: {type: com, gain: 10.0", "    com: {type: com, gain: 150.0"),
               "controller.tasks.com.gain", "gain * dt must be below 1");
-  expectError(variant("joint_filter", "  joint_filter: 0.2 ", "  joint_filter: -1.0 "), "estimation.joint_filter",
+  expectError(variant("joint_filter", "  joint_filter: 0.0 ", "  joint_filter: -1.0 "), "estimation.joint_filter",
               "must be in [0, 10] s");
 }
 

@@ -179,6 +179,10 @@ TEST(PlantConfig, MismatchAndJointFrictionAreReadFromTheSimulationMapping) {
   const std::string src = locoman::testing::sourcePath("problems/icub/walk.yaml");
   std::ifstream in(src);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // The shipped file's own mismatch line (+-10 % by default) is replaced by the test's.
+  const std::size_t own = text.find("\n  mismatch:");
+  ASSERT_NE(own, std::string::npos);
+  text.erase(own + 1, text.find('\n', own + 1) - own);
   const std::string anchor = "  joint_damping: 0.0";
   const std::size_t at = text.find(anchor);
   ASSERT_NE(at, std::string::npos);
