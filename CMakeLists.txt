@@ -62,7 +62,7 @@ set(LOCOMAN_SANITIZE_SUBSET
     core_test qp_ipm_test qp_builder_test qp_agreement_test qp_reference_test qp_qps_test qp_active_set_test
     qp_sparse_ldl_test qp_nlp_test gait_test stabilizer_test mocap_test trajectory_test trajectory_rt_test
     fuzz_replay_bvh fuzz_replay_mvnx fuzz_replay_yarp_log fuzz_replay_mxtp fuzz_replay_endpoint fuzz_replay_qps
-    fuzz_replay_timeline fuzz_replay_trajectory fuzz_replay_urdf)
+    fuzz_replay_timeline fuzz_replay_trajectory fuzz_replay_urdf fuzz_replay_gait_commands)
 
 if(LOCOMAN_BUILD_TESTS)
   enable_testing()

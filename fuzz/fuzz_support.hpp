@@ -1,18 +1,20 @@
 #pragma once
 /// \file
-/// \brief Shared by the fuzz targets: the parsers under test read files, so each input is written to a scratch file
-/// (one per process and target, under $TMPDIR) and the parser reads it back. The project's own errors
-/// (locoman::Error and its subclasses: the "clear error" of a malformed file) are expected and swallowed; any
-/// other exception escapes and is reported by libFuzzer (or the replay driver) as a finding.
-
-#include <unistd.h>
+/// \brief Shared by the fuzz targets. Each parser but the URDF's has an in-memory entry point (parseX from a string
+/// or a stream), which its file reader calls after the size check and the read: the fuzzed code is the shipped
+/// code, and an input costs no file system round trip. The URDF target writes a scratch file (DART's loader reads
+/// one; see urdf_fuzz.cpp). The project's own errors (locoman::Error and its subclasses: the "clear
+/// error" of a malformed file) are expected and swallowed; any other exception escapes and is reported by libFuzzer
+/// (or the replay driver) as a finding.
 
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <string_view>
 
@@ -20,8 +22,8 @@
 
 namespace locoman::fuzz {
 
-/// \brief A private scratch directory for this process: $TMPDIR/locoman_fuzz_<pid>.
-inline const std::filesystem::path& scratchDir() {
+/// \brief Writes the input to $TMPDIR/locoman_fuzz_<pid>/name (a private scratch file) and returns its path.
+inline std::filesystem::path inputFile(const char* name, const std::uint8_t* data, std::size_t size) {
   static const std::filesystem::path dir = [] {
     const char* tmp = std::getenv("TMPDIR");
     std::filesystem::path d = std::filesystem::path(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") /
@@ -29,24 +31,15 @@ inline const std::filesystem::path& scratchDir() {
     std::filesystem::create_directories(d);
     return d;
   }();
-  return dir;
-}
-
-/// \brief Writes `size` bytes to `path` (truncating it).
-inline void writeFile(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  const std::filesystem::path p = dir / name;
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-}
-
-inline void writeFile(const std::filesystem::path& path, std::string_view text) {
-  writeFile(path, reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
-}
-
-/// \brief Writes the input to scratchDir()/name and returns the path.
-inline std::filesystem::path inputFile(const char* name, const std::uint8_t* data, std::size_t size) {
-  std::filesystem::path p = scratchDir() / name;
-  writeFile(p, data, size);
   return p;
+}
+
+/// \brief The input as text.
+inline std::string_view text(const std::uint8_t* data, std::size_t size) {
+  return {reinterpret_cast<const char*>(data), size};
 }
 
 /// \brief Runs f; a locoman::Error is the expected outcome for a malformed input.

@@ -104,6 +104,7 @@ target_include_directories(locoman_calibration PRIVATE ${PROJECT_BINARY_DIR}/gen
 locoman_add_module(io
   SOURCES io/yaml_reader.cpp io/robot_config.cpp io/gait_config.cpp io/retarget_config.cpp io/controller_config.cpp
           io/gamepad_config.cpp io/motion_config.cpp io/operator_file.cpp io/calibration_config.cpp
+          io/commands.cpp
   PUBLIC_DEPS locoman::model locoman::gait locoman::retarget locoman::wbc locoman::input locoman::offline
               locoman::calibration
   PRIVATE_DEPS yaml-cpp)

@@ -47,8 +47,12 @@ std::string joinedHeader(const std::vector<std::string_view>& fields) {
 
 TimelineScript readTimeline(const std::string& path) {
   checkFileSize(path, kMaxTableBytes, "the timeline file");
-  std::ifstream f(path);
-  if (!f) throw ParseError(path, 0, "cannot open the timeline file");
+  std::ifstream file(path);
+  if (!file) throw ParseError(path, 0, "cannot open the timeline file");
+  return parseTimeline(file, path);
+}
+
+TimelineScript parseTimeline(std::istream& f, const std::string& path) {
   TimelineScript script;
   script.source_file = path;
   std::string line;

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "io/yaml_reader.hpp"
+#include "io/text_readers.hpp"
 
 namespace locoman::io {
 namespace {
@@ -16,8 +17,21 @@ std::string relativeTo(const std::string& file, const std::string& target) {
 
 }  // namespace
 
+namespace {
+CalibrationConfig fromYaml(const YAML::Node& node, const std::string& path);
+}  // namespace
+
 CalibrationConfig loadCalibrationConfig(const std::string& path) {
-  const YAML::Node node = loadYamlFile(path);
+  return fromYaml(loadYamlFile(path), path);
+}
+
+CalibrationConfig parseCalibrationConfig(std::string_view yaml, const std::string& path) {
+  return fromYaml(loadYamlText(yaml, path), path);
+}
+
+namespace {
+
+CalibrationConfig fromYaml(const YAML::Node& node, const std::string& path) {
   MapReader root(node, path, "");
   requireSchemaVersion(root, kCalibrationSchemaVersion);
   CalibrationConfig c;
@@ -113,5 +127,7 @@ CalibrationConfig loadCalibrationConfig(const std::string& path) {
   }
   return c;
 }
+
+}  // namespace
 
 }  // namespace locoman::io

@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "io/yaml_reader.hpp"
+#include "io/text_readers.hpp"
 #include "locoman/core/strings.hpp"
 
 namespace locoman::io {
@@ -65,8 +66,21 @@ bool isHexGuid(const std::string& s) {
 
 }  // namespace
 
+namespace {
+input::GamepadConfig fromYaml(const YAML::Node& node, const std::string& path);
+}  // namespace
+
 input::GamepadConfig loadGamepadConfig(const std::string& path) {
-  const YAML::Node node = loadYamlFile(path);
+  return fromYaml(loadYamlFile(path), path);
+}
+
+input::GamepadConfig parseGamepadConfig(std::string_view yaml, const std::string& path) {
+  return fromYaml(loadYamlText(yaml, path), path);
+}
+
+namespace {
+
+input::GamepadConfig fromYaml(const YAML::Node& node, const std::string& path) {
   MapReader root(node, path, "");
   requireSchemaVersion(root, kGamepadSchemaVersion);
   input::GamepadConfig c;
@@ -146,5 +160,7 @@ input::GamepadConfig loadGamepadConfig(const std::string& path) {
   }
   return c;
 }
+
+}  // namespace
 
 }  // namespace locoman::io

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "io/yaml_reader.hpp"
+#include "io/text_readers.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/core/strings.hpp"
 
@@ -41,8 +42,21 @@ double nonNegative(MapReader& m, const std::string& key) {
 
 }  // namespace
 
+namespace {
+MotionConfig fromYaml(const YAML::Node& node, const std::string& path);
+}  // namespace
+
 MotionConfig loadMotionConfig(const std::string& path) {
-  const YAML::Node node = loadYamlFile(path);
+  return fromYaml(loadYamlFile(path), path);
+}
+
+MotionConfig parseMotionConfig(std::string_view yaml, const std::string& path) {
+  return fromYaml(loadYamlText(yaml, path), path);
+}
+
+namespace {
+
+MotionConfig fromYaml(const YAML::Node& node, const std::string& path) {
   MapReader root(node, path, "");
   requireSchemaVersion(root, kMotionSchemaVersion);
   MotionConfig c;
@@ -247,9 +261,25 @@ MotionConfig loadMotionConfig(const std::string& path) {
   return c;
 }
 
+}  // namespace
+
+namespace {
+TrajectoryMeta metaFromYaml(const YAML::Node& node, const std::string& path);
+}  // namespace
+
 TrajectoryMeta readTrajectoryMeta(const std::string& folder) {
   const std::string path = (fs::path(folder) / "meta.yaml").string();
-  const YAML::Node node = loadYamlFile(path);
+  return metaFromYaml(loadYamlFile(path), path);
+}
+
+TrajectoryMeta parseTrajectoryMeta(std::string_view yaml, const std::string& folder) {
+  const std::string path = (fs::path(folder) / "meta.yaml").string();
+  return metaFromYaml(loadYamlText(yaml, path), path);
+}
+
+namespace {
+
+TrajectoryMeta metaFromYaml(const YAML::Node& node, const std::string& path) {
   MapReader root(node, path, "");
   requireSchemaVersion(root, 1);
   TrajectoryMeta m;
@@ -277,5 +307,7 @@ TrajectoryMeta readTrajectoryMeta(const std::string& folder) {
                "initial_guess_max_violation", "problem", "cost_terms", "libraries", "seat_box"});
   return m;
 }
+
+}  // namespace
 
 }  // namespace locoman::io

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "io/yaml_reader.hpp"
+#include "io/text_readers.hpp"
 #include "locoman/core/error.hpp"
 
 namespace locoman::io {
@@ -141,8 +142,21 @@ void writeOperatorFile(const std::string& path, const calibration::OperatorFile&
   if (!file) throw Error("cannot write operator file '" + path + "'");
 }
 
+namespace {
+calibration::OperatorFile fromYaml(const YAML::Node& node, const std::string& path);
+}  // namespace
+
 calibration::OperatorFile readOperatorFile(const std::string& path) {
-  const YAML::Node node = loadYamlFile(path);
+  return fromYaml(loadYamlFile(path), path);
+}
+
+calibration::OperatorFile parseOperatorFile(std::string_view yaml, const std::string& path) {
+  return fromYaml(loadYamlText(yaml, path), path);
+}
+
+namespace {
+
+calibration::OperatorFile fromYaml(const YAML::Node& node, const std::string& path) {
   MapReader root(node, path, "");
   requireSchemaVersion(root, kOperatorSchemaVersion);
   calibration::OperatorFile f;
@@ -223,5 +237,7 @@ calibration::OperatorFile readOperatorFile(const std::string& path) {
   root.finish();
   return f;
 }
+
+}  // namespace
 
 }  // namespace locoman::io

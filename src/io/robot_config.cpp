@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "io/yaml_reader.hpp"
+#include "io/text_readers.hpp"
 #include "locoman/core/error.hpp"
 
 namespace locoman::io {
@@ -38,8 +39,7 @@ struct ParsedRobot {
   int joints_line = 0;
 };
 
-ParsedRobot parse(const std::string& yaml_path) {
-  const YAML::Node node = loadYamlFile(yaml_path);
+ParsedRobot parse(const YAML::Node& node, const std::string& yaml_path) {
   MapReader root(node, yaml_path, "");
   requireSchemaVersion(root, kRobotSchemaVersion);
   ParsedRobot out;
@@ -143,10 +143,16 @@ ParsedRobot parse(const std::string& yaml_path) {
 
 }  // namespace
 
-model::RobotDescription parseRobotDescription(const std::string& yaml_path) { return parse(yaml_path).description; }
+model::RobotDescription parseRobotDescription(const std::string& yaml_path) {
+  return parse(loadYamlFile(yaml_path), yaml_path).description;
+}
+
+model::RobotDescription parseRobotDescriptionYaml(std::string_view yaml, const std::string& yaml_path) {
+  return parse(loadYamlText(yaml, yaml_path), yaml_path).description;
+}
 
 Robot loadRobot(const std::string& yaml_path) {
-  ParsedRobot parsed = parse(yaml_path);
+  ParsedRobot parsed = parse(loadYamlFile(yaml_path), yaml_path);
   auto& d = parsed.description;
   std::shared_ptr<model::RobotModel> m;
   try {

@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 namespace locoman::io {
 
@@ -32,14 +34,20 @@ YAML::Node loadYamlFile(const std::string& path) {
   } catch (const ParseError& e) {
     throw ConfigError(path, 0, "", e.what());
   }
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  if (in) text << in.rdbuf();
+  if (!in || in.bad()) throw ConfigError(path, 0, "", "file cannot be read");
+  return loadYamlText(text.str(), path);
+}
+
+YAML::Node loadYamlText(std::string_view text, const std::string& path) {
   try {
-    YAML::Node root = YAML::LoadFile(path);
+    YAML::Node root = YAML::Load(std::string(text));
     if (!root.IsMap()) throw ConfigError(path, 1, "", "expected a mapping at the top level, got " + describe(root));
     return root;
   } catch (const YAML::ParserException& e) {
     throw ConfigError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path, 0, "", "file cannot be read");
   }
 }
 

@@ -8,6 +8,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "locoman/core/error.hpp"
@@ -16,6 +17,9 @@ namespace locoman::io {
 
 /// \brief Loads a YAML file; malformed YAML or a missing file is a ConfigError with the line.
 YAML::Node loadYamlFile(const std::string& path);
+/// What loadYamlFile does with the file's text once read (size-checked): the YAML parse and the top-level check,
+/// the errors naming `path` (the in-memory entry point of the readers, and of their fuzz target).
+YAML::Node loadYamlText(std::string_view text, const std::string& path);
 
 /// \brief A mapping being read. Every key must be consumed before finish(): unknown keys are errors.
 class MapReader {

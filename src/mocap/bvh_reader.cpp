@@ -28,7 +28,7 @@ constexpr std::size_t kMaxHierarchyTokens = 20 * kMaxBvhJoints;
 /// Tokens of the hierarchy section with their line numbers.
 class Tokens {
  public:
-  Tokens(std::string file, const std::string& text) : file_(std::move(file)) {
+  Tokens(std::string file, std::string_view text) : file_(std::move(file)) {
     int line = 1;
     std::size_t i = 0;
     while (i < text.size()) {
@@ -277,7 +277,10 @@ BvhMotion readBvh(const std::filesystem::path& path) {
   if (!in) throw ParseError(file, 0, "cannot open the BVH file");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  return parseBvh(buffer.str(), file);
+}
+
+BvhMotion parseBvh(std::string_view text, const std::string& file) {
   Tokens tk(file, text);
   BvhMotion m;
   tk.expect("HIERARCHY");

@@ -65,7 +65,7 @@ class MvnxParser {
     }
   }
 
-  MvnxFile parse() {
+  MvnxFile parseFile() {
     checkFileSize(file_, kMaxMvnxBytes, "the MVNX file");
     tinyxml2::XMLDocument doc;
     const tinyxml2::XMLError rc = doc.LoadFile(file_.c_str());
@@ -73,6 +73,18 @@ class MvnxParser {
         rc == tinyxml2::XML_ERROR_FILE_COULD_NOT_BE_OPENED) {
       throw ParseError(file_, 0, "cannot open the MVNX file");
     }
+    return parse(doc, rc);
+  }
+
+  MvnxFile parseText(std::string_view text) {
+    tinyxml2::XMLDocument doc;
+    const tinyxml2::XMLError rc = doc.Parse(text.data(), text.size());
+    return parse(doc, rc);
+  }
+
+ private:
+  /// The document as tinyxml2 parsed it (from the file, or from memory: the same parser).
+  MvnxFile parse(const tinyxml2::XMLDocument& doc, tinyxml2::XMLError rc) {
     if (rc != tinyxml2::XML_SUCCESS) {
       throw ParseError(file_, doc.ErrorLineNum(), std::string("XML error: ") + doc.ErrorStr());
     }
@@ -242,6 +254,8 @@ class MvnxParser {
 
 }  // namespace
 
-MvnxFile readMvnx(const std::filesystem::path& file) { return MvnxParser(file.string()).parse(); }
+MvnxFile readMvnx(const std::filesystem::path& file) { return MvnxParser(file.string()).parseFile(); }
+
+MvnxFile parseMvnx(std::string_view text, const std::string& file) { return MvnxParser(file).parseText(text); }
 
 }  // namespace locoman::mocap

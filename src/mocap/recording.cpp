@@ -82,7 +82,9 @@ class Cursor {
 
 }  // namespace
 
-RawStream readStreamLog(const fs::path& file, int values_per_line) {
+namespace {
+
+std::string readStreamText(const fs::path& file) {
   checkFileSize(file, kMaxRecordingStreamBytes, "the stream log");
   std::ifstream in(file, std::ios::binary);
   if (!in)
@@ -90,10 +92,24 @@ RawStream readStreamLog(const fs::path& file, int values_per_line) {
                      "cannot open the stream log (expected a YARP data-dumper data.log)");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  return buffer.str();
+}
+
+void checkTake(const fs::path& folder, int take) {
+  if (take < 0 || take > 99999) {
+    throw ParseError(folder.string(), 0, "take must be in [0, 99999], got " + std::to_string(take));
+  }
+}
+
+}  // namespace
+
+RawStream readStreamLog(const fs::path& file, int values_per_line) {
+  return parseStreamLog(readStreamText(file), file.string(), values_per_line);
+}
+
+RawStream parseStreamLog(std::string_view text, const std::string& fname, int values_per_line) {
   RawStream s;
   s.values_per_line = values_per_line;
-  const std::string fname = file.string();
   int line_no = 0;
   std::size_t pos = 0;
   while (pos < text.size()) {
@@ -158,9 +174,7 @@ int countTakes(const fs::path& folder) {
 }
 
 Recording readRecording(const fs::path& folder, int take) {
-  if (take < 0 || take > 99999) {
-    throw ParseError(folder.string(), 0, "take must be in [0, 99999], got " + std::to_string(take));
-  }
+  checkTake(folder, take);
   if (!fs::is_directory(folder)) {
     throw ParseError(folder.string(), 0,
                      "not a recording folder (expected a directory with jointAngles/, pos/, COM/)");
@@ -172,17 +186,36 @@ Recording readRecording(const fs::path& folder, int take) {
                      "missing joint-angle stream of take " + std::to_string(take) +
                          " (the folder has " + std::to_string(countTakes(folder)) + " take(s))");
   }
+  const std::string joints_text = readStreamText(joints_file);
+  RecordingTexts texts;
+  texts.joint_angles = joints_text;
+  std::string pose_text, com_text;
+  if (const fs::path f = folder / ("pos" + sfx) / "data.log"; fs::is_regular_file(f)) {
+    pose_text = readStreamText(f);
+    texts.pose = pose_text;
+  }
+  if (const fs::path f = folder / ("COM" + sfx) / "data.log"; fs::is_regular_file(f)) {
+    com_text = readStreamText(f);
+    texts.com = com_text;
+  }
+  return parseRecording(texts, folder, take);
+}
+
+Recording parseRecording(const RecordingTexts& texts, const fs::path& folder, int take) {
+  checkTake(folder, take);
+  const std::string sfx = suffix(take);
+  const fs::path joints_file = folder / ("jointAngles" + sfx) / "data.log";
   Recording rec;
   rec.folder = folder;
   rec.take = take;
-  const RawStream joints = readStreamLog(joints_file, kJointAnglesValues);
+  const RawStream joints = parseStreamLog(texts.joint_angles, joints_file.string(), kJointAnglesValues);
   rec.joint_angles = infoOf("jointAngles" + sfx, joints_file, joints);
   rec.joint_angles.alignment = StreamAlignment::kTimestamp;
 
   RawStream pose;
   const fs::path pose_file = folder / ("pos" + sfx) / "data.log";
-  if (fs::is_regular_file(pose_file)) {
-    pose = readStreamLog(pose_file, kPoseValues);
+  if (texts.pose) {
+    pose = parseStreamLog(*texts.pose, pose_file.string(), kPoseValues);
     rec.pose = infoOf("pos" + sfx, pose_file, pose);
     rec.pose.alignment = chooseAlignment(rec.joint_angles, rec.pose);
     // The quaternions are stored multiplied by 180/pi: check the scale, then divide and normalise.
@@ -206,8 +239,8 @@ Recording readRecording(const fs::path& folder, int take) {
   }
   RawStream com;
   const fs::path com_file = folder / ("COM" + sfx) / "data.log";
-  if (fs::is_regular_file(com_file)) {
-    com = readStreamLog(com_file, kComValues);
+  if (texts.com) {
+    com = parseStreamLog(*texts.com, com_file.string(), kComValues);
     rec.com = infoOf("COM" + sfx, com_file, com);
     rec.com.alignment = chooseAlignment(rec.joint_angles, rec.com);
   }

@@ -811,6 +811,10 @@ Problem readQps(const std::string& path) {
   if (in.bad() || in.gcount() != static_cast<std::streamsize>(size)) {
     throw ParseError(path, 0, "error while reading the QPS file");
   }
+  return parseQps(std::move(text), path);
+}
+
+Problem parseQps(std::string text, const std::string& path) {
   QpsParser parser(path, std::move(text));
   return parser.parse();
 }

@@ -204,8 +204,12 @@ void writeTrajectoryCsv(const std::string& path, const Trajectory& tr) {
 
 Trajectory readTrajectoryCsv(const std::string& path) {
   checkFileSize(path, kMaxTableBytes, "the trajectory file");
-  std::ifstream in(path);
-  if (!in) throw ParseError(path, 0, "cannot open the trajectory file");
+  std::ifstream file(path);
+  if (!file) throw ParseError(path, 0, "cannot open the trajectory file");
+  return parseTrajectoryCsv(file, path);
+}
+
+Trajectory parseTrajectoryCsv(std::istream& in, const std::string& path) {
   Trajectory tr;
   TrajectoryHeader& h = tr.header;
   int line_no = 0;

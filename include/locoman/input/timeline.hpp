@@ -8,6 +8,7 @@
 /// velocity files of `locoman gait` and `locoman sim walk` (`t,vx,vy,omega`) are timelines without events.
 
 #include <Eigen/Core>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,10 @@ struct TimelineScript {
 /// primitive names are checked by ScriptedTimeline::configure). Blank lines and lines starting with `#` are
 /// skipped. Throws ParseError (file, line, what was expected and found).
 [[nodiscard]] TimelineScript readTimeline(const std::string& path);
+
+/// \brief Parses a timeline's text from a stream (readTimeline after its size check; the fuzz target's entry
+/// point). `path` names the source in the errors and is the script's source_file.
+[[nodiscard]] TimelineScript parseTimeline(std::istream& in, const std::string& path);
 
 /// \brief The online replay of a timeline.
 class ScriptedTimeline final : public OperatorInputSource {

@@ -14,6 +14,7 @@
 #include <array>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "locoman/mocap/human_motion.hpp"
@@ -51,6 +52,10 @@ struct BvhMotion {
 /// wrong channel counts, a frame line with the wrong number of values, non-numeric or non-finite
 /// values, or a frame count different from the "Frames:" line.
 [[nodiscard]] BvhMotion readBvh(const std::filesystem::path& file);
+
+/// \brief Parses a BVH text held in memory (what readBvh does after its size check and read; the fuzz target's
+/// entry point). `file` names the source in the errors.
+[[nodiscard]] BvhMotion parseBvh(std::string_view text, const std::string& file);
 
 /// \brief Forward kinematics of one frame, in the file's world frame and units.
 struct BvhPose {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "locoman/mocap/human_motion.hpp"
@@ -43,5 +44,9 @@ struct MvnxFile {
 /// missing element or attribute, a value list of the wrong length, a non-numeric or non-finite
 /// value, or a zero quaternion.
 [[nodiscard]] MvnxFile readMvnx(const std::filesystem::path& file);
+
+/// \brief Parses an MVNX document held in memory (readMvnx after its size check; the fuzz target's entry point).
+/// `file` names the source in the errors.
+[[nodiscard]] MvnxFile parseMvnx(std::string_view text, const std::string& file);
 
 }  // namespace locoman::mocap

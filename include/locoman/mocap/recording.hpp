@@ -9,7 +9,9 @@
 /// linearly for positions and the centre of mass, by slerp for orientations. Units out: s, m, rad.
 
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "locoman/mocap/human_motion.hpp"
@@ -97,6 +99,21 @@ struct RawStream {
 
 /// \brief Reads one data.log, checking every line (see readRecording for the errors).
 [[nodiscard]] RawStream readStreamLog(const std::filesystem::path& file, int values_per_line);
+
+/// \brief Parses one data.log held in memory (readStreamLog after its size check; `file` names it in the errors).
+[[nodiscard]] RawStream parseStreamLog(std::string_view text, const std::string& file, int values_per_line);
+
+/// \brief The texts of one take's streams, held in memory: the joint angles, and the poses and the CoM if present.
+struct RecordingTexts {
+  std::string_view joint_angles;
+  std::optional<std::string_view> pose;
+  std::optional<std::string_view> com;
+};
+
+/// \brief What readRecording does once it has read the take's files (the fuzz target's entry point): the same
+/// checks and errors, the files named as they would be in `folder`.
+[[nodiscard]] Recording parseRecording(const RecordingTexts& texts, const std::filesystem::path& folder,
+                                       int take = 0);
 
 }  // namespace locoman::mocap
 

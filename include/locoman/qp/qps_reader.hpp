@@ -60,4 +60,8 @@ namespace locoman::qp {
 /// about 15 ms (Release build).
 [[nodiscard]] Problem readQps(const std::string& path);
 
+/// \brief Parses a QPS/SIF text held in memory (readQps after its size check and read; the fuzz target's entry
+/// point). `path` names the source in the errors.
+[[nodiscard]] Problem parseQps(std::string text, const std::string& path);
+
 }  // namespace locoman::qp

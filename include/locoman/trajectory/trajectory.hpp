@@ -32,6 +32,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <istream>
 #include <optional>
 #include <string>
 #include <vector>
@@ -107,5 +108,9 @@ void writeTrajectoryCsv(const std::string& path, const Trajectory& trajectory);
 /// \brief Reads a file strictly: every header key, every column in its place, finite numbers, a known phase
 /// index. Throws locoman::ParseError with the line.
 [[nodiscard]] Trajectory readTrajectoryCsv(const std::string& path);
+
+/// \brief Parses a trajectory file's text from a stream (readTrajectoryCsv after its size check; the fuzz target's
+/// entry point). `path` names the source in the errors.
+[[nodiscard]] Trajectory parseTrajectoryCsv(std::istream& in, const std::string& path);
 
 }  // namespace locoman::trajectory
