@@ -13,7 +13,8 @@ cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(bvh mvnx yarp_log mxtp endpoint qps timeline gait_commands trajectory urdf yaml)
+  # Fastest first (docs/fuzzing.md gives the rates measured).
+  targets=(endpoint gait_commands timeline yarp_log mxtp trajectory mvnx qps bvh yaml urdf)
 fi
 out=build/fuzz/fuzz
 for t in "${targets[@]}"; do
@@ -25,7 +26,7 @@ for t in "${targets[@]}"; do
   inputs=("fuzz/corpus/$t")
   [ -d "fuzz/regressions/$t" ] && inputs+=("fuzz/regressions/$t")
   echo "run_fuzzers: $t"
-  TMPDIR="$out" nice -n 5 "$out/fuzz_$t" "${args[@]}" "$out/corpus/$t" "${inputs[@]}" >"$out/long_$t.log" 2>&1 || {
+  TMPDIR="$out" nice -n 15 "$out/fuzz_$t" "${args[@]}" "$out/corpus/$t" "${inputs[@]}" >"$out/long_$t.log" 2>&1 || {
     echo "run_fuzzers: $t found something: see $out/long_$t.log and $out/artifacts/"; exit 1; }
   grep -E "^stat::number_of_executed_units|^Done" "$out/long_$t.log"
 done
