@@ -77,6 +77,14 @@ MapReader::MapReader(YAML::Node node, std::string file, std::string path, int ke
   if (!node_.IsMap()) {
     throw ConfigError(file_, node_.Mark().line + 1, path_, "expected a mapping, got " + describe(node_));
   }
+  // Every key must be a name: YAML allows a mapping or a list as a key (`? [a, b]: 1`), which yaml-cpp cannot
+  // convert to a string (a YAML::TypedBadConversion escaped here; found by fuzz_yaml, fuzz/regressions/yaml/).
+  for (const auto& kv : node_) {
+    if (kv.first.IsMap() || kv.first.IsSequence()) {
+      throw ConfigError(file_, kv.first.Mark().line + 1, path_,
+                        "expected a key (a name), got " + describe(kv.first) + " as a key");
+    }
+  }
 }
 
 bool MapReader::has(const std::string& key) const {

@@ -107,6 +107,14 @@ TEST(RobotConfig, MalformedYaml) {
   expectConfigError(variant("malformed", "  width: 0.095", "  width: [0.095"), {line + 1, "", "malformed YAML"}, false);
 }
 
+// Found by fuzz_yaml (fuzz/regressions/yaml/map-as-key-robot-description): a list as a key escaped as a
+// YAML::TypedBadConversion instead of a ConfigError.
+TEST(RobotConfig, AListAsAKeyIsAClearError) {
+  const int line = lineOf("  width: 0.095");
+  expectConfigError(variant("list_key", "  width: 0.095", "  ? [width, w]\n  : 0.095"),
+                    {line, "sole", "expected a key (a name), got a list of 2 as a key"}, false);
+}
+
 TEST(RobotConfig, UnknownJointPointsAtItsLine) {
   const int line = lineOf("         l_hip_pitch, l_hip_roll");
   expectConfigError(variant("joint", "         l_hip_pitch, l_hip_roll", "         l_hip_pich, l_hip_roll"),
