@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 namespace locoman::io {
 
@@ -32,14 +34,20 @@ YAML::Node loadYamlFile(const std::string& path) {
   } catch (const ParseError& e) {
     throw ConfigError(path, 0, "", e.what());
   }
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  if (in) text << in.rdbuf();
+  if (!in || in.bad()) throw ConfigError(path, 0, "", "file cannot be read");
+  return loadYamlText(text.str(), path);
+}
+
+YAML::Node loadYamlText(std::string_view text, const std::string& path) {
   try {
-    YAML::Node root = YAML::LoadFile(path);
+    YAML::Node root = YAML::Load(std::string(text));
     if (!root.IsMap()) throw ConfigError(path, 1, "", "expected a mapping at the top level, got " + describe(root));
     return root;
   } catch (const YAML::ParserException& e) {
     throw ConfigError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path, 0, "", "file cannot be read");
   }
 }
 
@@ -68,6 +76,14 @@ MapReader::MapReader(YAML::Node node, std::string file, std::string path, int ke
     : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)), key_line_(key_line) {
   if (!node_.IsMap()) {
     throw ConfigError(file_, node_.Mark().line + 1, path_, "expected a mapping, got " + describe(node_));
+  }
+  // Every key must be a name: YAML allows a mapping or a list as a key (`? [a, b]: 1`), which yaml-cpp cannot
+  // convert to a string (a YAML::TypedBadConversion escaped here; found by fuzz_yaml, fuzz/regressions/yaml/).
+  for (const auto& kv : node_) {
+    if (kv.first.IsMap() || kv.first.IsSequence()) {
+      throw ConfigError(file_, kv.first.Mark().line + 1, path_,
+                        "expected a key (a name), got " + describe(kv.first) + " as a key");
+    }
   }
 }
 
