@@ -130,22 +130,26 @@ void encodeSnapshot(const Snapshot& s, std::uint64_t seq, bool repeat, std::stri
     w.array(s.polygon[i], 2);
   }
   w.raw("]");
-  w.key("footsteps");
-  w.raw("[");
-  for (int i = 0; i < s.steps_n; ++i) {
-    const Footstep& f = s.steps[static_cast<std::size_t>(i)];
-    if (i > 0) w.raw(",");
+  // [index, side, x, y, theta, t_start, t_end] per footstep, placed then planned.
+  const auto steps = [&w](const char* key, const Footstep* f, int n) {
+    w.key(key);
     w.raw("[");
-    w.integer(f.index);
-    w.raw(f.left ? ",\"left\"," : ",\"right\",");
-    const double v[5] = {f.x, f.y, f.theta, f.t_start, f.t_end};
-    for (int k = 0; k < 5; ++k) {
-      if (k > 0) w.raw(",");
-      w.num(v[k]);
+    for (int i = 0; i < n; ++i) {
+      if (i > 0) w.raw(",");
+      w.raw("[");
+      w.integer(f[i].index);
+      w.raw(f[i].left ? ",\"left\"," : ",\"right\",");
+      const double v[5] = {f[i].x, f[i].y, f[i].theta, f[i].t_start, f[i].t_end};
+      for (int k = 0; k < 5; ++k) {
+        if (k > 0) w.raw(",");
+        w.num(v[k]);
+      }
+      w.raw("]");
     }
     w.raw("]");
-  }
-  w.raw("]");
+  };
+  steps("footsteps", s.steps.data(), s.steps_n);
+  steps("planned_footsteps", s.planned.data(), s.planned_n);
   w.key("command");
   w.array(s.command, 3);
   w.key("device_ok");
@@ -185,20 +189,18 @@ void encodeSnapshot(const Snapshot& s, std::uint64_t seq, bool repeat, std::stri
   w.raw(",\"real_time_factor\":");
   w.num(s.real_time_factor);
   w.raw("}");
-  w.key("links");
-  w.raw("[");
-  for (int i = 0; i < s.links_n; ++i) {
-    if (i > 0) w.raw(",");
-    w.pose(s.links[static_cast<std::size_t>(i)]);
-  }
-  w.raw("]");
-  w.key("objects");
-  w.raw("[");
-  for (int i = 0; i < s.objects_n; ++i) {
-    if (i > 0) w.raw(",");
-    w.pose(s.objects[static_cast<std::size_t>(i)]);
-  }
-  w.raw("]}");
+  const auto poses = [&w](const char* key, const Pose* p, int n) {
+    w.key(key);
+    w.raw("[");
+    for (int i = 0; i < n; ++i) {
+      if (i > 0) w.raw(",");
+      w.pose(p[i]);
+    }
+    w.raw("]");
+  };
+  poses("links", s.links.data(), s.links_n);
+  poses("objects", s.objects.data(), s.objects_n);
+  w.raw("}");
 }
 
 MessageKind parseClientMessage(std::string_view text, const SceneInfo& scene, control::Event& out,

@@ -130,7 +130,22 @@ void Publisher::setSample(const sim::WalkSample& w) noexcept {
 void Publisher::setFootsteps(const gait::GaitGenerator* gait) noexcept {
   Snapshot& s = slot_.back();
   s.steps_n = 0;
+  s.planned_n = 0;
   if (gait == nullptr) return;
+  gait::PlannedFootstep plan[kMaxPlanned];
+  const int n = gait->plannedFootsteps(plan, kMaxPlanned);
+  const int next_index = static_cast<int>(gait->footsteps().size());
+  const double dsf = gait->settings().double_support_fraction;
+  for (int j = 0; j < n; ++j) {
+    Footstep& o = s.planned[static_cast<std::size_t>(s.planned_n++)];
+    o.index = next_index + j;
+    o.left = plan[j].side == gait::Side::kLeft;
+    o.x = plan[j].position.x();
+    o.y = plan[j].position.y();
+    o.theta = plan[j].theta;
+    o.t_start = plan[j].t_step - dsf * plan[j].duration;  // s: its landing (the double support follows)
+    o.t_end = -1.0;
+  }
   const auto& f = gait->footsteps();
   const std::size_t first = f.size() > static_cast<std::size_t>(kMaxFootsteps) ? f.size() - kMaxFootsteps : 0;
   for (std::size_t i = first; i < f.size(); ++i) {

@@ -453,6 +453,12 @@ bool GaitGenerator::reinitialise(const Eigen::Vector2d& com, const Eigen::Vector
 
 bool GaitGenerator::standing() const noexcept { return impl_->mode == Impl::Mode::kStanding; }
 
+int GaitGenerator::plannedFootsteps(PlannedFootstep* out, int max) const noexcept {
+  const int n = std::min(max, impl_->plan_count);
+  for (int j = 0; j < n; ++j) out[j] = impl_->plan[static_cast<std::size_t>(j)];
+  return std::max(n, 0);
+}
+
 void GaitGenerator::Impl::buildTimeline(double t, const std::vector<Footstep>& feet, const GaitSettings& s) noexcept {
   num_segments = 0;
   auto fixed = [&](int idx) {

@@ -18,6 +18,7 @@
 #include "locoman/console/console.hpp"
 #include "locoman/core/error.hpp"
 #include "locoman/experiment/run_config.hpp"
+#include "locoman/gait/gait_generator.hpp"
 #include "locoman/sim/loop.hpp"
 #include "test_paths.hpp"
 #include "ws_client.hpp"
@@ -357,6 +358,34 @@ TEST(Console, PageEventsReachTheRuntimeThroughOperatorInput) {
   }
   EXPECT_EQ(loop.runtime().mode(), control::Mode::kWalking);
   EXPECT_TRUE(loop.runtime().lastSwitch().accepted);
+  // Walking forward, the snapshot carries the gait's planned footsteps, numbered after the placed ones (the page
+  // draws them dashed), and the state message lists them.
+  in.clearEvents();
+  in.velocity = Eigen::Vector3d(0.1, 0.0, 0.0);
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE(loop.tick(in, nullptr));
+  const gait::GaitGenerator* gait = loop.runtime().gait();
+  ASSERT_NE(gait, nullptr);
+  gait::PlannedFootstep plan[kMaxPlanned];
+  const int n = gait->plannedFootsteps(plan, kMaxPlanned);
+  ASSERT_GT(n, 0);
+  {
+    auto slot = std::make_unique<SnapshotSlot>();
+    Publisher pub(model, console.scene(), *slot);
+    pub.setFootsteps(gait);
+    const Snapshot& s = pub.snapshot();
+    ASSERT_EQ(s.planned_n, n);
+    for (int j = 0; j < n; ++j) {
+      const Footstep& f = s.planned[static_cast<std::size_t>(j)];
+      EXPECT_EQ(f.index, static_cast<int>(gait->footsteps().size()) + j);
+      EXPECT_EQ(f.left, plan[j].side == gait::Side::kLeft);
+      EXPECT_EQ(f.x, plan[j].position.x());
+      EXPECT_EQ(f.y, plan[j].position.y());
+      EXPECT_EQ(f.theta, plan[j].theta);
+    }
+    std::string json;
+    encodeSnapshot(s, 1, false, json);
+    EXPECT_EQ(nlohmann::json::parse(json)["planned_footsteps"].size(), static_cast<std::size_t>(n));
+  }
   // Control case: an event that is not drained does not switch.
   client.send(R"({"type":"event","event":"mode:standing"})");
   for (int k = 0; k < 20; ++k) ASSERT_TRUE(loop.tick(control::OperatorInput{}, nullptr));

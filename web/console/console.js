@@ -137,20 +137,34 @@ const footsteps = new THREE.Group();
 scene.add(footsteps);
 let footstepKey = '';
 
-function drawFootsteps(steps) {
-  const key = steps.map((f) => f[0] + ':' + f[6]).join(',');
+// Placed footsteps: solid outlines (faded once lifted); planned ones (the IS-MPC's footstep variables and QP2's
+// candidates beyond its horizon, re-solved every tick): dashed.
+function drawFootsteps(steps, planned) {
+  const key = steps.map((f) => f[0] + ':' + f[6]).join(',') + '|' +
+              planned.map((f) => f[0] + ':' + f[2].toFixed(3) + ':' + f[3].toFixed(3)).join(',');
   if (key === footstepKey) return;
   footstepKey = key;
+  for (const c of footsteps.children) {  // the planned ones move every tick: free their GPU buffers
+    c.geometry.dispose();
+    c.material.dispose();
+  }
   footsteps.clear();
-  for (const [, side, x, y, theta, , tEnd] of steps) {
-    const geom = new THREE.EdgesGeometry(new THREE.PlaneGeometry(sole.length, sole.width));
-    const mat = new THREE.LineBasicMaterial({ color: side === 'left' ? 0x66b3ff : 0xff8c66,
-                                              transparent: true, opacity: tEnd < 0 ? 1.0 : 0.5 });
-    const r = new THREE.LineSegments(geom, mat);
+  const outline = (side, x, y, theta, mat) => {
+    const r = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.PlaneGeometry(sole.length, sole.width)), mat);
     r.position.set(x, y, 0.001);
     r.rotation.z = theta;
+    if (mat.isLineDashedMaterial) r.computeLineDistances();
     footsteps.add(r);
+  };
+  for (const [, side, x, y, theta, , tEnd] of steps) {
+    outline(side, x, y, theta, new THREE.LineBasicMaterial({ color: side === 'left' ? 0x66b3ff : 0xff8c66,
+                                                           transparent: true, opacity: tEnd < 0 ? 1.0 : 0.5 }));
   }
+  for (const [, side, x, y, theta] of planned) {
+    outline(side, x, y, theta, new THREE.LineDashedMaterial({ color: side === 'left' ? 0x66b3ff : 0xff8c66,
+                                                            dashSize: 0.01, gapSize: 0.008 }));
+  }
+  footsteps.userData.planned = planned.length;
 }
 
 // ---- HUD ----
@@ -201,7 +215,7 @@ function onState(m) {
   }
   polyGeom.setDrawRange(0, m.support.length);
   pa.needsUpdate = true;
-  drawFootsteps(m.footsteps);
+  drawFootsteps(m.footsteps, m.planned_footsteps || []);
   orbit.target.set(m.base[0], m.base[1], 0.45);
   if (headLink >= 0 && headLink < m.links.length) {
     const p = m.links[headLink];

@@ -89,7 +89,7 @@ class Publisher {
   void setConfiguration(const Eigen::Ref<const Eigen::VectorXd>& q) noexcept;
   /// \brief Time, CoM, ZMP, contacts, CoP margin, controller time, fall.
   void setSample(const sim::WalkSample& s) noexcept;
-  /// \brief The gait's placed footsteps (the newest kMaxFootsteps).
+  /// \brief The gait's placed footsteps (the newest kMaxFootsteps) and its planned ones (GaitGenerator::plannedFootsteps).
   void setFootsteps(const gait::GaitGenerator* gait) noexcept;
   /// \brief Mode, blend, switches and the newest refusals, from the runtime's switch log.
   void setRuntime(const control::Runtime& runtime) noexcept;

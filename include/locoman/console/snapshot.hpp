@@ -17,6 +17,7 @@ namespace locoman::console {
 inline constexpr int kMaxJoints = 64;
 inline constexpr int kMaxLinks = 96;      ///< links with visual shapes (iCub: 39)
 inline constexpr int kMaxFootsteps = 48;  ///< the newest footsteps of the gait's history
+inline constexpr int kMaxPlanned = 16;    ///< the gait's planned footsteps (iCub over T_p = 1.6 s: 2-3)
 inline constexpr int kMaxPolygon = 8;     ///< support polygon vertices (two rectangles' hull)
 inline constexpr int kMaxRefusals = 8;    ///< the newest refused switches
 inline constexpr int kMaxObjects = 4;
@@ -60,6 +61,8 @@ struct Snapshot {
   double polygon[kMaxPolygon][2] = {};
   int steps_n = 0;
   std::array<Footstep, kMaxFootsteps> steps{};  ///< placed footsteps, oldest first (the newest kMaxFootsteps)
+  int planned_n = 0;
+  std::array<Footstep, kMaxPlanned> planned{};  ///< planned footsteps after the one in progress (t_start: landing)
   // The operator's input this tick: the velocity command (vx, vy, omega: the joystick's axes as the runtime reads
   // them) and the button events.
   double command[3] = {0, 0, 0};

@@ -142,6 +142,10 @@ class GaitGenerator {
   [[nodiscard]] bool standing() const noexcept;
 
   [[nodiscard]] const std::vector<Footstep>& footsteps() const noexcept { return footsteps_; }
+  /// \brief The footsteps planned after the one in progress, as of the last step(), oldest first: the IS-MPC's
+  /// footstep variables as solved where they fall inside T_c, QP2's candidates beyond it (none while standing or
+  /// stopping). Copies at most `max` into `out` and returns how many. Allocation-free.
+  int plannedFootsteps(PlannedFootstep* out, int max) const noexcept;
   [[nodiscard]] const GaitSettings& settings() const noexcept { return settings_; }
   [[nodiscard]] int controlSamples() const noexcept { return C_; }
   [[nodiscard]] int previewSamples() const noexcept { return P_; }

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <iostream>
 #include <random>
 
 #include "alloc_counter.hpp"
@@ -413,6 +414,66 @@ TEST(GaitGenerator, ReinitialisesTheLipFromTheMeasuredComBeyondTheThreshold) {
   EXPECT_FALSE(off.reinitialise(Eigen::Vector2d(1.0, 1.0), Eigen::Vector2d::Zero()));
 }
 
+// The footsteps the console draws as planned (GaitGenerator::plannedFootsteps): none while standing; walking, the
+// first one is the footstep that lifts off next (same side, orientation and, to the tick's re-solve, position), and
+// the chain of the swing target and the planned footsteps satisfies the kinematic box and theta_max re-checked here.
+TEST(GaitGenerator, PlannedFootstepsAreTheFootstepsPlacedNext) {
+  const GaitSettings s;
+  GaitGenerator gen;
+  gen.configure(s, Eigen::Vector3d(0.0, 0.07, 0.0), Eigen::Vector3d(0.0, -0.07, 0.0));
+  const CommandSchedule cmd({{0.0, 0.0, 0.0, 0.0}, {1.0, 0.15, 0.0, 0.15}, {9.0, 0.0, 0.0, 0.0}});
+  PlannedFootstep plan[16], before[16];
+  int n_before = 0, lift_offs = 0, chains = 0;
+  double worst_lift_off = 0.0, worst_final = 0.0;
+  std::vector<std::pair<int, Eigen::Vector2d>> predicted;  // (footstep index, planned position at its lift-off)
+  for (int k = 0; k < static_cast<int>(std::lround(14.0 / s.dt)); ++k) {
+    const std::size_t placed = gen.footsteps().size();
+    (void)gen.step(cmd);
+    const int n = gen.plannedFootsteps(plan, 16);
+    ASSERT_GE(n, 0);
+    if (gen.time() < 1.0 - 1e-9 || gen.time() > 12.0) {
+      EXPECT_EQ(n, 0) << "t " << gen.time();
+    }
+    if (gen.footsteps().size() == placed + 1) {  // a lift-off this tick: the new footstep was planned first before
+      ASSERT_GT(n_before, 0) << "t " << gen.time();
+      const Footstep& f = gen.footsteps().back();
+      EXPECT_EQ(f.side, before[0].side);
+      EXPECT_NEAR(f.theta, before[0].theta, 1e-12);
+      worst_lift_off = std::max(worst_lift_off, (f.position - before[0].position).norm());
+      predicted.emplace_back(f.index, before[0].position);
+      ++lift_offs;
+    }
+    if (n > 0) {  // the chain: the newest footstep of the other side (the swing target, or the support) then the plan
+      const auto& f = gen.footsteps();
+      Footstep prev = f.back().side != plan[0].side ? f.back() : f[f.size() - 2];
+      for (int j = 0; j < n; ++j) {
+        ASSERT_NE(plan[j].side, prev.side) << "t " << gen.time() << " planned " << j;
+        const Eigen::Vector2d local = Eigen::Rotation2Dd(-prev.theta) * (plan[j].position - prev.position);
+        const double lateral = lateralSign(plan[j].side) * s.footsteps.lateral_distance;
+        EXPECT_LE(std::abs(local.x()), 0.5 * s.footsteps.kinematic_box_x + 1e-6) << "t " << gen.time() << " " << j;
+        EXPECT_LE(std::abs(local.y() - lateral), 0.5 * s.footsteps.kinematic_box_y + 1e-6) << "t " << gen.time();
+        EXPECT_LE(std::abs(plan[j].theta - prev.theta), s.footsteps.theta_max + 1e-6) << "t " << gen.time();
+        prev.side = plan[j].side;
+        prev.position = plan[j].position;
+        prev.theta = plan[j].theta;
+        ++chains;
+      }
+    }
+    std::copy(plan, plan + n, before);
+    n_before = n;
+  }
+  for (const auto& [index, position] : predicted) {
+    worst_final = std::max(worst_final, (gen.footsteps()[static_cast<std::size_t>(index)].position - position).norm());
+  }
+  EXPECT_GE(lift_offs, 8);
+  EXPECT_GT(chains, 100);
+  // One tick's re-solve moves the new footstep little; the swing's re-solves move it by the IS-MPC's adjustment.
+  EXPECT_LT(worst_lift_off, 0.005);  // measured 3.5 mm
+  EXPECT_LT(worst_final, 0.01);  // measured 4.5 mm
+  std::cout << "[ measured ] " << lift_offs << " lift-offs: planned vs placed " << worst_lift_off * 1e3
+            << " mm at lift-off, " << worst_final * 1e3 << " mm at touch-down (worst)\n";
+}
+
 TEST(GaitGenerator, StepAllocatesNothing) {
   if (!testing::allocationCountingAvailable()) GTEST_SKIP();
   for (const GaitSettings& s : {GaitSettings{}, velocityObjective()}) {
@@ -421,7 +482,11 @@ TEST(GaitGenerator, StepAllocatesNothing) {
     const CommandSchedule cmd({{0.0, 0.15, 0.02, 0.1}});
     for (int k = 0; k < 300; ++k) (void)gen.step(cmd);
     testing::ScopedAllocationCount count;
-    for (int k = 0; k < 300; ++k) (void)gen.step(cmd);
+    PlannedFootstep plan[16];
+    for (int k = 0; k < 300; ++k) {
+      (void)gen.step(cmd);
+      (void)gen.plannedFootsteps(plan, 16);
+    }
     EXPECT_EQ(count.count(), 0u) << toString(s.objective);
   }
 }
