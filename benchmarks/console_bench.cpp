@@ -34,7 +34,6 @@ void BM_ConsoleTick(benchmark::State& state) {
   for (auto _ : state) {
     sim::ClosedLoop loop(model, config.runtime, config.loop);
     control::OperatorInput in;
-    Eigen::VectorXd q(model.nq()), v(model.nv());
     std::vector<Eigen::Isometry3d> objects(config.loop.sim.objects.size());
     bench::LatencyRecorder without, with;
     std::uint64_t frames = 0, received[2] = {0, 0};
@@ -64,16 +63,8 @@ void BM_ConsoleTick(benchmark::State& state) {
         if (on) web->inbox().drainInto(in);
         loop.tick(in, nullptr);
         if (on) {
-          console::Publisher& p = web->publisher();
-          loop.state(q, v);
           for (std::size_t i = 0; i < objects.size(); ++i) objects[i] = loop.simulator().objectPose(static_cast<int>(i));
-          p.setSample(loop.sample().walk);
-          p.setConfiguration(q);
-          p.setFootsteps(loop.runtime().gait());
-          p.setRuntime(loop.runtime());
-          p.setInput(in);
-          p.setObjects(objects.data(), static_cast<int>(objects.size()));
-          p.publish();
+          web->publisher().publishClosedLoop(loop, in, objects.data(), static_cast<int>(objects.size()));
         }
         rec.stop();
       }

@@ -49,8 +49,6 @@ int runRun(const RunOptions& o) {
   scene.primitives = run.primitives();
   scene.accepts_events = true;
   std::unique_ptr<console::Console> web = startConsole(o.console, *config.robot.model, scene);
-  const model::RobotModel& model = *config.robot.model;
-  Eigen::VectorXd q(model.nq()), v(model.nv());
   std::vector<Eigen::Isometry3d> objects(config.loop.sim.objects.size());
   if (web) {
     // The page's buttons: the same events as the gamepad's, added to the tick's operator input.
@@ -72,18 +70,10 @@ int runRun(const RunOptions& o) {
                  yawOf(R), s.object_lift, s.hand_to_object, s.loop.low_level.grip,
                  -s.loop.low_level.base_height_change);
     if (web) {
-      console::Publisher& p = web->publisher();
-      run.loop().state(q, v);
       for (std::size_t i = 0; i < objects.size(); ++i) {
         objects[i] = run.loop().simulator().objectPose(static_cast<int>(i));
       }
-      p.setSample(s.loop.walk);
-      p.setConfiguration(q);
-      p.setFootsteps(run.loop().runtime().gait());
-      p.setRuntime(run.loop().runtime());
-      p.setInput(run.input());
-      p.setObjects(objects.data(), static_cast<int>(objects.size()));
-      p.publish();
+      web->publisher().publishClosedLoop(run.loop(), run.input(), objects.data(), static_cast<int>(objects.size()));
       pacer.wait(s.loop.walk.t);
     }
   });

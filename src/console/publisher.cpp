@@ -8,6 +8,7 @@
 #include "locoman/console/console.hpp"
 #include "locoman/control/runtime.hpp"
 #include "locoman/gait/gait_generator.hpp"
+#include "locoman/sim/loop.hpp"
 #include "locoman/sim/simulator.hpp"
 #include "locoman/sim/walking.hpp"
 
@@ -68,11 +69,17 @@ struct Publisher::Impl {
   SceneInfo scene;
   model::KinematicsData data;
   Eigen::VectorXd v;
+  Eigen::VectorXd q_loop, v_loop;  // publishClosedLoop's copy of the loop's state
   std::chrono::steady_clock::time_point first{}, last{};
   double t_first = 0.0;
   std::uint64_t ticks = 0;
   Impl(const model::RobotModel& m, const SceneInfo& s)
-      : model(m), scene(s), data(m.createData()), v(Eigen::VectorXd::Zero(m.nv())) {}
+      : model(m),
+        scene(s),
+        data(m.createData()),
+        v(Eigen::VectorXd::Zero(m.nv())),
+        q_loop(Eigen::VectorXd::Zero(m.nq())),
+        v_loop(Eigen::VectorXd::Zero(m.nv())) {}
 };
 
 Publisher::Publisher(const model::RobotModel& model, const SceneInfo& scene, SnapshotSlot& slot)
@@ -194,6 +201,19 @@ void Publisher::setObjects(const Eigen::Isometry3d* world_T_box, int n) noexcept
   Snapshot& s = slot_.back();
   s.objects_n = std::min(n, kMaxObjects);
   for (int i = 0; i < s.objects_n; ++i) toPose(world_T_box[i], s.objects[static_cast<std::size_t>(i)]);
+}
+
+void Publisher::publishClosedLoop(const sim::ClosedLoop& loop, const control::OperatorInput& input,
+                                  const Eigen::Isometry3d* world_T_box, int n) noexcept {
+  Impl& d = *impl_;
+  loop.state(d.q_loop, d.v_loop);
+  setSample(loop.sample().walk);
+  setConfiguration(d.q_loop);
+  setFootsteps(loop.runtime().gait());
+  setRuntime(loop.runtime());
+  setInput(input);
+  setObjects(world_T_box, n);
+  publish();
 }
 
 void Publisher::publish() noexcept {

@@ -48,19 +48,6 @@ SceneOptions sceneOptions(bool accepts_events) {
   return o;
 }
 
-// One tick's publish, as the commands do it.
-void publishTick(Publisher& p, const sim::ClosedLoop& loop, Eigen::VectorXd& q, Eigen::VectorXd& v,
-                 const control::OperatorInput& in, const std::vector<Eigen::Isometry3d>& objects) {
-  loop.state(q, v);
-  p.setSample(loop.sample().walk);
-  p.setConfiguration(q);
-  p.setFootsteps(loop.runtime().gait());
-  p.setRuntime(loop.runtime());
-  p.setInput(in);
-  p.setObjects(objects.data(), static_cast<int>(objects.size()));
-  p.publish();
-}
-
 double polygonArea(const Snapshot& s) {
   double a = 0.0;
   for (int i = 0; i < s.polygon_n; ++i) {
@@ -116,7 +103,7 @@ TEST(Console, PublishIsAllocationFreeAndMatchesDart) {
     ASSERT_TRUE(loop.tick(in, nullptr));
     for (std::size_t i = 0; i < objects.size(); ++i) objects[i] = loop.simulator().objectPose(static_cast<int>(i));
     locoman::testing::ScopedAllocationCount count;
-    publishTick(pub, loop, q, v, in, objects);
+    pub.publishClosedLoop(loop, in, objects.data(), static_cast<int>(objects.size()));
     if (k > 0) allocations += count.count();
   }
   if (locoman::testing::allocationCountingAvailable()) {

@@ -304,7 +304,9 @@ TEST_F(SweepTest, ACaseOverTheTimeoutIsKilledAndFailsTheOthersAreUnaffected) {
     SCOPED_TRACE("case " + std::to_string(i));
     EXPECT_EQ(rows.at(i).at("status"), "ok");
     EXPECT_EQ(rows.at(i).at("exit_code"), "0");
-    EXPECT_LT(std::stod(rows.at(i).at("wall_time_s")), 5.0);
+    // Its wall time is recorded as shorter than the killed case's (same run; not a bound on the host's speed: a case
+    // over 5 s would have been killed, and its status above says it was not).
+    EXPECT_LT(std::stod(rows.at(i).at("wall_time_s")), std::stod(rows.at(1).at("wall_time_s")));
     EXPECT_FALSE(rows.at(i).at("footsteps").empty());
     EXPECT_EQ(rows.at(i).at("qp_failures"), "0");
     EXPECT_EQ(readFile(root_ / "out" / rows.at(i).at("dir") / "stderr.log").find("timeout"), std::string::npos);

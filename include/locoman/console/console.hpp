@@ -32,6 +32,7 @@ namespace locoman::sim {
 struct WalkSample;
 struct SceneBox;
 class Simulator;
+class ClosedLoop;
 }  // namespace locoman::sim
 
 namespace locoman::console {
@@ -100,6 +101,10 @@ class Publisher {
   void setObjects(const Eigen::Isometry3d* world_T_box, int n) noexcept;
   /// \brief Stamps the tick and its wall time and hands the snapshot over.
   void publish() noexcept;
+  /// \brief One closed-loop tick, as `locoman run` publishes it: the loop's simulated state and sample, the gait's
+  /// footsteps, the runtime, the operator's input, the boxes (read by the caller: see setObjects), then publish().
+  void publishClosedLoop(const sim::ClosedLoop& loop, const control::OperatorInput& input,
+                         const Eigen::Isometry3d* world_T_box, int n) noexcept;
 
  private:
   struct Impl;
